@@ -1,0 +1,809 @@
+//! The adaptive fuzzy output-feedback controller of sections III-IV as a sampled-data controller:
+//! at each sample instant it takes the measured pose q = [x, y, phi] (the only measurement),
+//! computes the voltages from its state and that measurement (direct feedthrough), and holds them
+//! until the next sample; its own states advance by one explicit Euler update per sample, using
+//! the measurement of that instant (PAPER-NOTES, "Discretisation of the controller").
+//!
+//! Pieces, with the paper's equations:
+//! * observer: the adaptive fuzzy observer (10) with phi_1, phi_2 of (18) and the adaptation law
+//!   (19), or (comparison 2 of section V) a high-gain observer;
+//! * reference robot (13) (see [`crate::reference`]), tracking errors (14), kinematic controller
+//!   (16), first-order filter (57) whose derivative stands in for the derivative of v_c, omega_c
+//!   (Remark 6);
+//! * integral terminal sliding surface (29) (or the conventional integral surface of comparison
+//!   1), control law (31), robust term (32) with adaptation (33) (or the boundary layer of
+//!   Remark 4), voltages (34).
+
+use crate::fuzzy::{Basis, FuzzySets, RULES5, RULES6};
+use crate::params::{ParamError, RobotParams, check};
+use crate::reference::Reference;
+use crate::{sig_pow, sign};
+
+/// Which sliding surface the ITSMC uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SlidingSurface {
+    /// s = e - e(0) + beta int |e|^gamma sign(e), eq. (29).
+    IntegralTerminal = 1,
+    /// s = e - e(0) + beta int e: the conventional integral sliding mode of comparison 1
+    /// (gamma = 1, PAPER-NOTES item 8).
+    ConventionalIntegral = 2,
+}
+
+/// Which observer estimates the unmeasured velocities.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObserverKind {
+    /// The adaptive fuzzy observer (10), (18), (19).
+    AdaptiveFuzzy = 1,
+    /// Comparison 2 of section V. The paper only cites "[27]'s method"; this is a standard
+    /// second-order high-gain observer on each measured coordinate c in {x, y, phi}:
+    /// p' = q + (2/eps)(c - p), q' = (c - p)/eps^2, with v_hat = q_x cos(phi) + q_y sin(phi),
+    /// omega_hat = q_phi, feeding the same ITSMC (including the fuzzy approximation g_hat, whose
+    /// adaptation (19) is then driven by the high-gain estimates). x_tilde, y_tilde, phi_tilde in
+    /// (31) are the high-gain innovations, rotated as in (10).
+    HighGain = 2,
+}
+
+/// Which robust term u_ri the ITSMC uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RobustTerm {
+    /// u_ri = (d2hat_i + eta_i) sign(s_i), eq. (32), with d2hat_i' = varsigma_i |s_i|, eq. (33).
+    Sign = 1,
+    /// Remark 4: a boundary layer of width epsilon_i on sign(s_i), and
+    /// d2hat_i' = varsigma_i |s_i| sign(s_i s_i') while d2hat_i > delta_i, varsigma_i delta_i
+    /// otherwise (the paper omits the dot on d2hat). s_i' is estimated by the backward difference
+    /// of s_i between the last two samples.
+    BoundaryLayer = 2,
+}
+
+macro_rules! int_enum {
+    ($t:ty, $name:literal, $($v:path = $n:literal),+) => {
+        impl $t {
+            /// The FMI Integer encoding of this choice.
+            pub fn code(self) -> i32 { self as i32 }
+            /// Decodes the FMI Integer parameter, naming it in the error.
+            pub fn from_code(code: i32) -> Result<Self, ParamError> {
+                match code {
+                    $($n => Ok($v),)+
+                    _ => Err(ParamError::new($name, code as f64, concat!("must be one of ", $(stringify!($n), " "),+))),
+                }
+            }
+        }
+    };
+}
+int_enum!(
+    SlidingSurface,
+    "sliding_surface",
+    SlidingSurface::IntegralTerminal = 1,
+    SlidingSurface::ConventionalIntegral = 2
+);
+int_enum!(
+    ObserverKind,
+    "observer",
+    ObserverKind::AdaptiveFuzzy = 1,
+    ObserverKind::HighGain = 2
+);
+int_enum!(
+    RobustTerm,
+    "robust_term",
+    RobustTerm::Sign = 1,
+    RobustTerm::BoundaryLayer = 2
+);
+
+/// All controller parameters. Defaults are those of section V. Pairs `[a, b]` hold the
+/// parameters indexed i = 1, 2 in the paper (FMI names `a1`, `a2`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerParams {
+    /// The controller's nominal model (a11, a21 of eq. 4 are derived from it).
+    pub robot: RobotParams,
+    pub reference: Reference,
+    /// Observer gains l1, l2 of (10).
+    pub l1: f64,
+    pub l2: f64,
+    /// Adaptation gains mu_i and leakage sigma_i of (19).
+    pub mu: [f64; 2],
+    pub sigma: [f64; 2],
+    /// Kinematic controller gains of (16).
+    pub k1: f64,
+    pub k2: f64,
+    pub k3: f64,
+    /// Filter time constants of (57).
+    pub alpha: [f64; 2],
+    /// Sliding surface (29).
+    pub beta: [f64; 2],
+    pub gamma: [f64; 2],
+    /// k_i1 (linear) and k_i2 (power) gains of (31): k_lin = [k11, k21], k_pow = [k12, k22].
+    pub k_lin: [f64; 2],
+    pub k_pow: [f64; 2],
+    pub rho: f64,
+    /// Robust term (32)-(33).
+    pub eta: [f64; 2],
+    pub varsigma: [f64; 2],
+    /// Remark 4: boundary-layer widths epsilon_i and lower bounds delta_i of d2hat_i.
+    pub epsilon: [f64; 2],
+    pub delta: [f64; 2],
+    /// Fuzzy sets of section V.
+    pub sets: FuzzySets,
+    /// theta_i(0) (section V: 0.01 for every rule) and d2hat_i(0) (0.01).
+    pub theta0: f64,
+    pub d2_hat0: f64,
+    /// Initial observer pose [x_hat, y_hat, phi_hat] (section V: 0); v_hat(0) = omega_hat(0) = 0.
+    pub observer_pose0: [f64; 3],
+    /// High-gain observer parameter eps (comparison 2).
+    pub hgo_eps: f64,
+    /// Smoothing of k_i2 |s|^rho sign(s) near 0 (not in the paper; 0 = off): inside
+    /// |s| < s0 the power law is replaced by its chord k_i2 s0^rho s / s0, removing the infinite
+    /// slope at 0 that makes the sampled loop chatter (PAPER-NOTES, "Chattering from |s|^rho").
+    pub s0: f64,
+    pub sliding_surface: SlidingSurface,
+    pub observer: ObserverKind,
+    pub robust_term: RobustTerm,
+}
+
+impl Default for ControllerParams {
+    fn default() -> Self {
+        Self {
+            robot: RobotParams::default(),
+            reference: Reference::default(),
+            l1: 30.0,
+            l2: 50.0,
+            mu: [0.5; 2],
+            sigma: [0.1; 2],
+            k1: 1.0,
+            k2: 3.0,
+            k3: 10.0,
+            alpha: [0.01; 2],
+            beta: [1.0; 2],
+            gamma: [0.8; 2],
+            k_lin: [5.0; 2],
+            k_pow: [5.0; 2],
+            rho: 0.3,
+            eta: [0.1; 2],
+            varsigma: [0.001; 2],
+            epsilon: [0.01; 2],
+            delta: [0.001; 2],
+            sets: FuzzySets::default(),
+            theta0: 0.01,
+            d2_hat0: 0.01,
+            observer_pose0: [0.0; 3],
+            hgo_eps: 0.01,
+            s0: 0.0,
+            sliding_surface: SlidingSurface::IntegralTerminal,
+            observer: ObserverKind::AdaptiveFuzzy,
+            robust_term: RobustTerm::Sign,
+        }
+    }
+}
+
+impl ControllerParams {
+    /// The paper's stability conditions and physical sense, each failure naming the FMI variable.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        use check::*;
+        self.robot.validate()?;
+        let r = &self.reference;
+        finite("v_r", r.v_r)?;
+        finite("omega_r", r.omega_r)?;
+        for (n, v) in ["x_r0", "y_r0", "phi_r0"].into_iter().zip(r.pose0) {
+            finite(n, v)?;
+        }
+        positive("l1", self.l1)?;
+        // V1-bar of Theorem 1 is positive definite only for l2 > 1/2.
+        greater_than("l2", self.l2, 0.5, "must be > 1/2 (Theorem 1)")?;
+        type Rule = fn(&'static str, f64) -> Result<(), ParamError>;
+        let pairs: [(&[&'static str; 2], &[f64; 2], Rule); 10] = [
+            (&["mu1", "mu2"], &self.mu, positive),
+            (&["sigma1", "sigma2"], &self.sigma, positive),
+            (&["alpha1", "alpha2"], &self.alpha, positive),
+            (&["beta1", "beta2"], &self.beta, positive),
+            (&["gamma1", "gamma2"], &self.gamma, open_unit),
+            (&["k11", "k21"], &self.k_lin, positive),
+            (&["k12", "k22"], &self.k_pow, positive),
+            (&["eta1", "eta2"], &self.eta, positive),
+            (&["varsigma1", "varsigma2"], &self.varsigma, positive),
+            (&["epsilon1", "epsilon2"], &self.epsilon, positive),
+        ];
+        for (names, values, rule) in pairs {
+            rule(names[0], values[0])?;
+            rule(names[1], values[1])?;
+        }
+        positive("delta1", self.delta[0])?;
+        positive("delta2", self.delta[1])?;
+        positive("k1", self.k1)?;
+        positive("k2", self.k2)?;
+        positive("k3", self.k3)?;
+        open_unit("rho", self.rho)?;
+        let c = self.sets.centres;
+        for (n, v) in ["fuzzy_c1", "fuzzy_c2", "fuzzy_c3"].into_iter().zip(c) {
+            finite(n, v)?;
+        }
+        if !(c[0] < c[1] && c[1] < c[2]) {
+            return Err(ParamError::new(
+                "fuzzy_c2",
+                c[1],
+                "centres must satisfy fuzzy_c1 < fuzzy_c2 < fuzzy_c3",
+            ));
+        }
+        positive("fuzzy_width", self.sets.width)?;
+        finite("theta0", self.theta0)?;
+        finite("d2_hat0", self.d2_hat0)?;
+        for (n, v) in ["x_hat0", "y_hat0", "phi_hat0"]
+            .into_iter()
+            .zip(self.observer_pose0)
+        {
+            finite(n, v)?;
+        }
+        positive("hgo_eps", self.hgo_eps)?;
+        non_negative("s0", self.s0)
+    }
+}
+
+/// Everything the controller computes at one sample instant. Public fields are the FMU's
+/// outputs; the rest feeds the Euler update.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Evaluation {
+    /// Actuator voltages [u1, u2], eq. (34).
+    pub u: [f64; 2],
+    /// Reference pose [x_r, y_r, phi_r], eq. (13).
+    pub pose_r: [f64; 3],
+    /// Observer estimates [x_hat, y_hat, phi_hat, v_hat, omega_hat], eq. (10).
+    pub estimate: [f64; 5],
+    /// Tracking errors [e1, e2, e3], eq. (14).
+    pub e: [f64; 3],
+    /// Auxiliary velocity tracking errors [e_theta1, e_theta2] = [v_c - v_hat, omega_c - omega_hat].
+    pub e_theta: [f64; 2],
+    /// Sliding variables [s1, s2], eq. (29).
+    pub s: [f64; 2],
+    /// Auxiliary velocity commands [v_c, omega_c], eq. (16).
+    pub vel_c: [f64; 2],
+    /// Observer innovations [x_tilde, y_tilde, phi_tilde] (rotated into the robot frame).
+    pub tilde: [f64; 3],
+    /// Fuzzy approximations [g1_hat, g2_hat], eq. (12).
+    pub g_hat: [f64; 2],
+    /// [U1, U2] of (31).
+    pub big_u: [f64; 2],
+    /// The integrands of (29): |e_theta_i|^gamma_i sign(e_theta_i) (or e_theta_i for ISM).
+    pub e_pow: [f64; 2],
+}
+
+/// The controller's dynamic state: everything that a snapshot must restore.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerState {
+    /// Time of the next sample [s].
+    pub t: f64,
+    /// Fuzzy observer: [x_hat, y_hat, phi_hat] and [z1, z2] of (10).
+    pub pose_hat: [f64; 3],
+    pub z: [f64; 2],
+    /// Fuzzy parameters theta_1 (729 rules), theta_2 (243 rules), eq. (19).
+    pub theta1: [f64; RULES6],
+    pub theta2: [f64; RULES5],
+    /// integral of |e_theta_i|^gamma_i sign(e_theta_i) in (29).
+    pub integral: [f64; 2],
+    /// e_theta_i(0) in (29).
+    pub e_theta0: [f64; 2],
+    /// d2hat_i of (32)-(33).
+    pub d2_hat: [f64; 2],
+    /// Filter (57) states [v_f, omega_f].
+    pub filt: [f64; 2],
+    /// Previous sample's s_i and time (for the s_i' estimate of Remark 4).
+    pub s_prev: [f64; 2],
+    pub t_prev: f64,
+    /// High-gain observer positions p and rates q for x, y, phi.
+    pub hgo_p: [f64; 3],
+    pub hgo_q: [f64; 3],
+}
+
+/// Number of f64 values in [`ControllerState::to_values`].
+pub const STATE_LEN: usize = 1 + 3 + 2 + RULES6 + RULES5 + 2 * 5 + 1 + 6;
+
+impl ControllerState {
+    /// The state as a flat, pointer-free list of numbers (for serialisation), in a fixed order.
+    pub fn to_values(&self, out: &mut Vec<f64>) {
+        out.push(self.t);
+        out.extend_from_slice(&self.pose_hat);
+        out.extend_from_slice(&self.z);
+        out.extend_from_slice(&self.theta1);
+        out.extend_from_slice(&self.theta2);
+        for pair in [
+            &self.integral,
+            &self.e_theta0,
+            &self.d2_hat,
+            &self.filt,
+            &self.s_prev,
+        ] {
+            out.extend_from_slice(pair);
+        }
+        out.push(self.t_prev);
+        out.extend_from_slice(&self.hgo_p);
+        out.extend_from_slice(&self.hgo_q);
+    }
+
+    /// The inverse of [`Self::to_values`]; `None` if the length is wrong or a value is not finite.
+    pub fn from_values(v: &[f64]) -> Option<Self> {
+        if v.len() != STATE_LEN || v.iter().any(|x| !x.is_finite()) {
+            return None;
+        }
+        let mut it = v.iter().copied();
+        let mut take = |out: &mut [f64]| out.iter_mut().for_each(|o| *o = it.next().unwrap());
+        let mut s = Self::zeroed();
+        let mut t = [0.0];
+        take(&mut t);
+        s.t = t[0];
+        take(&mut s.pose_hat);
+        take(&mut s.z);
+        take(&mut s.theta1);
+        take(&mut s.theta2);
+        take(&mut s.integral);
+        take(&mut s.e_theta0);
+        take(&mut s.d2_hat);
+        take(&mut s.filt);
+        take(&mut s.s_prev);
+        take(&mut t);
+        s.t_prev = t[0];
+        take(&mut s.hgo_p);
+        take(&mut s.hgo_q);
+        Some(s)
+    }
+
+    fn zeroed() -> Self {
+        Self {
+            t: 0.0,
+            pose_hat: [0.0; 3],
+            z: [0.0; 2],
+            theta1: [0.0; RULES6],
+            theta2: [0.0; RULES5],
+            integral: [0.0; 2],
+            e_theta0: [0.0; 2],
+            d2_hat: [0.0; 2],
+            filt: [0.0; 2],
+            s_prev: [0.0; 2],
+            t_prev: 0.0,
+            hgo_p: [0.0; 3],
+            hgo_q: [0.0; 3],
+        }
+    }
+}
+
+/// The controller: parameters, state, and the scratch of the last evaluation (no allocation
+/// after construction).
+#[derive(Debug, Clone)]
+pub struct Controller {
+    p: ControllerParams,
+    a11: f64,
+    a21: f64,
+    t0: f64,
+    state: ControllerState,
+    basis: Basis,
+    /// The last evaluation and the measurement and time it was made for.
+    cache: Option<([f64; 3], f64, Evaluation)>,
+}
+
+/// Observer quantities at one sample.
+struct Observed {
+    pose_hat: [f64; 3],
+    tilde: [f64; 3],
+    vel_hat: [f64; 2],
+}
+
+/// Kinematic quantities at one sample.
+struct Kinematic {
+    pose_r: [f64; 3],
+    e: [f64; 3],
+    vel_c: [f64; 2],
+}
+
+impl Controller {
+    /// A controller whose first sample is at `t0` with the measurement `pose` (the master sets it
+    /// in initialisation mode). Observer: x_hat etc. from `observer_pose0`, and v_hat(0) =
+    /// omega_hat(0) = 0, i.e. z1(0) = -l2 x_tilde(0), z2(0) = -l2 phi_tilde(0) (PAPER-NOTES
+    /// item 4); filter (57) v_f(0) = v_c(0); e_theta(0) taken at t0 so s(0) = 0 (29).
+    pub fn new(p: ControllerParams, t0: f64, pose: [f64; 3]) -> Result<Self, ParamError> {
+        p.validate()?;
+        check::finite("startTime", t0)?;
+        for (n, v) in ["x", "y", "phi"].into_iter().zip(pose) {
+            check::finite(n, v)?;
+        }
+        let c = p.robot.coefficients();
+        let mut state = ControllerState::zeroed();
+        state.t = t0;
+        state.t_prev = t0;
+        state.pose_hat = p.observer_pose0;
+        state.hgo_p = p.observer_pose0;
+        state.theta1 = [p.theta0; RULES6];
+        state.theta2 = [p.theta0; RULES5];
+        state.d2_hat = [p.d2_hat0; 2];
+        let mut ctrl = Self {
+            p,
+            a11: c.a11,
+            a21: c.a21,
+            t0,
+            state,
+            basis: Basis::default(),
+            cache: None,
+        };
+        let tilde = ctrl.observe(pose).tilde;
+        ctrl.state.z = [-p.l2 * tilde[0], -p.l2 * tilde[2]];
+        let vel_hat = ctrl.observe(pose).vel_hat;
+        let kin = ctrl.kinematic(pose);
+        ctrl.state.filt = kin.vel_c;
+        ctrl.state.e_theta0 = [kin.vel_c[0] - vel_hat[0], kin.vel_c[1] - vel_hat[1]];
+        Ok(ctrl)
+    }
+
+    pub fn params(&self) -> &ControllerParams {
+        &self.p
+    }
+
+    pub fn state(&self) -> &ControllerState {
+        &self.state
+    }
+
+    /// Replaces the dynamic state (e.g. from a deserialised snapshot).
+    pub fn set_state(&mut self, s: ControllerState) {
+        self.state = s;
+        self.cache = None;
+    }
+
+    /// Time of the next sample.
+    pub fn time(&self) -> f64 {
+        self.state.t
+    }
+
+    pub fn start_time(&self) -> f64 {
+        self.t0
+    }
+
+    /// A necessary (not sufficient) bound on the sample period for the forward-Euler update to
+    /// be stable: 2 alpha_i for the filter (57), 2 / l1 for the observer's pose loop and, with the
+    /// high-gain observer, 2 eps.
+    pub fn max_stable_step(&self) -> f64 {
+        let mut h = (2.0 * self.p.alpha[0])
+            .min(2.0 * self.p.alpha[1])
+            .min(2.0 / self.p.l1);
+        if self.p.observer == ObserverKind::HighGain {
+            h = h.min(2.0 * self.p.hgo_eps);
+        }
+        h
+    }
+
+    fn observe(&self, pose: [f64; 3]) -> Observed {
+        let [x, y, phi] = pose;
+        let (sp, cp) = phi.sin_cos();
+        let s = &self.state;
+        let pose_hat = match self.p.observer {
+            ObserverKind::AdaptiveFuzzy => s.pose_hat,
+            ObserverKind::HighGain => s.hgo_p,
+        };
+        let (dx, dy) = (x - pose_hat[0], y - pose_hat[1]);
+        let tilde = [dx * cp + dy * sp, -dx * sp + dy * cp, phi - pose_hat[2]];
+        let vel_hat = match self.p.observer {
+            // v_hat = z1 + l2 x_tilde, omega_hat = z2 + l2 phi_tilde, eq. (10).
+            ObserverKind::AdaptiveFuzzy => {
+                [s.z[0] + self.p.l2 * tilde[0], s.z[1] + self.p.l2 * tilde[2]]
+            }
+            ObserverKind::HighGain => [s.hgo_q[0] * cp + s.hgo_q[1] * sp, s.hgo_q[2]],
+        };
+        Observed {
+            pose_hat,
+            tilde,
+            vel_hat,
+        }
+    }
+
+    fn kinematic(&self, pose: [f64; 3]) -> Kinematic {
+        let [x, y, phi] = pose;
+        let d = self.p.robot.d;
+        let r = &self.p.reference;
+        let pose_r = r.pose(self.state.t - self.t0, d);
+        let (sp, cp) = phi.sin_cos();
+        let (dx, dy) = (pose_r[0] - x, pose_r[1] - y);
+        // Eq. (14).
+        let e = [dx * cp + dy * sp, -dx * sp + dy * cp, pose_r[2] - phi];
+        let (s3, c3) = e[2].sin_cos();
+        // Eq. (16).
+        let vel_c = [
+            r.v_r * c3 + self.p.k1 * (e[0] + d - d * c3),
+            r.omega_r + self.p.k3 * r.v_r * (e[1] - d * s3) + self.p.k2 * s3,
+        ];
+        Kinematic { pose_r, e, vel_c }
+    }
+
+    /// k_i2 |s|^rho sign(s) of (31), optionally smoothed inside |s| < s0.
+    fn power_term(&self, i: usize, s: f64) -> f64 {
+        let (k, rho, s0) = (self.p.k_pow[i], self.p.rho, self.p.s0);
+        if s.abs() < s0 {
+            k * s0.powf(rho) * s / s0
+        } else {
+            k * sig_pow(s, rho)
+        }
+    }
+
+    /// u_ri of (32) or Remark 4.
+    fn robust(&self, i: usize, s: f64) -> f64 {
+        let gain = self.state.d2_hat[i] + self.p.eta[i];
+        match self.p.robust_term {
+            RobustTerm::Sign => gain * sign(s),
+            RobustTerm::BoundaryLayer => {
+                let eps = self.p.epsilon[i];
+                if s.abs() >= eps {
+                    gain * sign(s)
+                } else {
+                    gain * s / eps
+                }
+            }
+        }
+    }
+
+    /// Everything at the current sample instant for the measurement `pose`: the voltages (34) and
+    /// every output. Repeated calls with the same measurement reuse the result.
+    pub fn evaluate(&mut self, pose: [f64; 3]) -> Evaluation {
+        if let Some((q, t, ev)) = &self.cache
+            && *q == pose
+            && *t == self.state.t
+        {
+            return *ev;
+        }
+        let ev = self.compute(pose);
+        self.cache = Some((pose, self.state.t, ev));
+        ev
+    }
+
+    fn compute(&mut self, pose: [f64; 3]) -> Evaluation {
+        let p = self.p;
+        let obs = self.observe(pose);
+        let kin = self.kinematic(pose);
+        let d = p.robot.d;
+        let [xt, yt, pt] = obs.tilde;
+        let [e1, e2, e3] = kin.e;
+        let _ = e2;
+        let (s3, c3) = e3.sin_cos();
+        let e_theta = [kin.vel_c[0] - obs.vel_hat[0], kin.vel_c[1] - obs.vel_hat[1]];
+        let e_pow = match p.sliding_surface {
+            SlidingSurface::IntegralTerminal => [
+                sig_pow(e_theta[0], p.gamma[0]),
+                sig_pow(e_theta[1], p.gamma[1]),
+            ],
+            SlidingSurface::ConventionalIntegral => e_theta,
+        };
+        // Eq. (29).
+        let s = [0, 1]
+            .map(|i| e_theta[i] - self.state.e_theta0[i] + p.beta[i] * self.state.integral[i]);
+        // Fuzzy approximations (12) on Y_hat_1 = [x_hat, y_hat, phi_hat, v_hat, omega_hat, y_tilde].
+        let [xh, yh, ph] = obs.pose_hat;
+        self.basis
+            .evaluate(&p.sets, &[xh, yh, ph, obs.vel_hat[0], obs.vel_hat[1], yt]);
+        let g_hat = [
+            self.basis.dot6(&self.state.theta1),
+            self.basis.dot5(&self.state.theta2),
+        ];
+        // Derivatives of v_c, omega_c from the filter (57) (Remark 6).
+        let vel_c_dot = [0, 1].map(|i| (kin.vel_c[i] - self.state.filt[i]) / p.alpha[i]);
+        // Eq. (31).
+        let big_u1 = (vel_c_dot[0] - g_hat[0] - xt + e1 + d - d * c3
+            + p.beta[0] * e_pow[0]
+            + p.k_lin[0] * s[0]
+            + self.power_term(0, s[0])
+            + self.robust(0, s[0]))
+            / self.a11;
+        let big_u2 = (vel_c_dot[1] - g_hat[1] - yt * d - pt
+            + s3 / p.k3
+            + p.beta[1] * e_pow[1]
+            + p.k_lin[1] * s[1]
+            + self.power_term(1, s[1])
+            + self.robust(1, s[1]))
+            / self.a21;
+        Evaluation {
+            // Eq. (34).
+            u: [0.5 * (big_u1 + big_u2), 0.5 * (big_u1 - big_u2)],
+            pose_r: kin.pose_r,
+            estimate: [xh, yh, ph, obs.vel_hat[0], obs.vel_hat[1]],
+            e: kin.e,
+            e_theta,
+            s,
+            vel_c: kin.vel_c,
+            tilde: obs.tilde,
+            g_hat,
+            big_u: [big_u1, big_u2],
+            e_pow,
+        }
+    }
+
+    /// One sample: evaluates at the current instant with the measurement `pose`, then advances
+    /// every state by one forward-Euler step of length `h` (the voltages are held over it).
+    /// Returns the evaluation the held voltages came from.
+    pub fn step(&mut self, pose: [f64; 3], h: f64) -> Evaluation {
+        let ev = self.evaluate(pose);
+        let p = self.p;
+        let d = p.robot.d;
+        let [x, y, phi] = pose;
+        let (sp, cp) = phi.sin_cos();
+        let [xt, yt, pt] = ev.tilde;
+        let [vh, wh] = [ev.estimate[3], ev.estimate[4]];
+        let (s3, c3) = ev.e[2].sin_cos();
+        let st = &mut self.state;
+        match p.observer {
+            ObserverKind::AdaptiveFuzzy => {
+                // Eq. (10) with phi_1, phi_2 of (18).
+                let phi1 = xt - (ev.e[0] + d - d * c3);
+                let phi2 = yt * d + pt - s3 / p.k3;
+                let dx = vh * cp - wh * d * sp + p.l1 * xt * cp - p.l1 * yt * sp;
+                let dy = vh * sp + wh * d * cp + p.l1 * xt * sp + p.l1 * yt * cp;
+                let dphi = wh + p.l1 * pt;
+                let dz1 = ev.g_hat[0] + self.a11 * ev.big_u[0] + p.l1 * p.l2 * xt + phi1;
+                let dz2 = ev.g_hat[1] + self.a21 * ev.big_u[1] + p.l1 * p.l2 * pt + phi2;
+                st.pose_hat[0] += h * dx;
+                st.pose_hat[1] += h * dy;
+                st.pose_hat[2] += h * dphi;
+                st.z[0] += h * dz1;
+                st.z[1] += h * dz2;
+            }
+            ObserverKind::HighGain => {
+                let eps = p.hgo_eps;
+                for (c, meas) in [x, y, phi].into_iter().enumerate() {
+                    let innov = meas - st.hgo_p[c];
+                    let dp = st.hgo_q[c] + 2.0 / eps * innov;
+                    let dq = innov / (eps * eps);
+                    st.hgo_p[c] += h * dp;
+                    st.hgo_q[c] += h * dq;
+                }
+            }
+        }
+        // Adaptation law (19): theta' = mu v_hat (xi - sigma sign(v_hat) theta).
+        let g1 = h * p.mu[0] * vh;
+        let keep1 = 1.0 - g1 * p.sigma[0] * sign(vh);
+        for (l, th) in st.theta1.iter_mut().enumerate() {
+            *th = *th * keep1 + g1 * self.basis.xi6(l);
+        }
+        let g2 = h * p.mu[1] * wh;
+        let keep2 = 1.0 - g2 * p.sigma[1] * sign(wh);
+        for (th, xi) in st.theta2.iter_mut().zip(&self.basis.xi5) {
+            *th = *th * keep2 + g2 * xi;
+        }
+        for i in 0..2 {
+            // Integral of (29).
+            st.integral[i] += h * ev.e_pow[i];
+            // Adaptation (33) or Remark 4.
+            let s = ev.s[i];
+            let dd = match p.robust_term {
+                RobustTerm::Sign => p.varsigma[i] * s.abs(),
+                RobustTerm::BoundaryLayer => {
+                    if st.d2_hat[i] > p.delta[i] {
+                        let dt = st.t - st.t_prev;
+                        let s_dot = if dt > 0.0 {
+                            (s - st.s_prev[i]) / dt
+                        } else {
+                            0.0
+                        };
+                        p.varsigma[i] * s.abs() * sign(s * s_dot)
+                    } else {
+                        p.varsigma[i] * p.delta[i]
+                    }
+                }
+            };
+            st.d2_hat[i] += h * dd;
+            // Filter (57).
+            st.filt[i] += h * (ev.vel_c[i] - st.filt[i]) / p.alpha[i];
+            st.s_prev[i] = s;
+        }
+        st.t_prev = st.t;
+        st.t += h;
+        self.cache = None;
+        ev
+    }
+
+    /// Moves the clock of the next sample (the FMI layer follows the master's communication
+    /// points, which may differ from the accumulated time by rounding).
+    pub fn set_time(&mut self, t: f64) {
+        self.state.t = t;
+        self.cache = None;
+    }
+
+    /// `Err` with a reason when a state is no longer finite or has left any physical range
+    /// (|value| > 1e9): the loop has diverged.
+    pub fn health(&self) -> Result<(), &'static str> {
+        let s = &self.state;
+        let small = [s.pose_hat, s.hgo_p, s.hgo_q]
+            .iter()
+            .flatten()
+            .chain(&s.z)
+            .chain(&s.integral)
+            .chain(&s.d2_hat)
+            .chain(&s.filt)
+            .all(|v| v.abs() <= 1e9);
+        let thetas = s.theta1.iter().chain(&s.theta2).all(|v| v.abs() <= 1e9);
+        if small && thetas {
+            Ok(())
+        } else {
+            Err("a controller state is not finite or exceeds 1e9 in magnitude (the loop diverged)")
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn observer_starts_with_zero_velocity_estimate() {
+        let c = Controller::new(ControllerParams::default(), 0.0, [0.1, 0.2, 0.0]).unwrap();
+        // PAPER-NOTES item 4: z1(0) = -l2 x_tilde(0) = -5, z2(0) = 0.
+        assert!((c.state().z[0] + 5.0).abs() < 1e-12);
+        assert_eq!(c.state().z[1], 0.0);
+        let mut c = c;
+        let ev = c.evaluate([0.1, 0.2, 0.0]);
+        assert_eq!(ev.estimate[3], 0.0);
+        assert_eq!(ev.estimate[4], 0.0);
+        assert_eq!(ev.s, [0.0, 0.0], "s(0) = 0 by construction of (29)");
+    }
+
+    /// Eq. (14) and (16) on a hand-computed case: robot at (1, 0, pi/2), reference at t = 0
+    /// at (0, 0, 0).
+    #[test]
+    fn tracking_errors_hand_computed() {
+        let p = ControllerParams::default();
+        let mut c = Controller::new(p, 0.0, [1.0, 0.0, std::f64::consts::FRAC_PI_2]).unwrap();
+        let ev = c.evaluate([1.0, 0.0, std::f64::consts::FRAC_PI_2]);
+        // x_r - x = -1, y_r - y = 0, cos phi = 0, sin phi = 1:
+        // e1 = -1*0 + 0 = 0, e2 = -(-1)*1 + 0 = 1, e3 = -pi/2.
+        assert!(ev.e[0].abs() < 1e-15);
+        assert!((ev.e[1] - 1.0).abs() < 1e-15);
+        assert!((ev.e[2] + std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+        // v_c = v_r cos e3 + k1 (e1 + d - d cos e3) = 0 + 1 * (0 + 0.3 - 0) = 0.3
+        // omega_c = omega_r + k3 v_r (e2 - d sin e3) + k2 sin e3 = 1 + 5 (1 + 0.3) - 3 = 4.5
+        assert!((ev.vel_c[0] - 0.3).abs() < 1e-12, "{:?}", ev.vel_c);
+        assert!((ev.vel_c[1] - 4.5).abs() < 1e-12, "{:?}", ev.vel_c);
+    }
+
+    #[test]
+    fn state_round_trips_through_values() {
+        let mut c = Controller::new(ControllerParams::default(), 0.0, [0.1, 0.2, 0.0]).unwrap();
+        for k in 0..50 {
+            c.step([0.1 + 1e-3 * k as f64, 0.2, 0.01 * k as f64], 1e-3);
+        }
+        let mut v = Vec::new();
+        c.state().to_values(&mut v);
+        assert_eq!(v.len(), STATE_LEN);
+        let back = ControllerState::from_values(&v).unwrap();
+        assert_eq!(&back, c.state());
+        assert!(ControllerState::from_values(&v[1..]).is_none());
+        v[7] = f64::NAN;
+        assert!(ControllerState::from_values(&v).is_none());
+    }
+
+    #[test]
+    fn every_rule_rejects_its_bad_value() {
+        type Edit = fn(&mut ControllerParams);
+        let cases: [(&str, Edit); 20] = [
+            ("l1", |p| p.l1 = 0.0),
+            ("l2", |p| p.l2 = 0.5),
+            ("mu2", |p| p.mu[1] = -1.0),
+            ("sigma1", |p| p.sigma[0] = 0.0),
+            ("alpha1", |p| p.alpha[0] = 0.0),
+            ("beta2", |p| p.beta[1] = f64::NAN),
+            ("gamma1", |p| p.gamma[0] = 1.0),
+            ("gamma2", |p| p.gamma[1] = 0.0),
+            ("k11", |p| p.k_lin[0] = 0.0),
+            ("k22", |p| p.k_pow[1] = -5.0),
+            ("rho", |p| p.rho = 1.5),
+            ("eta1", |p| p.eta[0] = 0.0),
+            ("varsigma2", |p| p.varsigma[1] = 0.0),
+            ("k3", |p| p.k3 = 0.0),
+            ("fuzzy_width", |p| p.sets.width = 0.0),
+            ("fuzzy_c2", |p| p.sets.centres[1] = 2.0),
+            ("hgo_eps", |p| p.hgo_eps = 0.0),
+            ("s0", |p| p.s0 = -1.0),
+            ("m", |p| p.robot.m = 0.0),
+            ("v_r", |p| p.reference.v_r = f64::INFINITY),
+        ];
+        for (name, edit) in cases {
+            let mut p = ControllerParams::default();
+            edit(&mut p);
+            assert_eq!(p.validate().expect_err(name).name, name);
+        }
+        assert_eq!(
+            SlidingSurface::from_code(3).unwrap_err().name,
+            "sliding_surface"
+        );
+        assert_eq!(ObserverKind::from_code(0).unwrap_err().name, "observer");
+        assert_eq!(RobustTerm::from_code(-1).unwrap_err().name, "robust_term");
+        assert_eq!(RobustTerm::from_code(2).unwrap(), RobustTerm::BoundaryLayer);
+    }
+}

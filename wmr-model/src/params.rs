@@ -1,0 +1,211 @@
+//! Physical parameters shared by the plant and the controller's nominal model, their derived
+//! coefficients of eq. (4), and the validation error every model reports.
+
+/// A parameter that breaks a rule. `name` is the FMI variable name (the interface contract), so
+/// an FMU can pass the message on unchanged.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("parameter `{name}` = {value}: {rule}")]
+pub struct ParamError {
+    pub name: &'static str,
+    pub value: f64,
+    pub rule: &'static str,
+}
+
+impl ParamError {
+    pub fn new(name: &'static str, value: f64, rule: &'static str) -> Self {
+        Self { name, value, rule }
+    }
+}
+
+/// Checks used by every parameter set: each returns the error naming the parameter.
+pub mod check {
+    use super::ParamError;
+
+    pub fn finite(name: &'static str, v: f64) -> Result<(), ParamError> {
+        if v.is_finite() {
+            Ok(())
+        } else {
+            Err(ParamError::new(name, v, "must be finite"))
+        }
+    }
+
+    pub fn positive(name: &'static str, v: f64) -> Result<(), ParamError> {
+        finite(name, v)?;
+        if v > 0.0 {
+            Ok(())
+        } else {
+            Err(ParamError::new(name, v, "must be > 0"))
+        }
+    }
+
+    pub fn non_negative(name: &'static str, v: f64) -> Result<(), ParamError> {
+        finite(name, v)?;
+        if v >= 0.0 {
+            Ok(())
+        } else {
+            Err(ParamError::new(name, v, "must be >= 0"))
+        }
+    }
+
+    /// 0 < v < 1 (the exponents gamma_i and rho of (29) and (31)).
+    pub fn open_unit(name: &'static str, v: f64) -> Result<(), ParamError> {
+        finite(name, v)?;
+        if v > 0.0 && v < 1.0 {
+            Ok(())
+        } else {
+            Err(ParamError::new(name, v, "must satisfy 0 < value < 1"))
+        }
+    }
+
+    pub fn greater_than(
+        name: &'static str,
+        v: f64,
+        bound: f64,
+        rule: &'static str,
+    ) -> Result<(), ParamError> {
+        finite(name, v)?;
+        if v > bound {
+            Ok(())
+        } else {
+            Err(ParamError::new(name, v, rule))
+        }
+    }
+}
+
+/// Robot and actuator parameters of eq. (2)-(4). The field comments give the FMI names.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotParams {
+    /// `m` [kg]
+    pub m: f64,
+    /// `I` [kg m^2]
+    pub inertia: f64,
+    /// `R`: half of the axle length [m]
+    pub axle_half: f64,
+    /// `r`: wheel radius [m]
+    pub wheel_radius: f64,
+    /// `d`: distance P-C [m]
+    pub d: f64,
+    /// `N`: gear ratio
+    pub gear_ratio: f64,
+    /// `K_T`: motor torque constant [N m/A]
+    pub k_t: f64,
+    /// `K_b`: back-emf constant [V s/rad]
+    pub k_b: f64,
+    /// `R_a`: armature resistance [Ohm]
+    pub r_a: f64,
+}
+
+impl Default for RobotParams {
+    /// Section V, from the paper's reference [20].
+    fn default() -> Self {
+        Self {
+            m: 32.0,
+            inertia: 19.455,
+            axle_half: 0.75,
+            wheel_radius: 0.15,
+            d: 0.3,
+            gear_ratio: 20.0,
+            k_t: 0.2639,
+            k_b: 0.019,
+            r_a: 1.6,
+        }
+    }
+}
+
+/// The coefficients of eq. (4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coefficients {
+    pub a11: f64,
+    pub a12: f64,
+    pub a21: f64,
+    pub a22: f64,
+}
+
+impl RobotParams {
+    /// Physical validity: positive mass, resistance, radii, gear ratio and torque constant,
+    /// non-negative back-emf constant and offset, and a positive reduced inertia I - m d^2 (the
+    /// (2,2) entry of M-bar in eq. (2)).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        use check::*;
+        positive("m", self.m)?;
+        positive("I", self.inertia)?;
+        positive("R", self.axle_half)?;
+        positive("r", self.wheel_radius)?;
+        non_negative("d", self.d)?;
+        positive("N", self.gear_ratio)?;
+        positive("K_T", self.k_t)?;
+        non_negative("K_b", self.k_b)?;
+        positive("R_a", self.r_a)?;
+        if self.reduced_inertia() <= 0.0 {
+            return Err(ParamError::new(
+                "I",
+                self.inertia,
+                "must exceed m*d^2 (I - m d^2 is the reduced inertia of eq. 2)",
+            ));
+        }
+        Ok(())
+    }
+
+    /// I - m d^2 of eq. (2).
+    pub fn reduced_inertia(&self) -> f64 {
+        self.inertia - self.m * self.d * self.d
+    }
+
+    /// a11, a12, a21, a22 of eq. (4).
+    pub fn coefficients(&self) -> Coefficients {
+        let motor = self.gear_ratio * self.k_t / self.r_a;
+        let emf = self.gear_ratio * self.gear_ratio * self.k_t * self.k_b / self.r_a;
+        let inv_r = 1.0 / self.wheel_radius;
+        let j = self.reduced_inertia();
+        let rr = self.axle_half * inv_r;
+        Coefficients {
+            a11: motor / self.m * inv_r,
+            a12: emf * 2.0 / self.m * inv_r * inv_r,
+            a21: motor / j * rr,
+            a22: emf * 2.0 / j * rr * rr,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// PAPER-NOTES: a11 = 0.687240, a12 = 3.482014, a21 = 0.995098, a22 = 3.781373.
+    #[test]
+    fn section_v_coefficients() {
+        let p = RobotParams::default();
+        let c = p.coefficients();
+        assert!((p.reduced_inertia() - 16.575).abs() < 1e-12);
+        assert!((c.a11 - 0.687240).abs() < 5e-7, "{c:?}");
+        assert!((c.a12 - 3.482014).abs() < 5e-7, "{c:?}");
+        assert!((c.a21 - 0.995098).abs() < 5e-7, "{c:?}");
+        assert!((c.a22 - 3.781373).abs() < 5e-7, "{c:?}");
+    }
+
+    #[test]
+    fn every_rule_rejects_its_bad_value() {
+        type Edit = fn(&mut RobotParams);
+        let cases: [(&str, Edit); 12] = [
+            ("m", |p| p.m = 0.0),
+            ("m", |p| p.m = f64::NAN),
+            ("I", |p| p.inertia = -1.0),
+            ("I", |p| p.inertia = 2.0), // 2 < m d^2 = 2.88
+            ("R", |p| p.axle_half = 0.0),
+            ("r", |p| p.wheel_radius = -0.1),
+            ("d", |p| p.d = -0.3),
+            ("N", |p| p.gear_ratio = 0.0),
+            ("K_T", |p| p.k_t = 0.0),
+            ("K_b", |p| p.k_b = -1.0),
+            ("R_a", |p| p.r_a = 0.0),
+            ("R_a", |p| p.r_a = f64::INFINITY),
+        ];
+        for (name, edit) in cases {
+            let mut p = RobotParams::default();
+            edit(&mut p);
+            let err = p.validate().expect_err(name);
+            assert_eq!(err.name, name, "{err}");
+        }
+        RobotParams::default().validate().unwrap();
+    }
+}

@@ -1,0 +1,270 @@
+//! The Type (2,0) robot driven by two DC motors: kinematics (1) and dynamics (4), with the
+//! lumped uncertainty f of section V added as written in eq. (4) (PAPER-NOTES item 1).
+
+use nalgebra::Vector5;
+
+use crate::params::{ParamError, RobotParams, check};
+use crate::sign;
+
+/// Coefficients of the lumped uncertainty of section V:
+/// f_i = c_v vel_i + c_c sign(vel_i) + A_d sin(w_d t), vel = (v, omega).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Uncertainty {
+    /// `c_v` [1/s]
+    pub c_v: f64,
+    /// `c_c`
+    pub c_c: f64,
+    /// `A_d`
+    pub a_d: f64,
+    /// `w_d` [rad/s]
+    pub w_d: f64,
+}
+
+impl Default for Uncertainty {
+    fn default() -> Self {
+        Self {
+            c_v: 0.8,
+            c_c: 0.5,
+            a_d: 3.0,
+            w_d: 0.01,
+        }
+    }
+}
+
+impl Uncertainty {
+    /// No uncertainty: f = 0.
+    pub const NONE: Self = Self {
+        c_v: 0.0,
+        c_c: 0.0,
+        a_d: 0.0,
+        w_d: 0.0,
+    };
+
+    /// f_i(t, vel_i) of section V.
+    #[inline]
+    pub fn f(&self, t: f64, vel: f64) -> f64 {
+        self.c_v * vel + self.c_c * sign(vel) + self.a_d * (self.w_d * t).sin()
+    }
+}
+
+/// Plant parameters: the robot, the uncertainty, the initial state and the integrator's
+/// largest internal step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantParams {
+    pub robot: RobotParams,
+    pub uncertainty: Uncertainty,
+    /// Initial state [x0, y0, phi0, v0, omega0] (section V: [0.1, 0.2, 0, 0, 0]).
+    pub initial: [f64; 5],
+    /// `internal_step` [s]: longest RK4 sub-step.
+    pub internal_step: f64,
+}
+
+impl Default for PlantParams {
+    fn default() -> Self {
+        Self {
+            robot: RobotParams::default(),
+            uncertainty: Uncertainty::default(),
+            initial: [0.1, 0.2, 0.0, 0.0, 0.0],
+            internal_step: 2.5e-4,
+        }
+    }
+}
+
+/// FMI names of the initial state, in state order.
+pub const INITIAL_NAMES: [&str; 5] = ["x0", "y0", "phi0", "v0", "omega0"];
+
+impl PlantParams {
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.robot.validate()?;
+        let u = &self.uncertainty;
+        check::finite("c_v", u.c_v)?;
+        check::finite("c_c", u.c_c)?;
+        check::finite("A_d", u.a_d)?;
+        check::finite("w_d", u.w_d)?;
+        for (name, v) in INITIAL_NAMES.iter().zip(self.initial) {
+            check::finite(name, v)?;
+        }
+        check::positive("internal_step", self.internal_step)
+    }
+}
+
+/// The plant state [x, y, phi, v, omega] of eq. (4).
+pub type State = Vector5<f64>;
+
+/// The robot with its motors, integrated with fixed-step RK4.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plant {
+    params: PlantParams,
+    a11: f64,
+    a12: f64,
+    a21: f64,
+    a22: f64,
+    time: f64,
+    state: State,
+}
+
+impl Plant {
+    /// A validated plant at time `t0` in its initial state.
+    pub fn new(params: PlantParams, t0: f64) -> Result<Self, ParamError> {
+        params.validate()?;
+        check::finite("startTime", t0)?;
+        let c = params.robot.coefficients();
+        Ok(Self {
+            params,
+            a11: c.a11,
+            a12: c.a12,
+            a21: c.a21,
+            a22: c.a22,
+            time: t0,
+            state: State::from(params.initial),
+        })
+    }
+
+    pub fn params(&self) -> &PlantParams {
+        &self.params
+    }
+
+    /// Eq. (4) with U1 = u1 + u2, U2 = u1 - u2 and f of section V.
+    pub fn derivative(&self, t: f64, s: &State, u: [f64; 2]) -> State {
+        let (phi, v, w) = (s[2], s[3], s[4]);
+        let d = self.params.robot.d;
+        let (sin, cos) = phi.sin_cos();
+        let big_u1 = u[0] + u[1];
+        let big_u2 = u[0] - u[1];
+        let f = &self.params.uncertainty;
+        State::new(
+            v * cos - w * d * sin,
+            v * sin + w * d * cos,
+            w,
+            f.f(t, v) + self.a11 * big_u1 - self.a12 * v,
+            f.f(t, w) + self.a21 * big_u2 - self.a22 * w,
+        )
+    }
+
+    /// Advances by `h` > 0 with the voltages `u` = [u1, u2] held (zero-order hold), in
+    /// `ceil(h / internal_step)` equal RK4 sub-steps.
+    pub fn step(&mut self, u: [f64; 2], h: f64) {
+        let n = (h / self.params.internal_step).ceil().max(1.0);
+        let dt = h / n;
+        let t0 = self.time;
+        let mut s = self.state;
+        for k in 0..n as u64 {
+            let t = t0 + k as f64 * dt;
+            let k1 = self.derivative(t, &s, u);
+            let k2 = self.derivative(t + 0.5 * dt, &(s + k1 * (0.5 * dt)), u);
+            let k3 = self.derivative(t + 0.5 * dt, &(s + k2 * (0.5 * dt)), u);
+            let k4 = self.derivative(t + dt, &(s + k3 * dt), u);
+            s += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+        }
+        self.state = s;
+        self.time = t0 + h;
+    }
+
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Moves the plant's clock (the FMI layer follows the master's communication points).
+    pub fn set_time(&mut self, t: f64) {
+        self.time = t;
+    }
+
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    pub fn set_state(&mut self, s: State) {
+        self.state = s;
+    }
+
+    /// The measured pose q = [x, y, phi].
+    pub fn pose(&self) -> [f64; 3] {
+        [self.state[0], self.state[1], self.state[2]]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plant_without_f() -> Plant {
+        let params = PlantParams {
+            uncertainty: Uncertainty::NONE,
+            initial: [0.0; 5],
+            ..PlantParams::default()
+        };
+        Plant::new(params, 0.0).unwrap()
+    }
+
+    /// Equal voltages, f = 0: omega stays 0 and v settles to a11 U1 / a12 (eq. 4), with the
+    /// first-order response v(t) = v_inf (1 - exp(-a12 t)).
+    #[test]
+    fn equal_voltages_settle_to_eq4_speed() {
+        let mut p = plant_without_f();
+        let c = p.params.robot.coefficients();
+        let u = 1.5;
+        let v_inf = c.a11 * (2.0 * u) / c.a12;
+        p.step([u, u], 0.5);
+        let v_half = v_inf * (1.0 - (-c.a12 * 0.5).exp());
+        assert!(
+            (p.state()[3] - v_half).abs() < 1e-9,
+            "{} vs {v_half}",
+            p.state()[3]
+        );
+        for _ in 0..100 {
+            p.step([u, u], 0.1);
+        }
+        assert!((p.state()[3] - v_inf).abs() < 1e-9);
+        assert_eq!(p.state()[4], 0.0);
+        assert_eq!(p.state()[2], 0.0);
+        // Straight line along X at phi = 0: x grows, y stays.
+        assert!(p.state()[0] > 0.0 && p.state()[1] == 0.0);
+    }
+
+    /// Opposite voltages turn in place at omega = a21 U2 / a22.
+    #[test]
+    fn opposite_voltages_turn_at_eq4_rate() {
+        let mut p = plant_without_f();
+        let c = p.params.robot.coefficients();
+        for _ in 0..200 {
+            p.step([1.0, -1.0], 0.05);
+        }
+        assert!((p.state()[4] - c.a21 * 2.0 / c.a22).abs() < 1e-9);
+        assert!(p.state()[3].abs() < 1e-15);
+    }
+
+    /// The result does not depend on how a horizon is split beyond RK4's own error.
+    #[test]
+    fn splitting_a_horizon_changes_little() {
+        let params = PlantParams::default();
+        let mut a = Plant::new(params, 0.0).unwrap();
+        let mut b = Plant::new(params, 0.0).unwrap();
+        a.step([1.0, 0.5], 0.1);
+        for _ in 0..100 {
+            b.step([1.0, 0.5], 0.001);
+        }
+        assert!(
+            (a.state() - b.state()).amax() < 1e-9,
+            "{:?}",
+            a.state() - b.state()
+        );
+    }
+
+    #[test]
+    fn validation_names_the_parameter() {
+        let p = PlantParams {
+            internal_step: 0.0,
+            ..Default::default()
+        };
+        assert_eq!(p.validate().unwrap_err().name, "internal_step");
+        let mut p = PlantParams::default();
+        p.initial[2] = f64::NAN;
+        assert_eq!(p.validate().unwrap_err().name, "phi0");
+        let mut p = PlantParams::default();
+        p.uncertainty.a_d = f64::INFINITY;
+        assert_eq!(p.validate().unwrap_err().name, "A_d");
+        let mut p = PlantParams::default();
+        p.robot.m = -1.0;
+        assert_eq!(p.validate().unwrap_err().name, "m");
+    }
+}

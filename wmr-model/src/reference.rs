@@ -1,0 +1,106 @@
+//! The reference robot of eq. (13) with constant v_r and omega_r, integrated in closed form (no
+//! integrator drift, exact at any time).
+
+/// Reference robot parameters: constant velocities and the pose at the experiment's start.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reference {
+    /// `v_r` [m/s]
+    pub v_r: f64,
+    /// `omega_r` [rad/s]
+    pub omega_r: f64,
+    /// `x_r0`, `y_r0`, `phi_r0`
+    pub pose0: [f64; 3],
+}
+
+impl Default for Reference {
+    /// Section V: v_r = 0.5, omega_r = 1, q_r(0) = 0.
+    fn default() -> Self {
+        Self {
+            v_r: 0.5,
+            omega_r: 1.0,
+            pose0: [0.0; 3],
+        }
+    }
+}
+
+/// sin(x) / x, 1 at 0.
+fn sinc(x: f64) -> f64 {
+    if x.abs() < 1e-4 {
+        1.0 - x * x / 6.0
+    } else {
+        x.sin() / x
+    }
+}
+
+impl Reference {
+    /// q_r(tau) = [x_r, y_r, phi_r] at `tau` seconds after the start, the exact solution of (13):
+    /// phi_r = phi_r0 + omega_r tau, and with a = phi_r0 + omega_r tau / 2,
+    /// x_r = x_r0 + v_r tau sinc(omega_r tau / 2) cos a + d (cos phi_r - cos phi_r0),
+    /// y_r = y_r0 + v_r tau sinc(omega_r tau / 2) sin a + d (sin phi_r - sin phi_r0).
+    pub fn pose(&self, tau: f64, d: f64) -> [f64; 3] {
+        let [x0, y0, p0] = self.pose0;
+        let phi = p0 + self.omega_r * tau;
+        let half = 0.5 * self.omega_r * tau;
+        let chord = self.v_r * tau * sinc(half);
+        let (sa, ca) = (p0 + half).sin_cos();
+        [
+            x0 + chord * ca + d * (phi.cos() - p0.cos()),
+            y0 + chord * sa + d * (phi.sin() - p0.sin()),
+            phi,
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// With constant v_r, omega_r the point P of the reference robot stays on a circle of radius
+    /// v_r / omega_r; C = P + d (cos, sin) also stays on a circle, of radius
+    /// sqrt((v_r/omega_r)^2 + d^2).
+    #[test]
+    fn reference_stays_on_its_circle() {
+        let r = Reference::default();
+        let d = 0.3;
+        // Centre of P's circle: P(0) + (v/w) (-sin phi0, cos phi0) = (0 - d, 0.5).
+        let centre = (-d, 0.5);
+        let radius = (0.25_f64 + d * d).sqrt();
+        for k in 0..2000 {
+            let tau = k as f64 * 0.01;
+            let [x, y, phi] = r.pose(tau, d);
+            let dist = ((x - centre.0).powi(2) + (y - centre.1).powi(2)).sqrt();
+            assert!((dist - radius).abs() < 1e-12, "t={tau}: {dist} vs {radius}");
+            assert!((phi - tau).abs() < 1e-15);
+        }
+    }
+
+    /// The closed form satisfies eq. (13): compare with a central difference.
+    #[test]
+    fn closed_form_satisfies_eq13() {
+        let r = Reference {
+            v_r: 0.7,
+            omega_r: -0.4,
+            pose0: [1.0, -2.0, 0.3],
+        };
+        let (d, h) = (0.2, 1e-5);
+        for tau in [1e-3, 0.5, 3.0, 17.0] {
+            let a = r.pose(tau + h, d);
+            let b = r.pose(tau - h, d);
+            let dt = 2.0 * h;
+            let phi = r.pose(tau, d)[2];
+            let xd = r.v_r * phi.cos() - r.omega_r * d * phi.sin();
+            let yd = r.v_r * phi.sin() + r.omega_r * d * phi.cos();
+            assert!(((a[0] - b[0]) / dt - xd).abs() < 1e-6);
+            assert!(
+                ((a[1] - b[1]) / dt - yd).abs() < 1e-6,
+                "tau={tau}: {} vs {yd}",
+                (a[1] - b[1]) / dt
+            );
+        }
+        // A straight line when omega_r = 0.
+        let s = Reference { omega_r: 0.0, ..r };
+        let [x, y, _] = s.pose(2.0, d);
+        assert!((x - (1.0 + 1.4 * 0.3_f64.cos())).abs() < 1e-12);
+        assert!((y - (-2.0 + 1.4 * 0.3_f64.sin())).abs() < 1e-12);
+    }
+}

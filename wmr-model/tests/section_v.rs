@@ -1,0 +1,59 @@
+//! The simulation study of section V through the pure-Rust loop (zero-order hold both ways, as an
+//! FMI master wires the FMUs): what the experiment shows, asserted.
+use wmr_model::closed_loop::{Configuration, Metrics, run};
+use wmr_model::plant::PlantParams;
+
+fn metrics(c: Configuration, h: f64) -> Metrics {
+    let trace = run(PlantParams::default(), c.controller(), h, 20.0).unwrap();
+    assert_eq!(trace.len(), (20.0 / h).round() as usize + 1);
+    Metrics::of(&trace)
+}
+
+#[test]
+fn proposed_scheme_meets_the_papers_bounds() {
+    let m = metrics(Configuration::Proposed, 1e-3);
+    assert!(m.all_finite);
+    let settle = m.settle_e_paper.expect("|e_i| never stays below 2.402e-2");
+    assert!(settle <= 3.5, "|e_i| < 2.402e-2 only from {settle} s");
+    assert!(
+        m.max_e_theta_after_4_96 < 3e-3,
+        "max |e_theta| after 4.96 s = {}",
+        m.max_e_theta_after_4_96
+    );
+    // Voltages stay in the range a real 24 V drive has.
+    assert!(m.u1_range[1] < 5.0 && m.u2_range[0] > -5.0, "{m:?}");
+}
+
+#[test]
+fn itsm_converges_faster_than_conventional_ism() {
+    let itsm = metrics(Configuration::Proposed, 1e-3);
+    let ism = metrics(Configuration::Ism, 1e-3);
+    assert!(ism.all_finite);
+    let (a, b) = (itsm.settle_e_paper.unwrap(), ism.settle_e_paper.unwrap());
+    assert!(a < b, "ITSM settles at {a} s, ISM at {b} s");
+    assert!(itsm.max_e_theta_after_4_96 < ism.max_e_theta_after_4_96);
+}
+
+#[test]
+fn high_gain_observer_comparison_runs_finite_and_converges() {
+    let m = metrics(Configuration::Hgo, 1e-3);
+    assert!(m.all_finite);
+    assert!(m.settle_e_paper.is_some_and(|t| t < 10.0), "{m:?}");
+    // The high-gain observer peaks: voltages well beyond the proposed scheme's.
+    assert!(m.u1_range[0] < -5.0, "{m:?}");
+}
+
+#[test]
+fn results_do_not_depend_on_the_communication_step() {
+    let reference = metrics(Configuration::Proposed, 1e-3).max_e_last5;
+    for h in [5e-4, 2e-3] {
+        let m = metrics(Configuration::Proposed, h);
+        assert!(m.all_finite);
+        let rel = (m.max_e_last5 - reference).abs() / reference;
+        assert!(
+            rel < 0.2,
+            "h = {h}: tail bound {} vs {reference} at 1 ms",
+            m.max_e_last5
+        );
+    }
+}
