@@ -1,0 +1,927 @@
+//! The C boundary: generic bodies of the 34 `fmi2*` functions, and [`export_fmi2!`] that emits
+//! them as `#[no_mangle] extern "C"` symbols for one model type.
+//!
+//! Every body runs inside `catch_unwind`: a panic becomes fmi2Fatal (or NULL from
+//! fmi2Instantiate) with the panic message logged, never an unwind into the host.
+
+use std::any::Any;
+use std::ffi::{CStr, c_char, c_int, c_void};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+use crate::Model;
+use crate::instance::{Instance, LogSink, Logger};
+use crate::snapshot::Snapshot;
+use crate::types::*;
+
+/// The instance behind an fmi2Component, with a tag that tells our instances from foreign
+/// pointers (another model's instance, a freed one).
+#[repr(C)]
+pub struct Handle<M: Model> {
+    tag: u64,
+    instance: Instance<M>,
+}
+
+/// The tag of `M`'s instances and states: a hash of its model identifier.
+fn tag_of<M: Model>(salt: u64) -> u64 {
+    M::info()
+        .model_identifier
+        .bytes()
+        .fold(0xcbf2_9ce4_8422_2325 ^ salt, |h, b| {
+            (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+        })
+}
+
+const FREED: u64 = 0xdead_dead_dead_dead;
+
+#[repr(C)]
+struct StateHandle<M: Model> {
+    tag: u64,
+    snapshot: Snapshot<M>,
+}
+
+fn panic_message(p: &(dyn Any + Send)) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic payload".into())
+}
+
+unsafe fn cstr<'a>(p: *const c_char) -> Option<&'a str> {
+    if p.is_null() {
+        None
+    } else {
+        unsafe { CStr::from_ptr(p) }.to_str().ok()
+    }
+}
+
+/// The instance behind `c`, if it is one of `M`'s live instances.
+unsafe fn instance<'a, M: Model>(c: Fmi2Component) -> Option<&'a mut Handle<M>> {
+    if c.is_null() || (c as usize) % std::mem::align_of::<Handle<M>>() != 0 {
+        return None;
+    }
+    let h = unsafe { &mut *(c as *mut Handle<M>) };
+    (h.tag == tag_of::<M>(0)).then_some(h)
+}
+
+/// Runs `f` on the instance behind `c` inside the panic barrier.
+pub unsafe fn with<M: Model>(
+    c: Fmi2Component,
+    func: &'static str,
+    f: impl FnOnce(&mut Instance<M>) -> Status,
+) -> c_int {
+    let Some(h) = (unsafe { instance::<M>(c) }) else {
+        return Status::Error as c_int;
+    };
+    let inst: *mut Instance<M> = &mut h.instance;
+    match catch_unwind(AssertUnwindSafe(|| f(unsafe { &mut *inst }))) {
+        Ok(s) => s as c_int,
+        Err(p) => unsafe { &mut *inst }.on_panic(func, &panic_message(&*p)) as c_int,
+    }
+}
+
+/// A slice from a C array, empty when `n` is 0 (the pointer may then be NULL); `None` when the
+/// pointer is NULL for a non-empty array.
+unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+    if n == 0 {
+        Some(&[])
+    } else if p.is_null() || (p as usize) % std::mem::align_of::<T>() != 0 {
+        None
+    } else {
+        Some(unsafe { std::slice::from_raw_parts(p, n) })
+    }
+}
+
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+    if n == 0 {
+        Some(&mut [])
+    } else if p.is_null() || (p as usize) % std::mem::align_of::<T>() != 0 {
+        None
+    } else {
+        Some(unsafe { std::slice::from_raw_parts_mut(p, n) })
+    }
+}
+
+fn null_arg<M: Model>(inst: &mut Instance<M>, func: &str, what: &str) -> Status {
+    inst.fail(Status::Error, func, &format!("{what} is NULL"))
+}
+
+pub fn get_types_platform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+pub fn get_version() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn instantiate<M: Model>(
+    name: Fmi2String,
+    fmu_type: c_int,
+    guid: Fmi2String,
+    resource_location: Fmi2String,
+    functions: *const CallbackFunctions,
+    _visible: Fmi2Boolean,
+    logging_on: Fmi2Boolean,
+) -> Fmi2Component {
+    let body = || -> Fmi2Component {
+        if functions.is_null()
+            || (functions as usize) % std::mem::align_of::<CallbackFunctions>() != 0
+        {
+            return std::ptr::null_mut();
+        }
+        let cb = unsafe { *functions };
+        let Some(logger) = cb.logger else {
+            return std::ptr::null_mut();
+        };
+        let shown = unsafe { cstr(name) }.unwrap_or("");
+        let mut log = Logger::new(
+            LogSink::C {
+                logger,
+                env: cb.component_environment,
+            },
+            shown,
+            logging_on != FMI2_FALSE,
+        );
+        let mut refuse = |msg: String| {
+            log.log(Status::Error, &format!("fmi2Instantiate: {msg}"));
+            std::ptr::null_mut()
+        };
+        if name.is_null() || shown.is_empty() {
+            return refuse("instanceName is NULL, empty or not UTF-8".into());
+        }
+        if fmu_type != FMI2_CO_SIMULATION {
+            return refuse(format!(
+                "fmuType = {fmu_type}: this FMU supports only fmi2CoSimulation ({FMI2_CO_SIMULATION})"
+            ));
+        }
+        let expected = match crate::description::model_description_xml(M::info()) {
+            Ok((_, g)) => g,
+            Err(e) => return refuse(format!("internal: cannot build the model description: {e}")),
+        };
+        match unsafe { cstr(guid) } {
+            Some(g) if g == expected => {}
+            Some(g) => {
+                return refuse(format!(
+                    "GUID {g} does not match this binary's {expected}: the modelDescription.xml comes from another build or version of {}",
+                    M::info().model_identifier
+                ));
+            }
+            None => return refuse("fmuGUID is NULL or not UTF-8".into()),
+        }
+        let mut inst = Instance::<M>::new(log, expected);
+        match unsafe { cstr(resource_location) } {
+            Some(r) => inst.event(&format!(
+                "resource location {r} (this FMU has no resources)"
+            )),
+            None => inst.event("no resource location given (this FMU needs none)"),
+        }
+        Box::into_raw(Box::new(Handle {
+            tag: tag_of::<M>(0),
+            instance: inst,
+        })) as Fmi2Component
+    };
+    catch_unwind(AssertUnwindSafe(body)).unwrap_or(std::ptr::null_mut())
+}
+
+pub unsafe fn free_instance<M: Model>(c: Fmi2Component) {
+    if let Some(h) = unsafe { instance::<M>(c) } {
+        h.tag = FREED;
+        let boxed = unsafe { Box::from_raw(c as *mut Handle<M>) };
+        let _ = catch_unwind(AssertUnwindSafe(move || drop(boxed)));
+    }
+}
+
+pub unsafe fn set_debug_logging<M: Model>(
+    c: Fmi2Component,
+    on: Fmi2Boolean,
+    n: usize,
+    categories: *const Fmi2String,
+) -> c_int {
+    unsafe {
+        with::<M>(c, "fmi2SetDebugLogging", |inst| {
+            let Some(cats) = slice(categories, n) else {
+                return null_arg(inst, "fmi2SetDebugLogging", "categories");
+            };
+            let mut names = Vec::with_capacity(n);
+            for &p in cats {
+                match cstr(p) {
+                    Some(s) => names.push(s),
+                    None => return null_arg(inst, "fmi2SetDebugLogging", "a category name"),
+                }
+            }
+            inst.set_debug_logging(on != FMI2_FALSE, &names)
+        })
+    }
+}
+
+pub unsafe fn setup_experiment<M: Model>(
+    c: Fmi2Component,
+    tol_defined: Fmi2Boolean,
+    tol: f64,
+    start: f64,
+    stop_defined: Fmi2Boolean,
+    stop: f64,
+) -> c_int {
+    unsafe {
+        with::<M>(c, "fmi2SetupExperiment", |inst| {
+            inst.setup_experiment(
+                (tol_defined != FMI2_FALSE).then_some(tol),
+                start,
+                (stop_defined != FMI2_FALSE).then_some(stop),
+            )
+        })
+    }
+}
+
+macro_rules! simple {
+    ($fn:ident, $method:ident, $name:literal) => {
+        pub unsafe fn $fn<M: Model>(c: Fmi2Component) -> c_int {
+            unsafe { with::<M>(c, $name, |inst| inst.$method()) }
+        }
+    };
+}
+simple!(
+    enter_initialization_mode,
+    enter_initialization_mode,
+    "fmi2EnterInitializationMode"
+);
+simple!(
+    exit_initialization_mode,
+    exit_initialization_mode,
+    "fmi2ExitInitializationMode"
+);
+simple!(terminate, terminate, "fmi2Terminate");
+simple!(reset, reset, "fmi2Reset");
+
+pub unsafe fn get_real<M: Model>(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    value: *mut f64,
+) -> c_int {
+    unsafe {
+        with::<M>(c, "fmi2GetReal", |inst| {
+            match (slice(vr, n), slice_mut(value, n)) {
+                (Some(vr), Some(out)) => inst.get_real(vr, out),
+                _ => null_arg(inst, "fmi2GetReal", "vr or value"),
+            }
+        })
+    }
+}
+
+pub unsafe fn get_integer<M: Model>(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    value: *mut Fmi2Integer,
+) -> c_int {
+    unsafe {
+        with::<M>(c, "fmi2GetInteger", |inst| {
+            match (slice(vr, n), slice_mut(value, n)) {
+                (Some(vr), Some(out)) => inst.get_integer(vr, out),
+                _ => null_arg(inst, "fmi2GetInteger", "vr or value"),
+            }
+        })
+    }
+}
+
+pub unsafe fn set_real<M: Model>(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    value: *const f64,
+) -> c_int {
+    unsafe {
+        with::<M>(c, "fmi2SetReal", |inst| {
+            match (slice(vr, n), slice(value, n)) {
+                (Some(vr), Some(v)) => inst.set_real(vr, v),
+                _ => null_arg(inst, "fmi2SetReal", "vr or value"),
+            }
+        })
+    }
+}
+
+pub unsafe fn set_integer<M: Model>(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    value: *const Fmi2Integer,
+) -> c_int {
+    unsafe {
+        with::<M>(c, "fmi2SetInteger", |inst| {
+            match (slice(vr, n), slice(value, n)) {
+                (Some(vr), Some(v)) => inst.set_integer(vr, v),
+                _ => null_arg(inst, "fmi2SetInteger", "vr or value"),
+            }
+        })
+    }
+}
+
+/// fmi2Get/SetBoolean and fmi2Get/SetString: these models have no such variables.
+pub unsafe fn no_such_type<M: Model>(
+    c: Fmi2Component,
+    func: &'static str,
+    ty: &'static str,
+    setter: bool,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    value: *const c_void,
+) -> c_int {
+    unsafe {
+        with::<M>(c, func, |inst| {
+            let states = if setter {
+                Instance::<M>::setter_states()
+            } else {
+                Instance::<M>::getter_states()
+            };
+            match slice(vr, n) {
+                Some(vrs) if n == 0 || !value.is_null() => inst.no_such_type(func, ty, vrs, states),
+                _ => null_arg(inst, func, "vr or value"),
+            }
+        })
+    }
+}
+
+pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> c_int {
+    unsafe {
+        with::<M>(c, "fmi2GetFMUstate", |inst| {
+            if state.is_null() {
+                return null_arg(inst, "fmi2GetFMUstate", "FMUstate");
+            }
+            if let Some(existing) = state_handle::<M>(*state) {
+                return inst.snapshot_into(&mut existing.snapshot);
+            }
+            if !(*state).is_null() {
+                return inst.fail(
+                    Status::Error,
+                    "fmi2GetFMUstate",
+                    "*FMUstate is neither NULL nor a state of this model",
+                );
+            }
+            match inst.snapshot() {
+                Ok(snapshot) => {
+                    *state = Box::into_raw(Box::new(StateHandle {
+                        tag: tag_of::<M>(1),
+                        snapshot,
+                    })) as Fmi2FmuState;
+                    Status::Ok
+                }
+                Err(s) => s,
+            }
+        })
+    }
+}
+
+unsafe fn state_handle<'a, M: Model>(s: Fmi2FmuState) -> Option<&'a mut StateHandle<M>> {
+    if s.is_null() || (s as usize) % std::mem::align_of::<StateHandle<M>>() != 0 {
+        return None;
+    }
+    let h = unsafe { &mut *(s as *mut StateHandle<M>) };
+    (h.tag == tag_of::<M>(1)).then_some(h)
+}
+
+pub unsafe fn set_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuState) -> c_int {
+    unsafe {
+        with::<M>(c, "fmi2SetFMUstate", |inst| {
+            match state_handle::<M>(state) {
+                Some(h) => inst.restore(&h.snapshot),
+                None => inst.fail(
+                    Status::Error,
+                    "fmi2SetFMUstate",
+                    "FMUstate is NULL or not a state of this model",
+                ),
+            }
+        })
+    }
+}
+
+pub unsafe fn free_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> c_int {
+    unsafe {
+        with::<M>(c, "fmi2FreeFMUstate", |inst| {
+            if state.is_null() {
+                return null_arg(inst, "fmi2FreeFMUstate", "FMUstate");
+            }
+            if (*state).is_null() {
+                return Status::Ok;
+            }
+            match state_handle::<M>(*state) {
+                Some(h) => {
+                    h.tag = FREED;
+                    drop(Box::from_raw(*state as *mut StateHandle<M>));
+                    *state = std::ptr::null_mut();
+                    Status::Ok
+                }
+                None => inst.fail(
+                    Status::Error,
+                    "fmi2FreeFMUstate",
+                    "*FMUstate is not a state of this model",
+                ),
+            }
+        })
+    }
+}
+
+pub unsafe fn serialized_fmu_state_size<M: Model>(
+    c: Fmi2Component,
+    state: Fmi2FmuState,
+    size: *mut usize,
+) -> c_int {
+    unsafe {
+        with::<M>(c, "fmi2SerializedFMUstateSize", |inst| {
+            match (state_handle::<M>(state), size.is_null()) {
+                (Some(h), false) => {
+                    *size = h.snapshot.serialize(&inst_guid(inst)).len();
+                    Status::Ok
+                }
+                _ => inst.fail(
+                    Status::Error,
+                    "fmi2SerializedFMUstateSize",
+                    "FMUstate is not a state of this model, or size is NULL",
+                ),
+            }
+        })
+    }
+}
+
+fn inst_guid<M: Model>(inst: &Instance<M>) -> String {
+    inst.guid.clone()
+}
+
+pub unsafe fn serialize_fmu_state<M: Model>(
+    c: Fmi2Component,
+    state: Fmi2FmuState,
+    out: *mut Fmi2Byte,
+    size: usize,
+) -> c_int {
+    unsafe {
+        with::<M>(c, "fmi2SerializeFMUstate", |inst| {
+            let Some(h) = state_handle::<M>(state) else {
+                return inst.fail(
+                    Status::Error,
+                    "fmi2SerializeFMUstate",
+                    "FMUstate is not a state of this model",
+                );
+            };
+            let bytes = h.snapshot.serialize(&inst_guid(inst));
+            if bytes.len() > size {
+                let msg = format!(
+                    "buffer of {size} bytes is too small; fmi2SerializedFMUstateSize says {}",
+                    bytes.len()
+                );
+                return inst.fail(Status::Error, "fmi2SerializeFMUstate", &msg);
+            }
+            match slice_mut(out as *mut u8, bytes.len()) {
+                Some(dst) => {
+                    dst.copy_from_slice(&bytes);
+                    Status::Ok
+                }
+                None => null_arg(inst, "fmi2SerializeFMUstate", "serializedState"),
+            }
+        })
+    }
+}
+
+pub unsafe fn deserialize_fmu_state<M: Model>(
+    c: Fmi2Component,
+    data: *const Fmi2Byte,
+    size: usize,
+    state: *mut Fmi2FmuState,
+) -> c_int {
+    unsafe {
+        with::<M>(c, "fmi2DeSerializeFMUstate", |inst| {
+            const F: &str = "fmi2DeSerializeFMUstate";
+            let (Some(bytes), false) = (slice(data as *const u8, size), state.is_null()) else {
+                return null_arg(inst, F, "serializedState or FMUstate");
+            };
+            if let Err(s) = inst.require(
+                F,
+                &[
+                    crate::instance::FmiState::Instantiated,
+                    crate::instance::FmiState::InitializationMode,
+                    crate::instance::FmiState::StepComplete,
+                    crate::instance::FmiState::Terminated,
+                    crate::instance::FmiState::Error,
+                ],
+            ) {
+                return s;
+            }
+            let guid = inst_guid(inst);
+            match Snapshot::<M>::deserialize(bytes, &guid, inst.values()) {
+                Ok(snapshot) => {
+                    if let Some(existing) = state_handle::<M>(*state) {
+                        existing.snapshot = snapshot;
+                    } else {
+                        *state = Box::into_raw(Box::new(StateHandle {
+                            tag: tag_of::<M>(1),
+                            snapshot,
+                        })) as Fmi2FmuState;
+                    }
+                    Status::Ok
+                }
+                Err(e) => inst.fail(Status::Error, F, &e.0),
+            }
+        })
+    }
+}
+
+/// Functions whose capability flag is false: fmi2Error with the reason.
+pub unsafe fn unsupported<M: Model>(
+    c: Fmi2Component,
+    func: &'static str,
+    why: &'static str,
+) -> c_int {
+    unsafe { with::<M>(c, func, |inst| inst.fail(Status::Error, func, why)) }
+}
+
+pub unsafe fn do_step<M: Model>(c: Fmi2Component, t: f64, h: f64, _no_prior: Fmi2Boolean) -> c_int {
+    unsafe { with::<M>(c, "fmi2DoStep", |inst| inst.do_step(t, h)) }
+}
+
+pub unsafe fn get_status<M: Model>(
+    c: Fmi2Component,
+    func: &'static str,
+    kind: c_int,
+    out: *mut c_void,
+) -> c_int {
+    unsafe {
+        with::<M>(c, func, |inst| {
+            if out.is_null() {
+                return null_arg(inst, func, "value");
+            }
+            inst.no_status(func, kind)
+        })
+    }
+}
+
+pub unsafe fn get_real_status<M: Model>(c: Fmi2Component, kind: c_int, out: *mut f64) -> c_int {
+    unsafe {
+        with::<M>(c, "fmi2GetRealStatus", |inst| match out.as_mut() {
+            Some(o) => inst.real_status(kind, o),
+            None => null_arg(inst, "fmi2GetRealStatus", "value"),
+        })
+    }
+}
+
+pub unsafe fn get_boolean_status<M: Model>(
+    c: Fmi2Component,
+    kind: c_int,
+    out: *mut Fmi2Boolean,
+) -> c_int {
+    unsafe {
+        with::<M>(c, "fmi2GetBooleanStatus", |inst| match out.as_mut() {
+            Some(o) => {
+                let mut b = false;
+                let s = inst.boolean_status(kind, &mut b);
+                if s == Status::Ok {
+                    *o = b as Fmi2Boolean;
+                }
+                s
+            }
+            None => null_arg(inst, "fmi2GetBooleanStatus", "value"),
+        })
+    }
+}
+
+/// Emits the 34 FMI 2.0 common and Co-Simulation functions for one [`Model`] type. Invoke once,
+/// in the `cdylib` crate of the FMU.
+#[macro_export]
+macro_rules! export_fmi2 {
+    ($model:ty) => {
+        mod __fmi2_exports {
+            #![allow(non_snake_case, clippy::missing_safety_doc)]
+            use super::*;
+            use std::ffi::{c_char, c_int, c_void};
+            use $crate::ffi;
+            use $crate::types::*;
+            type M = $model;
+
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+                ffi::get_types_platform()
+            }
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2GetVersion() -> *const c_char {
+                ffi::get_version()
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetDebugLogging(
+                c: Fmi2Component,
+                on: Fmi2Boolean,
+                n: usize,
+                cats: *const Fmi2String,
+            ) -> c_int {
+                unsafe { ffi::set_debug_logging::<M>(c, on, n, cats) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2Instantiate(
+                name: Fmi2String,
+                ty: c_int,
+                guid: Fmi2String,
+                res: Fmi2String,
+                f: *const CallbackFunctions,
+                visible: Fmi2Boolean,
+                log: Fmi2Boolean,
+            ) -> Fmi2Component {
+                unsafe { ffi::instantiate::<M>(name, ty, guid, res, f, visible, log) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
+                unsafe { ffi::free_instance::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetupExperiment(
+                c: Fmi2Component,
+                tol_defined: Fmi2Boolean,
+                tol: f64,
+                start: f64,
+                stop_defined: Fmi2Boolean,
+                stop: f64,
+            ) -> c_int {
+                unsafe {
+                    ffi::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop)
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> c_int {
+                unsafe { ffi::enter_initialization_mode::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> c_int {
+                unsafe { ffi::exit_initialization_mode::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> c_int {
+                unsafe { ffi::terminate::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> c_int {
+                unsafe { ffi::reset::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetReal(
+                c: Fmi2Component,
+                vr: *const Fmi2ValueReference,
+                n: usize,
+                v: *mut f64,
+            ) -> c_int {
+                unsafe { ffi::get_real::<M>(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetInteger(
+                c: Fmi2Component,
+                vr: *const Fmi2ValueReference,
+                n: usize,
+                v: *mut Fmi2Integer,
+            ) -> c_int {
+                unsafe { ffi::get_integer::<M>(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetBoolean(
+                c: Fmi2Component,
+                vr: *const Fmi2ValueReference,
+                n: usize,
+                v: *mut Fmi2Boolean,
+            ) -> c_int {
+                unsafe {
+                    ffi::no_such_type::<M>(
+                        c,
+                        "fmi2GetBoolean",
+                        "Boolean",
+                        false,
+                        vr,
+                        n,
+                        v as *const c_void,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetString(
+                c: Fmi2Component,
+                vr: *const Fmi2ValueReference,
+                n: usize,
+                v: *mut Fmi2String,
+            ) -> c_int {
+                unsafe {
+                    ffi::no_such_type::<M>(
+                        c,
+                        "fmi2GetString",
+                        "String",
+                        false,
+                        vr,
+                        n,
+                        v as *const c_void,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetReal(
+                c: Fmi2Component,
+                vr: *const Fmi2ValueReference,
+                n: usize,
+                v: *const f64,
+            ) -> c_int {
+                unsafe { ffi::set_real::<M>(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetInteger(
+                c: Fmi2Component,
+                vr: *const Fmi2ValueReference,
+                n: usize,
+                v: *const Fmi2Integer,
+            ) -> c_int {
+                unsafe { ffi::set_integer::<M>(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetBoolean(
+                c: Fmi2Component,
+                vr: *const Fmi2ValueReference,
+                n: usize,
+                v: *const Fmi2Boolean,
+            ) -> c_int {
+                unsafe {
+                    ffi::no_such_type::<M>(
+                        c,
+                        "fmi2SetBoolean",
+                        "Boolean",
+                        true,
+                        vr,
+                        n,
+                        v as *const c_void,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetString(
+                c: Fmi2Component,
+                vr: *const Fmi2ValueReference,
+                n: usize,
+                v: *const Fmi2String,
+            ) -> c_int {
+                unsafe {
+                    ffi::no_such_type::<M>(
+                        c,
+                        "fmi2SetString",
+                        "String",
+                        true,
+                        vr,
+                        n,
+                        v as *const c_void,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetFMUstate(
+                c: Fmi2Component,
+                s: *mut Fmi2FmuState,
+            ) -> c_int {
+                unsafe { ffi::get_fmu_state::<M>(c, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, s: Fmi2FmuState) -> c_int {
+                unsafe { ffi::set_fmu_state::<M>(c, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2FreeFMUstate(
+                c: Fmi2Component,
+                s: *mut Fmi2FmuState,
+            ) -> c_int {
+                unsafe { ffi::free_fmu_state::<M>(c, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+                c: Fmi2Component,
+                s: Fmi2FmuState,
+                size: *mut usize,
+            ) -> c_int {
+                unsafe { ffi::serialized_fmu_state_size::<M>(c, s, size) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(
+                c: Fmi2Component,
+                s: Fmi2FmuState,
+                out: *mut Fmi2Byte,
+                size: usize,
+            ) -> c_int {
+                unsafe { ffi::serialize_fmu_state::<M>(c, s, out, size) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+                c: Fmi2Component,
+                data: *const Fmi2Byte,
+                size: usize,
+                s: *mut Fmi2FmuState,
+            ) -> c_int {
+                unsafe { ffi::deserialize_fmu_state::<M>(c, data, size, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
+                c: Fmi2Component,
+                _u: *const Fmi2ValueReference,
+                _nu: usize,
+                _k: *const Fmi2ValueReference,
+                _nk: usize,
+                _dk: *const f64,
+                _du: *mut f64,
+            ) -> c_int {
+                unsafe {
+                    ffi::unsupported::<M>(
+                        c,
+                        "fmi2GetDirectionalDerivative",
+                        "not provided (providesDirectionalDerivative = false)",
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
+                c: Fmi2Component,
+                _vr: *const Fmi2ValueReference,
+                _n: usize,
+                _o: *const Fmi2Integer,
+                _v: *const f64,
+            ) -> c_int {
+                unsafe {
+                    ffi::unsupported::<M>(
+                        c,
+                        "fmi2SetRealInputDerivatives",
+                        "not supported (canInterpolateInputs = false): inputs are held over a step",
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
+                c: Fmi2Component,
+                _vr: *const Fmi2ValueReference,
+                _n: usize,
+                _o: *const Fmi2Integer,
+                _v: *mut f64,
+            ) -> c_int {
+                unsafe {
+                    ffi::unsupported::<M>(
+                        c,
+                        "fmi2GetRealOutputDerivatives",
+                        "not supported (maxOutputDerivativeOrder = 0)",
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2DoStep(
+                c: Fmi2Component,
+                t: f64,
+                h: f64,
+                no_prior: Fmi2Boolean,
+            ) -> c_int {
+                unsafe { ffi::do_step::<M>(c, t, h, no_prior) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> c_int {
+                unsafe {
+                    ffi::unsupported::<M>(
+                        c,
+                        "fmi2CancelStep",
+                        "no asynchronous step to cancel (canRunAsynchronuously = false)",
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetStatus(
+                c: Fmi2Component,
+                k: c_int,
+                v: *mut c_int,
+            ) -> c_int {
+                unsafe { ffi::get_status::<M>(c, "fmi2GetStatus", k, v as *mut c_void) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetRealStatus(
+                c: Fmi2Component,
+                k: c_int,
+                v: *mut f64,
+            ) -> c_int {
+                unsafe { ffi::get_real_status::<M>(c, k, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetIntegerStatus(
+                c: Fmi2Component,
+                k: c_int,
+                v: *mut Fmi2Integer,
+            ) -> c_int {
+                unsafe { ffi::get_status::<M>(c, "fmi2GetIntegerStatus", k, v as *mut c_void) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(
+                c: Fmi2Component,
+                k: c_int,
+                v: *mut Fmi2Boolean,
+            ) -> c_int {
+                unsafe { ffi::get_boolean_status::<M>(c, k, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetStringStatus(
+                c: Fmi2Component,
+                k: c_int,
+                v: *mut Fmi2String,
+            ) -> c_int {
+                unsafe { ffi::get_status::<M>(c, "fmi2GetStringStatus", k, v as *mut c_void) }
+            }
+        }
+    };
+}

@@ -1,0 +1,119 @@
+//! Packing of a `.fmu` archive: `modelDescription.xml`, `binaries/linux64/<id>.so` and
+//! `documentation/index.html` generated from the variable table.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::description::model_description_xml;
+use crate::variables::{ModelInfo, Start};
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// documentation/index.html: the model, its equations and every variable.
+pub fn documentation_html(info: &ModelInfo, guid: &str) -> String {
+    let mut rows = String::new();
+    for v in info.variables {
+        let start = match v.start {
+            Start::Real(Some(s)) => s.to_string(),
+            Start::Real(None) => String::new(),
+            Start::Integer(i) => i.to_string(),
+        };
+        let ty = if v.is_real() { "Real" } else { "Integer" };
+        rows.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{ty}</td><td>{}</td><td>{start}</td><td>{}</td><td>{}</td></tr>\n",
+            escape(v.name),
+            v.vr,
+            v.causality.as_str(),
+            v.unit.unwrap_or(""),
+            escape(&v.description.to_string()),
+            escape(&v.depends_on.join(", ")),
+        ));
+    }
+    format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{name}</title>\n<style>body{{font-family:sans-serif;max-width:60em;margin:auto}}td,th{{border-bottom:1px solid #ccc;padding:2px 6px;text-align:left}}</style></head><body>\n<h1>{name} <small>({id}.fmu, version {ver})</small></h1>\n<p>{desc}</p>\n<p>FMI 2.0 Co-Simulation, GUID <code>{guid}</code>. Default experiment: {t0} s to {t1} s, step {h} s.</p>\n{doc}\n<h2>Variables</h2>\n<table><tr><th>name</th><th>value reference</th><th>causality</th><th>type</th><th>unit</th><th>start</th><th>description</th><th>direct feedthrough from</th></tr>\n{rows}</table>\n</body></html>\n",
+        name = escape(info.model_name),
+        id = info.model_identifier,
+        ver = info.version,
+        desc = escape(info.description),
+        t0 = info.default_experiment.start,
+        t1 = info.default_experiment.stop,
+        h = info.default_experiment.step,
+        doc = info.documentation,
+    )
+}
+
+/// Writes `<out_dir>/<model_identifier>.fmu` from the shared library at `library` and returns
+/// its path. Entries have fixed time stamps so the same inputs give the same archive.
+pub fn pack(info: &ModelInfo, library: &Path, out_dir: &Path) -> Result<PathBuf, String> {
+    let (xml, guid) = model_description_xml(info)?;
+    let so =
+        std::fs::read(library).map_err(|e| format!("cannot read {}: {e}", library.display()))?;
+    std::fs::create_dir_all(out_dir)
+        .map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+    let path = out_dir.join(format!("{}.fmu", info.model_identifier));
+    let tmp = out_dir.join(format!(".{}.fmu.partial", info.model_identifier));
+    let file =
+        std::fs::File::create(&tmp).map_err(|e| format!("cannot create {}: {e}", tmp.display()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .last_modified_time(zip::DateTime::default());
+    let html = documentation_html(info, &guid);
+    let entries: [(String, &[u8]); 3] = [
+        ("modelDescription.xml".into(), xml.as_bytes()),
+        (
+            format!("binaries/linux64/{}.so", info.model_identifier),
+            &so,
+        ),
+        ("documentation/index.html".into(), html.as_bytes()),
+    ];
+    for (name, data) in entries {
+        zip.start_file(name.as_str(), opts)
+            .map_err(|e| format!("zip {name}: {e}"))?;
+        zip.write_all(data)
+            .map_err(|e| format!("zip {name}: {e}"))?;
+    }
+    zip.finish().map_err(|e| format!("zip: {e}"))?;
+    std::fs::rename(&tmp, &path)
+        .map_err(|e| format!("cannot move {} into place: {e}", tmp.display()))?;
+    Ok(path)
+}
+
+/// The command line of each FMU crate's `pack` binary: `pack [OUT_DIR]` packs the shared library
+/// that sits beside the running executable (cargo's target directory) into OUT_DIR (default
+/// `target/fmu`), and also writes OUT_DIR/<id>.modelDescription.xml for inspection.
+pub fn pack_main(info: &ModelInfo) -> std::process::ExitCode {
+    let out = std::env::args_os()
+        .nth(1)
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("target/fmu"));
+    let lib = std::env::current_exe().ok().and_then(|e| {
+        e.parent()
+            .map(|d| d.join(format!("lib{}.so", info.model_identifier)))
+    });
+    let result = lib
+        .ok_or_else(|| "cannot locate the executable's directory".to_string())
+        .and_then(|lib| {
+            let fmu = pack(info, &lib, &out)?;
+            let (xml, _) = model_description_xml(info)?;
+            let xml_path = out.join(format!("{}.modelDescription.xml", info.model_identifier));
+            std::fs::write(&xml_path, xml)
+                .map_err(|e| format!("cannot write {}: {e}", xml_path.display()))?;
+            Ok(fmu)
+        });
+    match result {
+        Ok(p) => {
+            println!("{}", p.display());
+            std::process::ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::ExitCode::from(1)
+        }
+    }
+}
