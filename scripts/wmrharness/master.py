@@ -1,0 +1,176 @@
+"""A Gauss-Seidel co-simulation master for the two FMUs (the wiring of ARCHITECTURE.md).
+
+Per communication step h: the controller's voltages are computed from the plant's pose at the
+same communication point (direct feedthrough), then both FMUs step from t to t + h.
+"""
+from __future__ import annotations
+
+import shutil
+from dataclasses import dataclass, field
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+PLANT_OUTPUTS = ["x", "y", "phi", "v", "omega"]
+CONFIGURATIONS = {
+    "proposed": {},
+    "ism": {"controller.sliding_surface": 2},
+    "hgo": {"controller.observer": 2},
+}
+
+
+class MasterError(ValueError):
+    """Bad input to the master: a one-line message naming what was wrong."""
+
+
+class Fmu:
+    """One FMU instance with name-based access."""
+
+    def __init__(self, path: str, instance_name: str):
+        self.path = path
+        self.md = read_model_description(path)
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.dir = extract(path)
+        self.slave = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=self.dir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=instance_name,
+        )
+        self.slave.instantiate()
+
+    def vr(self, names):
+        return [self.vars[n].valueReference for n in names]
+
+    def outputs(self):
+        return [v.name for v in self.md.modelVariables if v.causality == "output"]
+
+    def set(self, name: str, value: float):
+        var = self.vars[name]
+        if var.type == "Integer":
+            self.slave.setInteger([var.valueReference], [int(value)])
+        else:
+            self.slave.setReal([var.valueReference], [float(value)])
+
+    def close(self):
+        try:
+            self.slave.terminate()
+        except Exception:
+            pass
+        self.slave.freeInstance()
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def parse_sets(items, plant_md, controller_md):
+    """Parses `plant.NAME=VALUE` / `controller.NAME=VALUE` into {(fmu, name): value}."""
+    mds = {"plant": plant_md, "controller": controller_md}
+    out = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        fmu, dot, name = key.partition(".")
+        if not sep or not dot or fmu not in mds:
+            raise MasterError(f"--set {item!r}: expected plant.NAME=VALUE or controller.NAME=VALUE")
+        var = {v.name: v for v in mds[fmu].modelVariables}.get(name)
+        if var is None or var.causality != "parameter":
+            raise MasterError(f"--set {item!r}: {fmu} has no parameter named {name!r}")
+        try:
+            value = int(text) if var.type == "Integer" else float(text)
+        except ValueError:
+            kind = "an integer" if var.type == "Integer" else "a number"
+            raise MasterError(f"--set {item!r}: {text!r} is not {kind}") from None
+        if var.type != "Integer" and not np.isfinite(value):
+            raise MasterError(f"--set {item!r}: {text!r} is not a finite number")
+        out[(fmu, name)] = value
+    return out
+
+
+def configuration_sets(name: str):
+    if name not in CONFIGURATIONS:
+        raise MasterError(f"unknown configuration {name!r} (one of {', '.join(CONFIGURATIONS)})")
+    return [f"{k}={v}" for k, v in CONFIGURATIONS[name].items()]
+
+
+@dataclass
+class Result:
+    """All signals of both FMUs at every communication point."""
+
+    t: np.ndarray
+    signals: dict = field(default_factory=dict)
+
+    def __getitem__(self, name):
+        return self.signals[name]
+
+
+def run(plant_fmu: str, controller_fmu: str, stop: float = 20.0, step: float = 1e-3,
+        sets=(), steps=None, progress: bool = False, fmus=None) -> Result:
+    """Runs the closed loop from 0 to `stop`.
+
+    `step` is the uniform communication step; `steps` (a sequence of step sizes, repeated) makes
+    it variable. `sets` are `plant.NAME=VALUE` strings applied before initialisation.
+    """
+    if not (np.isfinite(step) and step > 0):
+        raise MasterError(f"--step {step}: the communication step must be a positive number")
+    if not (np.isfinite(stop) and stop > 0):
+        raise MasterError(f"--stop {stop}: the stop time must be a positive number")
+    plant, ctrl = fmus if fmus else (Fmu(plant_fmu, "plant"), Fmu(controller_fmu, "controller"))
+    try:
+        overrides = parse_sets(sets, plant.md, ctrl.md)
+        # Communication points: uniform ones as k*h (no accumulated rounding).
+        if steps is None:
+            n = int(round(stop / step))
+            times = np.arange(n + 1) * step
+        else:
+            pattern = np.asarray(steps, dtype=float)
+            reps = int(np.ceil(stop / pattern.sum())) + 1
+            times = np.concatenate([[0.0], np.cumsum(np.tile(pattern, reps))])
+            times = times[times <= stop + 1e-12]
+        ctrl_out = ctrl.outputs()
+        vr_pose_p = plant.vr(["x", "y", "phi"])
+        vr_plant_out = plant.vr(PLANT_OUTPUTS)
+        vr_u_p = plant.vr(["u1", "u2"])
+        vr_pose_c = ctrl.vr(["x", "y", "phi"])
+        vr_u_c = ctrl.vr(["u1", "u2"])
+        vr_ctrl_out = ctrl.vr(ctrl_out)
+        i_u1, i_u2 = ctrl_out.index("u1"), ctrl_out.index("u2")
+        for f in (plant, ctrl):
+            f.slave.setupExperiment(startTime=0.0, stopTime=float(times[-1]))
+        for (fmu, name), value in overrides.items():
+            (plant if fmu == "plant" else ctrl).set(name, value)
+        for f in (plant, ctrl):
+            f.slave.enterInitializationMode()
+        pose = plant.slave.getReal(vr_pose_p)
+        ctrl.slave.setReal(vr_pose_c, pose)
+        plant.slave.setReal(vr_u_p, ctrl.slave.getReal(vr_u_c))
+        for f in (plant, ctrl):
+            f.slave.exitInitializationMode()
+
+        n = len(times)
+        plant_rec = np.empty((n, len(vr_plant_out)))
+        ctrl_rec = np.empty((n, len(vr_ctrl_out)))
+        bar = None
+        if progress and n > 5000:
+            from tqdm import tqdm
+            bar = tqdm(total=n, unit="step", mininterval=0.5, leave=False)
+        for k in range(n):
+            t = float(times[k])
+            plant_rec[k] = plant.slave.getReal(vr_plant_out)
+            ctrl.slave.setReal(vr_pose_c, list(plant_rec[k, :3]))
+            ctrl_rec[k] = ctrl.slave.getReal(vr_ctrl_out)
+            if k == n - 1:
+                break
+            h = float(times[k + 1] - t)
+            plant.slave.setReal(vr_u_p, [ctrl_rec[k, i_u1], ctrl_rec[k, i_u2]])
+            ctrl.slave.doStep(t, h)
+            plant.slave.doStep(t, h)
+            if bar is not None and k % 1000 == 0:
+                bar.update(1000)
+        if bar is not None:
+            bar.close()
+        signals = {name: plant_rec[:, i] for i, name in enumerate(PLANT_OUTPUTS)}
+        signals.update({f"controller.{name}": ctrl_rec[:, i] for i, name in enumerate(ctrl_out)})
+        return Result(t=times, signals=signals)
+    finally:
+        if not fmus:
+            plant.close()
+            ctrl.close()

@@ -1,0 +1,49 @@
+"""Metrics of a closed-loop run, computed from the raw signals (the definitions of the Rust
+closed_loop::Metrics)."""
+from __future__ import annotations
+
+import numpy as np
+
+PAPER_E_BOUND = 2.402e-2
+PAPER_E_THETA_BOUND = 5.909e-4
+
+
+def settling_time(t, value, bound):
+    """First time after which value <= bound holds to the end (None if it never does)."""
+    bad = np.nonzero(value > bound)[0]
+    if bad.size == 0:
+        return float(t[0])
+    if bad[-1] + 1 >= len(t):
+        return None
+    return float(t[bad[-1] + 1])
+
+
+def compute(res) -> dict:
+    t = res.t
+    c = lambda n: res[f"controller.{n}"]
+    e = np.max(np.abs(np.vstack([c("e1"), c("e2"), c("e3")])), axis=0)
+    eth = np.max(np.abs(np.vstack([c("e_v"), c("e_omega")])), axis=0)
+    end = t[-1]
+    last5 = t >= end - 5.0 - 1e-12
+    u1, u2 = c("u1"), c("u2")
+    after1 = t[:-1] >= 1.0
+    jumps = np.maximum(np.abs(np.diff(u1)), np.abs(np.diff(u2)))[after1]
+    finite = all(np.all(np.isfinite(v)) for v in res.signals.values())
+    return {
+        "stop_time": float(end),
+        "samples": int(len(t)),
+        "settle_e_paper_bound": settling_time(t, e, PAPER_E_BOUND),
+        "settle_e_1e-2": settling_time(t, e, 1e-2),
+        "settle_e_theta_paper_bound": settling_time(t, eth, PAPER_E_THETA_BOUND),
+        "settle_e_theta_1e-2": settling_time(t, eth, 1e-2),
+        "max_e_theta_after_4.96s": float(eth[t >= 4.96 - 1e-12].max()),
+        "max_e_after_3.124s": float(e[t >= 3.124 - 1e-12].max()),
+        "max_e_last_5s": float(e[last5].max()),
+        "max_e_theta_last_5s": float(eth[last5].max()),
+        "u1_range": [float(u1.min()), float(u1.max())],
+        "u2_range": [float(u2.min()), float(u2.max())],
+        "max_u_jump_after_1s": float(jumps.max()) if jumps.size else 0.0,
+        "bias_v_hat_minus_v_last_5s": float(np.mean(c("v_hat")[last5] - res["v"][last5])),
+        "bias_omega_hat_minus_omega_last_5s": float(np.mean(c("omega_hat")[last5] - res["omega"][last5])),
+        "all_finite": bool(finite),
+    }

@@ -1,0 +1,87 @@
+"""Figures matching the paper's Figs. 2-13, and an overlay of the configurations."""
+from __future__ import annotations
+
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+# The paper's figure numbers for each configuration: trajectory, e_theta, e (and for the
+# proposed scheme also voltages, v, omega).
+FIGURES = {
+    "proposed": {"trajectory": 2, "voltages": 3, "v": 4, "omega": 5, "e_theta": 6, "e": 7},
+    "ism": {"trajectory": 8, "e_theta": 9, "e": 10},
+    "hgo": {"trajectory": 11, "e_theta": 12, "e": 13},
+}
+
+
+def _save(fig, path):
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def figures(res, config: str, out_dir: str) -> list[str]:
+    """Writes the figures of one run; returns their paths."""
+    c = lambda n: res[f"controller.{n}"]
+    t = res.t
+    numbers = FIGURES.get(config, FIGURES["proposed"])
+    written = []
+
+    def path(kind, title):
+        n = numbers.get(kind)
+        name = f"fig{n:02d}_{kind}.png" if n else f"{kind}.png"
+        return os.path.join(out_dir, name), (f"Fig. {n} ({config}): {title}" if n else f"{config}: {title}")
+
+    p, title = path("trajectory", "reference (-) and actual (- -) trajectory")
+    fig, ax = plt.subplots(figsize=(5.5, 5))
+    ax.plot(c("x_r"), c("y_r"), "-", label="reference")
+    ax.plot(res["x"], res["y"], "--", label="robot")
+    ax.set(xlabel="x [m]", ylabel="y [m]", title=title, aspect="equal")
+    ax.legend()
+    _save(fig, p)
+    written.append(p)
+
+    series = {
+        "voltages": ([("u1", c("u1"), "-"), ("u2", c("u2"), "--")], "voltage [V]", "actuator voltages u1 (-), u2 (- -)"),
+        "v": ([("v", res["v"], "-"), ("v_hat", c("v_hat"), "--")], "v [m/s]", "v (-) and observer v_hat (- -)"),
+        "omega": ([("omega", res["omega"], "-"), ("omega_hat", c("omega_hat"), "--")], "omega [rad/s]", "omega (-) and observer omega_hat (- -)"),
+        "e_theta": ([("e_theta1", c("e_v"), "-"), ("e_theta2", c("e_omega"), "--")], "e_theta", "auxiliary velocity tracking errors"),
+        "e": ([("e1", c("e1"), "-"), ("e2", c("e2"), "--"), ("e3", c("e3"), ":")], "e", "tracking position errors e1 (-), e2 (- -), e3 (...)"),
+    }
+    for kind, (lines, ylabel, what) in series.items():
+        if kind not in numbers:
+            continue
+        p, title = path(kind, what)
+        fig, ax = plt.subplots(figsize=(6.5, 3.6))
+        for label, y, style in lines:
+            ax.plot(t, y, style, label=label, lw=1)
+        ax.set(xlabel="t [s]", ylabel=ylabel, title=title)
+        ax.grid(alpha=0.3)
+        ax.legend()
+        _save(fig, p)
+        written.append(p)
+    return written
+
+
+def comparison(results: dict, path: str):
+    """max_i |e_i| and max_i |e_theta_i| of every configuration on a log scale."""
+    import numpy as np
+
+    fig, axes = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for name, res in results.items():
+        c = lambda n: res[f"controller.{n}"]
+        e = np.max(np.abs([c("e1"), c("e2"), c("e3")]), axis=0)
+        eth = np.max(np.abs([c("e_v"), c("e_omega")]), axis=0)
+        axes[0].semilogy(res.t, e, lw=1, label=name)
+        axes[1].semilogy(res.t, eth, lw=1, label=name)
+    axes[0].axhline(2.402e-2, color="k", ls=":", lw=1, label="paper bound 2.402e-2")
+    axes[1].axhline(5.909e-4, color="k", ls=":", lw=1, label="paper bound 5.909e-4")
+    axes[0].set(ylabel="max |e_i|", title="Section V configurations")
+    axes[1].set(ylabel="max |e_theta_i|", xlabel="t [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    _save(fig, path)
