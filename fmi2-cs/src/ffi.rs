@@ -1,8 +1,15 @@
 //! The C boundary: generic bodies of the 34 `fmi2*` functions, and [`export_fmi2!`] that emits
 //! them as `#[no_mangle] extern "C"` symbols for one model type.
 //!
+//! # Safety
+//! Each function takes the arguments the FMI 2.0 standard defines for its `fmi2*` namesake: a
+//! component returned by this model's fmi2Instantiate (anything else is detected by its tag only
+//! on a best-effort basis), and arrays of the stated lengths. NULL arrays are refused.
+//!
 //! Every body runs inside `catch_unwind`: a panic becomes fmi2Fatal (or NULL from
 //! fmi2Instantiate) with the panic message logged, never an unwind into the host.
+
+#![allow(clippy::missing_safety_doc)]
 
 use std::any::Any;
 use std::ffi::{CStr, c_char, c_int, c_void};
@@ -56,7 +63,7 @@ unsafe fn cstr<'a>(p: *const c_char) -> Option<&'a str> {
 
 /// The instance behind `c`, if it is one of `M`'s live instances.
 unsafe fn instance<'a, M: Model>(c: Fmi2Component) -> Option<&'a mut Handle<M>> {
-    if c.is_null() || (c as usize) % std::mem::align_of::<Handle<M>>() != 0 {
+    if c.is_null() || !(c as usize).is_multiple_of(std::mem::align_of::<Handle<M>>()) {
         return None;
     }
     let h = unsafe { &mut *(c as *mut Handle<M>) };
@@ -84,7 +91,7 @@ pub unsafe fn with<M: Model>(
 unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     if n == 0 {
         Some(&[])
-    } else if p.is_null() || (p as usize) % std::mem::align_of::<T>() != 0 {
+    } else if p.is_null() || !(p as usize).is_multiple_of(std::mem::align_of::<T>()) {
         None
     } else {
         Some(unsafe { std::slice::from_raw_parts(p, n) })
@@ -94,7 +101,7 @@ unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
 unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     if n == 0 {
         Some(&mut [])
-    } else if p.is_null() || (p as usize) % std::mem::align_of::<T>() != 0 {
+    } else if p.is_null() || !(p as usize).is_multiple_of(std::mem::align_of::<T>()) {
         None
     } else {
         Some(unsafe { std::slice::from_raw_parts_mut(p, n) })
@@ -125,7 +132,7 @@ pub unsafe fn instantiate<M: Model>(
 ) -> Fmi2Component {
     let body = || -> Fmi2Component {
         if functions.is_null()
-            || (functions as usize) % std::mem::align_of::<CallbackFunctions>() != 0
+            || !(functions as usize).is_multiple_of(std::mem::align_of::<CallbackFunctions>())
         {
             return std::ptr::null_mut();
         }
@@ -373,7 +380,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState
 }
 
 unsafe fn state_handle<'a, M: Model>(s: Fmi2FmuState) -> Option<&'a mut StateHandle<M>> {
-    if s.is_null() || (s as usize) % std::mem::align_of::<StateHandle<M>>() != 0 {
+    if s.is_null() || !(s as usize).is_multiple_of(std::mem::align_of::<StateHandle<M>>()) {
         return None;
     }
     let h = unsafe { &mut *(s as *mut StateHandle<M>) };

@@ -114,6 +114,9 @@ impl LogCategory {
     }
 }
 
+/// A Rust log callback: (status, category, message).
+pub type RustLogger = Box<dyn FnMut(Status, &str, &str) + Send>;
+
 /// Where log messages go.
 pub enum LogSink {
     /// The importer's fmi2CallbackLogger.
@@ -122,7 +125,7 @@ pub enum LogSink {
         env: *mut c_void,
     },
     /// A Rust closure (tests).
-    Rust(Box<dyn FnMut(Status, &str, &str) + Send>),
+    Rust(RustLogger),
 }
 
 /// The logger of one instance with its enabled categories.
@@ -530,7 +533,7 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    fn lookup<'a>(table: &'a [&'static Variable], vr: u32) -> Option<&'static Variable> {
+    fn lookup(table: &[&'static Variable], vr: u32) -> Option<&'static Variable> {
         table.get(vr as usize).copied()
     }
 

@@ -30,7 +30,7 @@ pub fn documentation_html(info: &ModelInfo, guid: &str) -> String {
             v.vr,
             v.causality.as_str(),
             v.unit.unwrap_or(""),
-            escape(&v.description.to_string()),
+            escape(v.description),
             escape(&v.depends_on.join(", ")),
         ));
     }

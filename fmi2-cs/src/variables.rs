@@ -226,10 +226,10 @@ impl ModelInfo {
                 Start::Real(s) => s,
                 Start::Integer(i) => Some(i as f64),
             };
-            if let Some(s) = start {
-                if v.min.is_some_and(|m| s < m) || v.max.is_some_and(|m| s > m) {
-                    return Err(format!("start value of `{}` is outside its bounds", v.name));
-                }
+            if let Some(s) = start
+                && (v.min.is_some_and(|m| s < m) || v.max.is_some_and(|m| s > m))
+            {
+                return Err(format!("start value of `{}` is outside its bounds", v.name));
             }
             for dep in v.depends_on {
                 let ok = self

@@ -91,6 +91,33 @@ def configuration_sets(name: str):
     return [f"{k}={v}" for k, v in CONFIGURATIONS[name].items()]
 
 
+def initialize(plant: Fmu, ctrl: Fmu, stop: float, overrides: dict):
+    """setupExperiment, parameter overrides, and initialisation mode with the pose and voltages
+    exchanged once (the controller takes its initial observer state from that pose)."""
+    for f in (plant, ctrl):
+        f.slave.setupExperiment(startTime=0.0, stopTime=float(stop))
+    for (fmu, name), value in overrides.items():
+        (plant if fmu == "plant" else ctrl).set(name, value)
+    for f in (plant, ctrl):
+        f.slave.enterInitializationMode()
+    exchange(plant, ctrl)
+    for f in (plant, ctrl):
+        f.slave.exitInitializationMode()
+
+
+def exchange(plant: Fmu, ctrl: Fmu):
+    """Plant pose -> controller; controller voltages (direct feedthrough) -> plant."""
+    ctrl.slave.setReal(ctrl.vr(["x", "y", "phi"]), plant.slave.getReal(plant.vr(["x", "y", "phi"])))
+    plant.slave.setReal(plant.vr(["u1", "u2"]), ctrl.slave.getReal(ctrl.vr(["u1", "u2"])))
+
+
+def advance(plant: Fmu, ctrl: Fmu, t: float, h: float):
+    """One communication step from t (inputs already exchanged), then the exchange at t + h."""
+    ctrl.slave.doStep(t, h)
+    plant.slave.doStep(t, h)
+    exchange(plant, ctrl)
+
+
 @dataclass
 class Result:
     """All signals of both FMUs at every communication point."""
@@ -116,34 +143,26 @@ def run(plant_fmu: str, controller_fmu: str, stop: float = 20.0, step: float = 1
     plant, ctrl = fmus if fmus else (Fmu(plant_fmu, "plant"), Fmu(controller_fmu, "controller"))
     try:
         overrides = parse_sets(sets, plant.md, ctrl.md)
-        # Communication points: uniform ones as k*h (no accumulated rounding).
+        # Communication points and step sizes: uniform points are k*h and every step is exactly
+        # h (no accumulated rounding); a variable pattern is repeated and accumulated.
         if steps is None:
             n = int(round(stop / step))
             times = np.arange(n + 1) * step
+            hs = np.full(n, step)
         else:
             pattern = np.asarray(steps, dtype=float)
             reps = int(np.ceil(stop / pattern.sum())) + 1
-            times = np.concatenate([[0.0], np.cumsum(np.tile(pattern, reps))])
+            hs = np.tile(pattern, reps)
+            times = np.concatenate([[0.0], np.cumsum(hs)])
             times = times[times <= stop + 1e-12]
+            hs = hs[: len(times) - 1]
         ctrl_out = ctrl.outputs()
-        vr_pose_p = plant.vr(["x", "y", "phi"])
         vr_plant_out = plant.vr(PLANT_OUTPUTS)
         vr_u_p = plant.vr(["u1", "u2"])
         vr_pose_c = ctrl.vr(["x", "y", "phi"])
-        vr_u_c = ctrl.vr(["u1", "u2"])
         vr_ctrl_out = ctrl.vr(ctrl_out)
         i_u1, i_u2 = ctrl_out.index("u1"), ctrl_out.index("u2")
-        for f in (plant, ctrl):
-            f.slave.setupExperiment(startTime=0.0, stopTime=float(times[-1]))
-        for (fmu, name), value in overrides.items():
-            (plant if fmu == "plant" else ctrl).set(name, value)
-        for f in (plant, ctrl):
-            f.slave.enterInitializationMode()
-        pose = plant.slave.getReal(vr_pose_p)
-        ctrl.slave.setReal(vr_pose_c, pose)
-        plant.slave.setReal(vr_u_p, ctrl.slave.getReal(vr_u_c))
-        for f in (plant, ctrl):
-            f.slave.exitInitializationMode()
+        initialize(plant, ctrl, times[-1], overrides)
 
         n = len(times)
         plant_rec = np.empty((n, len(vr_plant_out)))
@@ -159,7 +178,7 @@ def run(plant_fmu: str, controller_fmu: str, stop: float = 20.0, step: float = 1
             ctrl_rec[k] = ctrl.slave.getReal(vr_ctrl_out)
             if k == n - 1:
                 break
-            h = float(times[k + 1] - t)
+            h = float(hs[k])
             plant.slave.setReal(vr_u_p, [ctrl_rec[k, i_u1], ctrl_rec[k, i_u2]])
             ctrl.slave.doStep(t, h)
             plant.slave.doStep(t, h)

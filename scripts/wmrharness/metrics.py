@@ -18,6 +18,11 @@ def settling_time(t, value, bound):
     return float(t[bad[-1] + 1])
 
 
+def _max(values, mask):
+    """max over the masked samples, None when the run does not reach them."""
+    return float(values[mask].max()) if mask.any() else None
+
+
 def compute(res) -> dict:
     t = res.t
     c = lambda n: res[f"controller.{n}"]
@@ -36,10 +41,10 @@ def compute(res) -> dict:
         "settle_e_1e-2": settling_time(t, e, 1e-2),
         "settle_e_theta_paper_bound": settling_time(t, eth, PAPER_E_THETA_BOUND),
         "settle_e_theta_1e-2": settling_time(t, eth, 1e-2),
-        "max_e_theta_after_4.96s": float(eth[t >= 4.96 - 1e-12].max()),
-        "max_e_after_3.124s": float(e[t >= 3.124 - 1e-12].max()),
-        "max_e_last_5s": float(e[last5].max()),
-        "max_e_theta_last_5s": float(eth[last5].max()),
+        "max_e_theta_after_4.96s": _max(eth, t >= 4.96 - 1e-12),
+        "max_e_after_3.124s": _max(e, t >= 3.124 - 1e-12),
+        "max_e_last_5s": _max(e, last5),
+        "max_e_theta_last_5s": _max(eth, last5),
         "u1_range": [float(u1.min()), float(u1.max())],
         "u2_range": [float(u2.min()), float(u2.max())],
         "max_u_jump_after_1s": float(jumps.max()) if jumps.size else 0.0,

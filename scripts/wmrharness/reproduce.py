@@ -1,0 +1,109 @@
+"""The simulation study of section V: three configurations, their figures, CSVs and metrics,
+and results/REPRODUCTION.md with the paper's numbers beside the measured ones."""
+from __future__ import annotations
+
+import json
+import os
+
+from . import master, metrics, plots
+
+# What the paper reports in section V (time from which the bound holds, and the bound).
+PAPER = {
+    "proposed": {"e_bound": 2.402e-2, "e_time": 3.124, "eth_bound": 5.909e-4, "eth_time": 4.96},
+    "ism": {"e_bound": 2.42e-2, "e_time": 5.654, "eth_bound": 1.889e-3, "eth_time": 8.105},
+    "hgo": {"e_bound": 0.1722, "e_time": 5.409, "eth_bound": 0.4221, "eth_time": 3.509},
+}
+LABEL = {
+    "proposed": "proposed (ITSM + adaptive fuzzy observer)",
+    "ism": "comparison 1: conventional ISM",
+    "hgo": "comparison 2: high-gain observer",
+}
+
+
+def _after(res, t0, names):
+    import numpy as np
+
+    c = [np.abs(res[f"controller.{n}"]) for n in names]
+    mask = res.t >= t0 - 1e-12
+    return float(np.max(np.vstack(c)[:, mask]))
+
+
+def _t(x):
+    return "never" if x is None else f"{x:.3f} s"
+
+
+def reproduce(plant, ctrl, out="results", step=1e-3):
+    from .__main__ import Staged, write_run
+
+    results, rows = {}, []
+    with Staged(out) as tmp:
+        for name in master.CONFIGURATIONS:
+            res = master.run(plant, ctrl, stop=20.0, step=step, sets=master.configuration_sets(name), progress=True)
+            d = os.path.join(tmp, name)
+            os.makedirs(d)
+            m = write_run(res, name, d)
+            p = PAPER[name]
+            m["max_e_after_paper_time"] = _after(res, p["e_time"], ["e1", "e2", "e3"])
+            m["max_e_theta_after_paper_time"] = _after(res, p["eth_time"], ["e_v", "e_omega"])
+            m["settle_e_into_paper_bound_of_this_config"] = metrics.settling_time(
+                res.t, _maxabs(res, ["e1", "e2", "e3"]), p["e_bound"])
+            m["settle_e_theta_into_paper_bound_of_this_config"] = metrics.settling_time(
+                res.t, _maxabs(res, ["e_v", "e_omega"]), p["eth_bound"])
+            with open(os.path.join(d, "metrics.json"), "w") as f:
+                json.dump(m, f, indent=2)
+            results[name] = res
+            rows.append((name, m))
+        plots.comparison(results, os.path.join(tmp, "comparison.png"))
+        with open(os.path.join(tmp, "REPRODUCTION.md"), "w") as f:
+            f.write(report(rows, step))
+    print(open(os.path.join(out, "REPRODUCTION.md")).read())
+
+
+def _maxabs(res, names):
+    import numpy as np
+
+    return np.max(np.abs(np.vstack([res[f"controller.{n}"] for n in names])), axis=0)
+
+
+def report(rows, step):
+    lines = [
+        "# Reproduction of section V (Peng & Shi)",
+        "",
+        f"Written by `./scripts/demo` (`python -m wmrharness reproduce`): wmr_plant.fmu and wmr_controller.fmu in a",
+        f"Gauss-Seidel loop on fmpy, 20 s, communication step {step * 1e3:g} ms, section V parameters.",
+        "Times are the first instant after which the bound holds to the end of the run.",
+        "",
+        "| configuration | paper: |e_i| bound, from | measured: |e_i| into that bound from | measured max |e_i| after the paper's time | paper: |e_theta| bound, from | measured: |e_theta| into that bound from | measured max |e_theta| after the paper's time | u1 range [V] | u2 range [V] | largest u jump after 1 s [V] | observer bias v_hat - v, omega_hat - omega (last 5 s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, m in rows:
+        p = PAPER[name]
+        lines.append(
+            f"| {LABEL[name]} | {p['e_bound']:.4g}, {p['e_time']} s | {_t(m['settle_e_into_paper_bound_of_this_config'])} | "
+            f"{m['max_e_after_paper_time']:.3e} | {p['eth_bound']:.4g}, {p['eth_time']} s | "
+            f"{_t(m['settle_e_theta_into_paper_bound_of_this_config'])} | {m['max_e_theta_after_paper_time']:.3e} | "
+            f"{m['u1_range'][0]:.2f} .. {m['u1_range'][1]:.2f} | {m['u2_range'][0]:.2f} .. {m['u2_range'][1]:.2f} | "
+            f"{m['max_u_jump_after_1s']:.2e} | {m['bias_v_hat_minus_v_last_5s']:+.4f}, {m['bias_omega_hat_minus_omega_last_5s']:+.4f} |"
+        )
+    by = dict(rows)
+    lines += ["", "## Differences, one sentence each", ""]
+    pr, ism, hgo = by["proposed"], by["ism"], by["hgo"]
+    lines.append(
+        f"- Proposed: the position errors enter the paper's 2.402e-2 bound at "
+        f"{_t(pr['settle_e_into_paper_bound_of_this_config'])} (paper 3.124 s), but |e_theta| stays at "
+        f"{pr['max_e_theta_after_paper_time']:.2e} after 4.96 s, about "
+        f"{pr['max_e_theta_after_paper_time'] / 5.909e-4:.1f} times the paper's 5.909e-4, because the adaptation law (19) is driven by "
+        f"v_hat rather than by an error and leaves a steady observer bias ({pr['bias_v_hat_minus_v_last_5s']:+.4f} m/s, "
+        f"{pr['bias_omega_hat_minus_omega_last_5s']:+.4f} rad/s).")
+    lines.append(
+        f"- Conventional ISM: it enters the 2.402e-2 bound later than ITSM "
+        f"({_t(ism['settle_e_paper_bound'])} against {_t(pr['settle_e_paper_bound'])}; paper 5.654 s against 3.124 s), "
+        f"so the paper's ranking holds, with |e_theta| after 8.105 s at {ism['max_e_theta_after_paper_time']:.2e} (paper 1.889e-3).")
+    lines.append(
+        f"- High-gain observer: the paper's comparison 2 is under-specified; with the documented second-order high-gain "
+        f"observer (eps = 0.01) the position errors stay below {hgo['max_e_after_paper_time']:.3f} after 5.409 s (paper 0.1722), i.e. "
+        f"tighter than the proposed scheme's {pr['max_e_last_5s']:.3f} over the last 5 s, at the price of voltage peaks of "
+        f"{hgo['u1_range'][0]:.1f} / {hgo['u2_range'][0]:.1f} V and jumps of {hgo['max_u_jump_after_1s']:.2f} V, so the paper's claim "
+        f"that its observer beats a high-gain observer is not reproduced here.")
+    lines += ["", "Figures: `proposed/fig02..fig07`, `ism/fig08..fig10`, `hgo/fig11..fig13`, and `comparison.png`.", ""]
+    return "\n".join(lines)

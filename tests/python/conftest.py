@@ -1,0 +1,27 @@
+import os
+
+import pytest
+
+from wmrharness import master
+
+ROOT = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", ".."))
+FMU_DIR = os.environ.get("WMR_FMU_DIR", os.path.join(ROOT, "target", "fmu"))
+PLANT = os.path.join(FMU_DIR, "wmr_plant.fmu")
+CONTROLLER = os.path.join(FMU_DIR, "wmr_controller.fmu")
+
+
+def pytest_sessionstart(session):
+    for p in (PLANT, CONTROLLER):
+        if not os.path.isfile(p):
+            raise pytest.UsageError(f"{p} is missing: run scripts/build-fmus (scripts/test does) first")
+
+
+_cache = {}
+
+
+def section_v(config: str, step: float = 1e-3):
+    """The 20 s run of one configuration, computed once per session."""
+    key = (config, step)
+    if key not in _cache:
+        _cache[key] = master.run(PLANT, CONTROLLER, stop=20.0, step=step, sets=master.configuration_sets(config))
+    return _cache[key]

@@ -1,0 +1,131 @@
+"""The closed loop of section V through fmpy over the real .fmu files."""
+import numpy as np
+import pytest
+
+from conftest import CONTROLLER, PLANT, section_v
+from wmrharness import master, metrics
+
+
+def test_proposed_scheme_meets_the_papers_bounds():
+    m = metrics.compute(section_v("proposed"))
+    assert m["all_finite"]
+    assert m["settle_e_paper_bound"] is not None and m["settle_e_paper_bound"] <= 3.5, m
+    assert m["max_e_theta_after_4.96s"] < 3e-3, m
+    assert m["u1_range"][1] < 5 and m["u2_range"][0] > -5, m
+
+
+def test_itsm_converges_faster_than_conventional_ism():
+    itsm = metrics.compute(section_v("proposed"))
+    ism = metrics.compute(section_v("ism"))
+    assert ism["all_finite"]
+    assert itsm["settle_e_paper_bound"] < ism["settle_e_paper_bound"], (itsm, ism)
+    assert itsm["max_e_theta_after_4.96s"] < ism["max_e_theta_after_4.96s"]
+
+
+def test_high_gain_observer_comparison_converges_with_larger_voltages():
+    m = metrics.compute(section_v("hgo"))
+    assert m["all_finite"]
+    assert m["settle_e_paper_bound"] is not None and m["settle_e_paper_bound"] < 10, m
+    assert m["u1_range"][0] < -5, m
+
+
+def test_matches_the_pure_rust_loop_numbers():
+    # The same numbers as wmr-model's closed_loop example at h = 1 ms.
+    m = metrics.compute(section_v("proposed"))
+    assert m["settle_e_paper_bound"] == pytest.approx(3.117, abs=2e-3)
+    assert m["max_e_theta_after_4.96s"] == pytest.approx(1.894e-3, rel=1e-2)
+
+
+def test_variable_communication_steps_stay_close_to_uniform():
+    uniform = metrics.compute(section_v("proposed"))
+    res = master.run(PLANT, CONTROLLER, stop=20.0, steps=[0.5e-3, 1.5e-3])
+    assert np.isclose(res.t[-1], 20.0)
+    m = metrics.compute(res)
+    assert m["all_finite"]
+    assert abs(m["max_e_last_5s"] - uniform["max_e_last_5s"]) < 0.2 * uniform["max_e_last_5s"], (m, uniform)
+    assert abs(m["settle_e_paper_bound"] - uniform["settle_e_paper_bound"]) < 0.3
+
+
+def test_parameter_override_changes_the_run_and_still_converges():
+    res = master.run(PLANT, CONTROLLER, stop=20.0, sets=["plant.m=40"])
+    m = metrics.compute(res)
+    base = section_v("proposed")
+    assert not np.array_equal(res["x"], base["x"])
+    assert m["all_finite"] and m["settle_e_paper_bound"] is not None and m["settle_e_paper_bound"] < 10, m
+
+
+def test_two_runs_are_bit_identical():
+    a = master.run(PLANT, CONTROLLER, stop=2.0)
+    b = master.run(PLANT, CONTROLLER, stop=2.0)
+    for name in a.signals:
+        assert np.array_equal(a[name], b[name]), name
+
+
+def _pair(tag):
+    return master.Fmu(PLANT, f"plant{tag}"), master.Fmu(CONTROLLER, f"controller{tag}")
+
+
+def test_two_instances_alive_in_one_process_match_a_solo_run():
+    solo = master.run(PLANT, CONTROLLER, stop=2.0)
+    a, b = _pair("A"), _pair("B")
+    try:
+        # Interleave two loops step by step.
+        for p in (a, b):
+            master.initialize(*p, 2.0, {})
+        for k in range(2000):
+            for p in (a, b):
+                master.advance(*p, k * 1e-3, 1e-3)
+        for p in (a, b):
+            x = p[0].slave.getReal(p[0].vr(["x", "y", "phi"]))
+            assert x == [solo["x"][-1], solo["y"][-1], solo["phi"][-1]]
+    finally:
+        for p in (a, b):
+            for f in p:
+                f.close()
+
+
+def _run_to(pair, t0, t1, h=1e-3):
+    for k in range(int(round((t1 - t0) / h))):
+        master.advance(*pair, t0 + k * h, h)
+    return pair[0].slave.getReal(pair[0].vr(["x", "y", "phi", "v", "omega"])) + pair[1].slave.getReal(pair[1].vr(["u1", "u2", "v_hat", "s1"]))
+
+
+def test_fmu_state_restore_and_serialization_are_bit_identical():
+    pair = _pair("S")
+    try:
+        master.initialize(*pair, 20.0, {})
+        _run_to(pair, 0.0, 5.0)
+        states = [f.slave.getFMUstate() for f in pair]
+        first = _run_to(pair, 5.0, 6.0)
+        for f, s in zip(pair, states):
+            f.slave.setFMUstate(s)
+        master.exchange(*pair)
+        again = _run_to(pair, 5.0, 6.0)
+        assert first == again
+        # Serialize at 6 s, go on, come back from the bytes.
+        blobs = [f.slave.serializeFMUstate(f.slave.getFMUstate()) for f in pair]
+        ahead = _run_to(pair, 6.0, 6.5)
+        for f, blob in zip(pair, blobs):
+            f.slave.setFMUstate(f.slave.deSerializeFMUstate(blob))
+        master.exchange(*pair)
+        assert _run_to(pair, 6.0, 6.5) == ahead
+        # A buffer from the other model is refused.
+        with pytest.raises(Exception):
+            pair[1].slave.deSerializeFMUstate(blobs[0])
+    finally:
+        for f in pair:
+            f.close()
+
+
+def test_reset_then_rerun_is_bit_identical():
+    pair = _pair("R")
+    try:
+        a = master.run(PLANT, CONTROLLER, stop=1.0, fmus=pair)
+        for f in pair:
+            f.slave.reset()
+        b = master.run(PLANT, CONTROLLER, stop=1.0, fmus=pair)
+        for name in a.signals:
+            assert np.array_equal(a[name], b[name]), name
+    finally:
+        for f in pair:
+            f.close()

@@ -1,0 +1,53 @@
+"""Each FMU on its own, as a tool sees it: validation, model structure, standalone simulation."""
+import numpy as np
+from fmpy import read_model_description, simulate_fmu
+from fmpy.validation import validate_fmu
+
+from conftest import CONTROLLER, PLANT
+
+
+def test_validate_fmu_reports_no_problem():
+    assert validate_fmu(PLANT) == []
+    assert validate_fmu(CONTROLLER) == []
+
+
+def _deps(path):
+    md = read_model_description(path)
+    return {u.variable.name: sorted(d.name for d in u.dependencies) for u in md.outputs}
+
+
+def test_model_structure_declares_direct_feedthrough():
+    plant = _deps(PLANT)
+    assert set(plant) == {"x", "y", "phi", "v", "omega"}
+    assert all(d == [] for d in plant.values()), plant
+    ctrl = _deps(CONTROLLER)
+    for name in ["u1", "u2", "v_hat", "omega_hat", "e1", "e2", "e3", "e_v", "e_omega", "s1", "s2", "v_c", "omega_c"]:
+        assert ctrl[name] == ["phi", "x", "y"], (name, ctrl[name])
+    assert ctrl["x_r"] == []
+
+
+def test_every_variable_has_a_description_and_si_units():
+    for path in (PLANT, CONTROLLER):
+        md = read_model_description(path)
+        units = {u.name for u in md.unitDefinitions}
+        for v in md.modelVariables:
+            assert v.description, v.name
+            if v.unit:
+                assert v.unit in units, v.name
+
+
+def test_plant_alone_runs_to_stop_time():
+    res = simulate_fmu(PLANT, stop_time=20.0, start_values={"u1": 1.0, "u2": 1.0})
+    assert np.isclose(res["time"][-1], 20.0)
+    # Equal voltages, eq. (4) with f of section V: v' = 0.8 v + 0.5 + 3 sin(0.01 t) + a11 U1 - a12 v
+    # settles (time constant 1/(a12 - 0.8) = 0.37 s, slow drift) at the quasi-static value.
+    a11, a12 = 0.687240, 3.482014
+    v_qs = (2 * a11 + 0.5 + 3 * np.sin(0.2)) / (a12 - 0.8)
+    assert abs(res["v"][-1] - v_qs) < 0.01, (res["v"][-1], v_qs)
+
+
+def test_controller_alone_runs_to_stop_time():
+    res = simulate_fmu(CONTROLLER, stop_time=2.0, start_values={"x": 0.1, "y": 0.2})
+    assert np.isclose(res["time"][-1], 2.0)
+    for name in ["u1", "u2", "v_hat", "e1"]:
+        assert np.all(np.isfinite(res[name])), name
