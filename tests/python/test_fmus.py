@@ -1,5 +1,6 @@
 """Each FMU on its own, as a tool sees it: validation, model structure, standalone simulation."""
 import numpy as np
+import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
@@ -51,3 +52,23 @@ def test_controller_alone_runs_to_stop_time():
     assert np.isclose(res["time"][-1], 2.0)
     for name in ["u1", "u2", "v_hat", "e1"]:
         assert np.all(np.isfinite(res[name])), name
+
+
+def test_invalid_parameter_is_refused_at_exit_initialization_and_nothing_is_lost():
+    from wmrharness import master
+
+    ctrl = master.Fmu(CONTROLLER, "c")
+    try:
+        ctrl.slave.setupExperiment(startTime=0.0)
+        ctrl.set("gamma1", 1.5)  # inside its declared range, but 0 < gamma1 < 1 is required by (29)
+        ctrl.slave.enterInitializationMode()
+        ctrl.slave.setReal(ctrl.vr(["x", "y"]), [0.1, 0.2])
+        with pytest.raises(Exception):
+            ctrl.slave.exitInitializationMode()
+        # Still in initialisation mode with every value kept: fix the parameter and go on.
+        ctrl.set("gamma1", 0.8)
+        ctrl.slave.exitInitializationMode()
+        assert ctrl.slave.getReal(ctrl.vr(["x", "y"])) == [0.1, 0.2]
+        ctrl.slave.doStep(0.0, 1e-3)
+    finally:
+        ctrl.close()
