@@ -42,17 +42,7 @@ const POS: f64 = f64::MIN_POSITIVE;
 /// The plant's variables (names are the interface contract).
 pub static VARIABLES: [Variable; 26] = {
     use Variable as V;
-    let r = RobotParams {
-        m: 32.0,
-        inertia: 19.455,
-        axle_half: 0.75,
-        wheel_radius: 0.15,
-        d: 0.3,
-        gear_ratio: 20.0,
-        k_t: 0.2639,
-        k_b: 0.019,
-        r_a: 1.6,
-    };
+    let r = RobotParams::SECTION_V;
     [
         V::input(
             "u1",

@@ -95,20 +95,24 @@ pub struct RobotParams {
     pub r_a: f64,
 }
 
-impl Default for RobotParams {
+impl RobotParams {
     /// Section V, from the paper's reference [20].
+    pub const SECTION_V: Self = Self {
+        m: 32.0,
+        inertia: 19.455,
+        axle_half: 0.75,
+        wheel_radius: 0.15,
+        d: 0.3,
+        gear_ratio: 20.0,
+        k_t: 0.2639,
+        k_b: 0.019,
+        r_a: 1.6,
+    };
+}
+
+impl Default for RobotParams {
     fn default() -> Self {
-        Self {
-            m: 32.0,
-            inertia: 19.455,
-            axle_half: 0.75,
-            wheel_radius: 0.15,
-            d: 0.3,
-            gear_ratio: 20.0,
-            k_t: 0.2639,
-            k_b: 0.019,
-            r_a: 1.6,
-        }
+        Self::SECTION_V
     }
 }
 
