@@ -16,7 +16,7 @@ use std::ffi::{CStr, c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use crate::Model;
-use crate::instance::{Instance, LogSink, Logger};
+use crate::instance::{Instance, LogSink, Logger, Scalar};
 use crate::snapshot::Snapshot;
 use crate::types::*;
 
@@ -260,66 +260,34 @@ simple!(
 simple!(terminate, terminate, "fmi2Terminate");
 simple!(reset, reset, "fmi2Reset");
 
-pub unsafe fn get_real<M: Model>(
+/// fmi2GetReal, fmi2GetInteger.
+pub unsafe fn get<M: Model, T: Scalar>(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
     n: usize,
-    value: *mut f64,
+    value: *mut T,
 ) -> c_int {
     unsafe {
-        with::<M>(c, "fmi2GetReal", |inst| {
+        with::<M>(c, T::GET, |inst| {
             match (slice(vr, n), slice_mut(value, n)) {
-                (Some(vr), Some(out)) => inst.get_real(vr, out),
-                _ => null_arg(inst, "fmi2GetReal", "vr or value"),
+                (Some(vr), Some(out)) => inst.get(vr, out),
+                _ => null_arg(inst, T::GET, "vr or value"),
             }
         })
     }
 }
 
-pub unsafe fn get_integer<M: Model>(
+/// fmi2SetReal, fmi2SetInteger.
+pub unsafe fn set<M: Model, T: Scalar>(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
     n: usize,
-    value: *mut Fmi2Integer,
+    value: *const T,
 ) -> c_int {
     unsafe {
-        with::<M>(c, "fmi2GetInteger", |inst| {
-            match (slice(vr, n), slice_mut(value, n)) {
-                (Some(vr), Some(out)) => inst.get_integer(vr, out),
-                _ => null_arg(inst, "fmi2GetInteger", "vr or value"),
-            }
-        })
-    }
-}
-
-pub unsafe fn set_real<M: Model>(
-    c: Fmi2Component,
-    vr: *const Fmi2ValueReference,
-    n: usize,
-    value: *const f64,
-) -> c_int {
-    unsafe {
-        with::<M>(c, "fmi2SetReal", |inst| {
-            match (slice(vr, n), slice(value, n)) {
-                (Some(vr), Some(v)) => inst.set_real(vr, v),
-                _ => null_arg(inst, "fmi2SetReal", "vr or value"),
-            }
-        })
-    }
-}
-
-pub unsafe fn set_integer<M: Model>(
-    c: Fmi2Component,
-    vr: *const Fmi2ValueReference,
-    n: usize,
-    value: *const Fmi2Integer,
-) -> c_int {
-    unsafe {
-        with::<M>(c, "fmi2SetInteger", |inst| {
-            match (slice(vr, n), slice(value, n)) {
-                (Some(vr), Some(v)) => inst.set_integer(vr, v),
-                _ => null_arg(inst, "fmi2SetInteger", "vr or value"),
-            }
+        with::<M>(c, T::SET, |inst| match (slice(vr, n), slice(value, n)) {
+            (Some(vr), Some(v)) => inst.set(vr, v),
+            _ => null_arg(inst, T::SET, "vr or value"),
         })
     }
 }
@@ -671,7 +639,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *mut f64,
             ) -> c_int {
-                unsafe { ffi::get_real::<M>(c, vr, n, v) }
+                unsafe { ffi::get::<M, f64>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetInteger(
@@ -680,7 +648,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *mut Fmi2Integer,
             ) -> c_int {
-                unsafe { ffi::get_integer::<M>(c, vr, n, v) }
+                unsafe { ffi::get::<M, Fmi2Integer>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetBoolean(
@@ -727,7 +695,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *const f64,
             ) -> c_int {
-                unsafe { ffi::set_real::<M>(c, vr, n, v) }
+                unsafe { ffi::set::<M, f64>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetInteger(
@@ -736,7 +704,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *const Fmi2Integer,
             ) -> c_int {
-                unsafe { ffi::set_integer::<M>(c, vr, n, v) }
+                unsafe { ffi::set::<M, Fmi2Integer>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetBoolean(

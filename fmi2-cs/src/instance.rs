@@ -50,6 +50,50 @@ impl Values {
     }
 }
 
+/// A variable type with its own value references and store: fmi2Real or fmi2Integer.
+pub trait Scalar: Copy + 'static {
+    const IS_REAL: bool;
+    const TYPE: &'static str;
+    const GET: &'static str;
+    const SET: &'static str;
+    fn store(v: &Values) -> &[Self];
+    fn store_mut(v: &mut Values) -> &mut [Self];
+    /// For range checks against the table's bounds.
+    fn as_f64(self) -> f64;
+}
+
+impl Scalar for f64 {
+    const IS_REAL: bool = true;
+    const TYPE: &'static str = "Real";
+    const GET: &'static str = "fmi2GetReal";
+    const SET: &'static str = "fmi2SetReal";
+    fn store(v: &Values) -> &[Self] {
+        &v.real
+    }
+    fn store_mut(v: &mut Values) -> &mut [Self] {
+        &mut v.real
+    }
+    fn as_f64(self) -> f64 {
+        self
+    }
+}
+
+impl Scalar for i32 {
+    const IS_REAL: bool = false;
+    const TYPE: &'static str = "Integer";
+    const GET: &'static str = "fmi2GetInteger";
+    const SET: &'static str = "fmi2SetInteger";
+    fn store(v: &Values) -> &[Self] {
+        &v.integer
+    }
+    fn store_mut(v: &mut Values) -> &mut [Self] {
+        &mut v.integer
+    }
+    fn as_f64(self) -> f64 {
+        self as f64
+    }
+}
+
 /// The log categories declared in every model description.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LogCategory {
@@ -537,50 +581,29 @@ impl<M: Model> Instance<M> {
         table.get(vr as usize).copied()
     }
 
-    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
-        const F: &str = "fmi2GetReal";
-        if let Err(s) = self.require(F, GETTABLE) {
+    fn table<T: Scalar>(&self) -> &[&'static Variable] {
+        if T::IS_REAL { &self.reals } else { &self.ints }
+    }
+
+    /// fmi2GetReal / fmi2GetInteger: every reference is checked before anything is written.
+    pub fn get<T: Scalar>(&mut self, vrs: &[u32], out: &mut [T]) -> Status {
+        if let Err(s) = self.require(T::GET, GETTABLE) {
             return s;
         }
-        if let Some(&vr) = vrs
-            .iter()
-            .find(|&&vr| Self::lookup(&self.reals, vr).is_none())
-        {
-            return self.fail(
-                Status::Error,
-                F,
-                &format!("unknown Real value reference {vr}"),
-            );
+        let table = self.table::<T>();
+        if let Some(&vr) = vrs.iter().find(|&&vr| Self::lookup(table, vr).is_none()) {
+            let msg = format!("unknown {} value reference {vr}", T::TYPE);
+            return self.fail(Status::Error, T::GET, &msg);
         }
         let needs_outputs = vrs
             .iter()
-            .any(|&vr| self.reals[vr as usize].causality == Causality::Output);
-        if needs_outputs && let Err(s) = self.refresh_outputs(F) {
+            .any(|&vr| table[vr as usize].causality == Causality::Output);
+        if needs_outputs && let Err(s) = self.refresh_outputs(T::GET) {
             return s;
         }
+        let store = T::store(&self.values);
         for (o, &vr) in out.iter_mut().zip(vrs) {
-            *o = self.values.real[vr as usize];
-        }
-        Status::Ok
-    }
-
-    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        const F: &str = "fmi2GetInteger";
-        if let Err(s) = self.require(F, GETTABLE) {
-            return s;
-        }
-        if let Some(&vr) = vrs
-            .iter()
-            .find(|&&vr| Self::lookup(&self.ints, vr).is_none())
-        {
-            return self.fail(
-                Status::Error,
-                F,
-                &format!("unknown Integer value reference {vr}"),
-            );
-        }
-        for (o, &vr) in out.iter_mut().zip(vrs) {
-            *o = self.values.integer[vr as usize];
+            *o = store[vr as usize];
         }
         Status::Ok
     }
@@ -625,55 +648,25 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// Sets Reals; all or nothing.
-    pub fn set_real(&mut self, vrs: &[u32], vals: &[f64]) -> Status {
-        const F: &str = "fmi2SetReal";
-        if let Err(s) = self.require(F, SETTABLE) {
+    /// fmi2SetReal / fmi2SetInteger; all or nothing.
+    pub fn set<T: Scalar>(&mut self, vrs: &[u32], vals: &[T]) -> Status {
+        if let Err(s) = self.require(T::SET, SETTABLE) {
             return s;
         }
         let mut parameter = false;
         for (&vr, &v) in vrs.iter().zip(vals) {
-            let Some(var) = Self::lookup(&self.reals, vr) else {
-                return self.fail(
-                    Status::Error,
-                    F,
-                    &format!("unknown Real value reference {vr}"),
-                );
+            let Some(var) = Self::lookup(self.table::<T>(), vr) else {
+                let msg = format!("unknown {} value reference {vr}", T::TYPE);
+                return self.fail(Status::Error, T::SET, &msg);
             };
-            if let Some(why) = self.settable(var, v) {
-                return self.fail(Status::Error, F, &why);
+            if let Some(why) = self.settable(var, v.as_f64()) {
+                return self.fail(Status::Error, T::SET, &why);
             }
             parameter |= var.causality == Causality::Parameter;
         }
+        let store = T::store_mut(&mut self.values);
         for (&vr, &v) in vrs.iter().zip(vals) {
-            self.values.real[vr as usize] = v;
-        }
-        self.after_set(parameter);
-        Status::Ok
-    }
-
-    /// Sets Integers; all or nothing.
-    pub fn set_integer(&mut self, vrs: &[u32], vals: &[i32]) -> Status {
-        const F: &str = "fmi2SetInteger";
-        if let Err(s) = self.require(F, SETTABLE) {
-            return s;
-        }
-        let mut parameter = false;
-        for (&vr, &v) in vrs.iter().zip(vals) {
-            let Some(var) = Self::lookup(&self.ints, vr) else {
-                return self.fail(
-                    Status::Error,
-                    F,
-                    &format!("unknown Integer value reference {vr}"),
-                );
-            };
-            if let Some(why) = self.settable(var, v as f64) {
-                return self.fail(Status::Error, F, &why);
-            }
-            parameter |= var.causality == Causality::Parameter;
-        }
-        for (&vr, &v) in vrs.iter().zip(vals) {
-            self.values.integer[vr as usize] = v;
+            store[vr as usize] = v;
         }
         self.after_set(parameter);
         Status::Ok

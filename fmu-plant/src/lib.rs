@@ -203,20 +203,17 @@ pub struct WmrPlant {
     plant: Plant,
 }
 
+/// The nine robot parameters, which sit contiguously from `m` to `R_a` in the table in the order
+/// of [`RobotParams::NAMES`] (checked by a test).
+fn robot_params(v: &Values) -> RobotParams {
+    let block = &v.real[vr::M as usize..=vr::R_A as usize];
+    RobotParams::from_array(block.try_into().expect("m..R_a is nine values"))
+}
+
 fn params_from(v: &Values) -> PlantParams {
     let r = |i: u32| v.real[i as usize];
     PlantParams {
-        robot: RobotParams {
-            m: r(vr::M),
-            inertia: r(vr::I),
-            axle_half: r(vr::BIG_R),
-            wheel_radius: r(vr::R),
-            d: r(vr::D),
-            gear_ratio: r(vr::N),
-            k_t: r(vr::K_T),
-            k_b: r(vr::K_B),
-            r_a: r(vr::R_A),
-        },
+        robot: robot_params(v),
         uncertainty: Uncertainty {
             c_v: r(vr::C_V),
             c_c: r(vr::C_C),
@@ -293,6 +290,20 @@ fmi2_cs::export_fmi2!(WmrPlant);
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn robot_parameters_are_contiguous_in_the_order_of_the_model() {
+        let names: Vec<&str> = (vr::M..=vr::R_A)
+            .map(|k| {
+                VARIABLES
+                    .iter()
+                    .find(|v| v.is_real() && v.vr == k)
+                    .unwrap()
+                    .name
+            })
+            .collect();
+        assert_eq!(names, RobotParams::NAMES);
+    }
 
     #[test]
     fn table_is_consistent_and_matches_the_model_defaults() {

@@ -110,6 +110,38 @@ impl RobotParams {
     };
 }
 
+impl RobotParams {
+    /// The FMI names of the fields, in the order of [`RobotParams::from_array`].
+    pub const NAMES: [&'static str; 9] = ["m", "I", "R", "r", "d", "N", "K_T", "K_b", "R_a"];
+
+    /// From values in the order of [`RobotParams::NAMES`].
+    pub fn from_array(
+        [
+            m,
+            inertia,
+            axle_half,
+            wheel_radius,
+            d,
+            gear_ratio,
+            k_t,
+            k_b,
+            r_a,
+        ]: [f64; 9],
+    ) -> Self {
+        Self {
+            m,
+            inertia,
+            axle_half,
+            wheel_radius,
+            d,
+            gear_ratio,
+            k_t,
+            k_b,
+            r_a,
+        }
+    }
+}
+
 impl Default for RobotParams {
     fn default() -> Self {
         Self::SECTION_V
