@@ -315,6 +315,8 @@ pub struct Instance<M: Model> {
     pub(crate) last_successful_time: f64,
     reals: Vec<&'static Variable>,
     ints: Vec<&'static Variable>,
+    /// Pre-allocated copy of the Real values, to undo a calculation that failed.
+    saved_reals: Vec<f64>,
 }
 
 fn describe_states(allowed: &[FmiState]) -> String {
@@ -330,7 +332,9 @@ impl<M: Model> Instance<M> {
         let info = M::info();
         let (reals, ints) = info.by_type();
         let values = Values::start(info.variables);
+        let saved_reals = vec![0.0; values.real.len()];
         let mut i = Self {
+            saved_reals,
             log,
             state: Instantiated,
             guid,
@@ -485,14 +489,10 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
-    fn configure(&mut self, func: &str) -> Result<(), Status> {
+    /// A model built from the present values, or the logged error naming the parameter.
+    fn configured(&mut self, func: &str) -> Result<Box<M>, Status> {
         match M::configure(&self.values, self.start_time) {
-            Ok(m) => {
-                self.model = Some(Box::new(m));
-                self.config_dirty = false;
-                self.outputs_dirty = true;
-                Ok(())
-            }
+            Ok(m) => Ok(Box::new(m)),
             Err(e) => Err(self.fail(Status::Error, func, &e.0)),
         }
     }
@@ -502,12 +502,19 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.require(F, &[InitializationMode]) {
             return s;
         }
-        // Always configure from the final values: the state at the start of the run.
-        if let Err(s) = self.configure(F) {
-            return s;
-        }
+        // Always configure from the final values: the state at the start of the run. If that
+        // fails, the instance stays in initialisation mode exactly as it was.
+        let fresh = match self.configured(F) {
+            Ok(m) => m,
+            Err(s) => return s,
+        };
+        let flags = (self.config_dirty, self.outputs_dirty);
+        let previous = self.model.replace(fresh);
+        self.config_dirty = false;
+        self.outputs_dirty = true;
         if let Err(s) = self.refresh_outputs(F) {
-            self.model = None;
+            self.model = previous;
+            (self.config_dirty, self.outputs_dirty) = flags;
             return s;
         }
         self.backup = self.model.clone();
@@ -549,13 +556,19 @@ impl<M: Model> Instance<M> {
 
     /// Makes the outputs in `values` current: in initialisation mode from a model configured
     /// with the present values, later from the running model. Outputs must come out finite.
+    /// On failure nothing changes: the previous provisional model and output values come back.
     fn refresh_outputs(&mut self, func: &str) -> Result<(), Status> {
-        if self.state == InitializationMode && (self.config_dirty || self.model.is_none()) {
-            self.configure(func)?;
-        }
-        if !self.outputs_dirty {
+        let reconfigure =
+            self.state == InitializationMode && (self.config_dirty || self.model.is_none());
+        if !reconfigure && !self.outputs_dirty {
             return Ok(());
         }
+        let previous = if reconfigure {
+            let fresh = self.configured(func)?;
+            Some(self.model.replace(fresh))
+        } else {
+            None
+        };
         let Some(model) = self.model.as_mut() else {
             return Err(self.fail(
                 Status::Error,
@@ -563,6 +576,7 @@ impl<M: Model> Instance<M> {
                 "outputs are not available before initialisation",
             ));
         };
+        self.saved_reals.copy_from_slice(&self.values.real);
         model.calculate(&mut self.values);
         if let Some(v) = self.reals.iter().find(|v| {
             v.causality == Causality::Output && !self.values.real[v.vr as usize].is_finite()
@@ -571,7 +585,14 @@ impl<M: Model> Instance<M> {
                 "output `{}` evaluated to {} for the present inputs; not handed on",
                 v.name, self.values.real[v.vr as usize]
             );
+            self.values.real.copy_from_slice(&self.saved_reals);
+            if let Some(previous) = previous {
+                self.model = previous;
+            }
             return Err(self.fail(Status::Error, func, &msg));
+        }
+        if reconfigure {
+            self.config_dirty = false;
         }
         self.outputs_dirty = false;
         Ok(())

@@ -5,7 +5,7 @@
 use fmi2_cs::variables::DefaultExperiment;
 use fmi2_cs::{Model, ModelError, ModelInfo, StepReport, Values, Variable};
 use wmr_model::RobotParams;
-use wmr_model::plant::{Plant, PlantParams, State, Uncertainty};
+use wmr_model::plant::{MAX_SUBSTEPS, Plant, PlantParams, State, Uncertainty};
 
 /// Value references of the Real variables (dense, in table order).
 pub mod vr {
@@ -247,6 +247,12 @@ impl Model for WmrPlant {
     }
 
     fn do_step(&mut self, values: &Values, t: f64, h: f64) -> Result<StepReport, ModelError> {
+        if self.plant.substeps(h).is_none() {
+            return Err(ModelError::new(format!(
+                "communicationStepSize = {h} s would take more than {MAX_SUBSTEPS} RK4 sub-steps of internal_step = {} s; use a shorter step or a larger internal_step",
+                self.plant.params().internal_step
+            )));
+        }
         self.plant.set_time(t);
         let u = [values.real[vr::U1 as usize], values.real[vr::U2 as usize]];
         self.plant.step(u, h);

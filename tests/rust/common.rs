@@ -38,7 +38,8 @@ pub fn vr(md: &ModelDescription, name: &str) -> u32 {
         .value_reference
 }
 
-/// Extracts the shared library of a `.fmu` into a fresh folder and returns its path.
+/// Extracts the shared library of a `.fmu` into a fresh folder and returns the folder and the
+/// library's path.
 pub fn extract_library(id: &str) -> (PathBuf, PathBuf) {
     let dir = std::env::temp_dir().join(format!(
         "wmr-fmu-test-{id}-{}-{:?}",
@@ -55,4 +56,266 @@ pub fn extract_library(id: &str) -> (PathBuf, PathBuf) {
     let lib = dir.join(format!("{id}.so"));
     std::fs::write(&lib, so).unwrap();
     (dir, lib)
+}
+
+/// The raw FMI 2.0 C ABI of one shared library: every function pointer resolved once, so an
+/// `Api` can be shared by threads.
+///
+/// The helpers hand component pointers to the FMU unchecked on purpose: checking whatever
+/// pointer it gets is the FMU's job, and these tests exist to prove it does.
+#[allow(clippy::not_unsafe_ptr_arg_deref)]
+pub mod raw {
+    use std::ffi::{CStr, CString, c_char, c_int, c_uint, c_void};
+    use std::path::Path;
+    use std::sync::Mutex;
+
+    pub type Comp = *mut c_void;
+    pub type State = *mut c_void;
+    pub type Vr = c_uint;
+    pub type Logger =
+        unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
+
+    pub const OK: c_int = 0;
+    pub const WARNING: c_int = 1;
+    pub const DISCARD: c_int = 2;
+    pub const ERROR: c_int = 3;
+    pub const FATAL: c_int = 4;
+
+    #[repr(C)]
+    pub struct Callbacks {
+        pub logger: Option<Logger>,
+        pub alloc: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
+        pub free: Option<unsafe extern "C" fn(*mut c_void)>,
+        pub step_finished: Option<unsafe extern "C" fn(*mut c_void, c_int)>,
+        pub env: *mut c_void,
+    }
+
+    /// Log lines "<status>: <message>" recorded by [`Log::callbacks`]'s logger.
+    #[derive(Default)]
+    pub struct Log(pub Mutex<Vec<String>>);
+
+    impl Log {
+        /// Callbacks whose logger appends to this log (keep the `Log` alive and pinned while an
+        /// instance made with them lives).
+        pub fn callbacks(&self) -> Callbacks {
+            Callbacks {
+                logger: Some(logger()),
+                alloc: None,
+                free: None,
+                step_finished: None,
+                env: self as *const Log as *mut c_void,
+            }
+        }
+        pub fn take(&self) -> Vec<String> {
+            std::mem::take(&mut *self.0.lock().unwrap())
+        }
+    }
+
+    /// The FMU always calls `logger(env, name, status, category, "%s", message)`. Stable Rust
+    /// cannot define a C-variadic function, so this one takes the single variadic argument as a
+    /// sixth fixed argument, which the x86-64 System V ABI passes in the same register (the
+    /// FMUs are linux64-only).
+    unsafe extern "C" fn logger_fixed(
+        env: *mut c_void,
+        _name: *const c_char,
+        status: c_int,
+        _cat: *const c_char,
+        fmt: *const c_char,
+        msg: *const c_char,
+    ) {
+        let fmt = unsafe { CStr::from_ptr(fmt) }
+            .to_string_lossy()
+            .into_owned();
+        assert_eq!(fmt, "%s", "the FMU must never pass a message as the format");
+        let msg = unsafe { CStr::from_ptr(msg) }
+            .to_string_lossy()
+            .into_owned();
+        if !env.is_null() {
+            let log = unsafe { &*(env as *const Log) };
+            log.0.lock().unwrap().push(format!("{status}: {msg}"));
+        }
+    }
+
+    pub fn logger() -> Logger {
+        type Fixed = unsafe extern "C" fn(
+            *mut c_void,
+            *const c_char,
+            c_int,
+            *const c_char,
+            *const c_char,
+            *const c_char,
+        );
+        unsafe { std::mem::transmute::<Fixed, Logger>(logger_fixed) }
+    }
+
+    macro_rules! api {
+        ($($field:ident : $name:literal => fn($($arg:ty),*) $(-> $ret:ty)?;)*) => {
+            pub struct Api {
+                _lib: libloading::Library,
+                pub guid: CString,
+                $(pub $field: unsafe extern "C" fn($($arg),*) $(-> $ret)?,)*
+            }
+            impl Api {
+                pub fn load(path: &Path, guid: &str) -> Self {
+                    let lib = unsafe { libloading::Library::new(path) }.unwrap();
+                    $(let $field = *unsafe { lib.get::<unsafe extern "C" fn($($arg),*) $(-> $ret)?>($name.as_bytes()) }.unwrap_or_else(|e| panic!("{}: {e}", $name));)*
+                    Self { _lib: lib, guid: CString::new(guid).unwrap(), $($field,)* }
+                }
+            }
+        };
+    }
+
+    api! {
+        get_types_platform: "fmi2GetTypesPlatform" => fn() -> *const c_char;
+        get_version: "fmi2GetVersion" => fn() -> *const c_char;
+        set_debug_logging: "fmi2SetDebugLogging" => fn(Comp, c_int, usize, *const *const c_char) -> c_int;
+        instantiate: "fmi2Instantiate" => fn(*const c_char, c_int, *const c_char, *const c_char, *const Callbacks, c_int, c_int) -> Comp;
+        free_instance: "fmi2FreeInstance" => fn(Comp);
+        setup_experiment: "fmi2SetupExperiment" => fn(Comp, c_int, f64, f64, c_int, f64) -> c_int;
+        enter_initialization_mode: "fmi2EnterInitializationMode" => fn(Comp) -> c_int;
+        exit_initialization_mode: "fmi2ExitInitializationMode" => fn(Comp) -> c_int;
+        terminate: "fmi2Terminate" => fn(Comp) -> c_int;
+        reset: "fmi2Reset" => fn(Comp) -> c_int;
+        get_real: "fmi2GetReal" => fn(Comp, *const Vr, usize, *mut f64) -> c_int;
+        get_integer: "fmi2GetInteger" => fn(Comp, *const Vr, usize, *mut c_int) -> c_int;
+        get_boolean: "fmi2GetBoolean" => fn(Comp, *const Vr, usize, *mut c_int) -> c_int;
+        get_string: "fmi2GetString" => fn(Comp, *const Vr, usize, *mut *const c_char) -> c_int;
+        set_real: "fmi2SetReal" => fn(Comp, *const Vr, usize, *const f64) -> c_int;
+        set_integer: "fmi2SetInteger" => fn(Comp, *const Vr, usize, *const c_int) -> c_int;
+        set_boolean: "fmi2SetBoolean" => fn(Comp, *const Vr, usize, *const c_int) -> c_int;
+        set_string: "fmi2SetString" => fn(Comp, *const Vr, usize, *const *const c_char) -> c_int;
+        get_fmu_state: "fmi2GetFMUstate" => fn(Comp, *mut State) -> c_int;
+        set_fmu_state: "fmi2SetFMUstate" => fn(Comp, State) -> c_int;
+        free_fmu_state: "fmi2FreeFMUstate" => fn(Comp, *mut State) -> c_int;
+        serialized_fmu_state_size: "fmi2SerializedFMUstateSize" => fn(Comp, State, *mut usize) -> c_int;
+        serialize_fmu_state: "fmi2SerializeFMUstate" => fn(Comp, State, *mut c_char, usize) -> c_int;
+        deserialize_fmu_state: "fmi2DeSerializeFMUstate" => fn(Comp, *const c_char, usize, *mut State) -> c_int;
+        get_directional_derivative: "fmi2GetDirectionalDerivative" => fn(Comp, *const Vr, usize, *const Vr, usize, *const f64, *mut f64) -> c_int;
+        set_real_input_derivatives: "fmi2SetRealInputDerivatives" => fn(Comp, *const Vr, usize, *const c_int, *const f64) -> c_int;
+        get_real_output_derivatives: "fmi2GetRealOutputDerivatives" => fn(Comp, *const Vr, usize, *const c_int, *mut f64) -> c_int;
+        do_step: "fmi2DoStep" => fn(Comp, f64, f64, c_int) -> c_int;
+        cancel_step: "fmi2CancelStep" => fn(Comp) -> c_int;
+        get_status: "fmi2GetStatus" => fn(Comp, c_int, *mut c_int) -> c_int;
+        get_real_status: "fmi2GetRealStatus" => fn(Comp, c_int, *mut f64) -> c_int;
+        get_integer_status: "fmi2GetIntegerStatus" => fn(Comp, c_int, *mut c_int) -> c_int;
+        get_boolean_status: "fmi2GetBooleanStatus" => fn(Comp, c_int, *mut c_int) -> c_int;
+        get_string_status: "fmi2GetStringStatus" => fn(Comp, c_int, *mut *const c_char) -> c_int;
+    }
+
+    // Raw function pointers and a loaded library are safe to share between threads.
+    unsafe impl Sync for Api {}
+    unsafe impl Send for Api {}
+
+    impl Api {
+        /// The library inside a built `.fmu`.
+        pub fn of(id: &str) -> Self {
+            let (_, lib) = super::extract_library(id);
+            Self::load(&lib, &super::description(id).guid)
+        }
+
+        pub fn new_instance(&self, name: &CStr, cb: &Callbacks, logging_on: bool) -> Comp {
+            unsafe {
+                (self.instantiate)(
+                    name.as_ptr(),
+                    1,
+                    self.guid.as_ptr(),
+                    c"file:///tmp/".as_ptr(),
+                    cb,
+                    0,
+                    logging_on as c_int,
+                )
+            }
+        }
+
+        pub fn get(&self, c: Comp, vrs: &[Vr]) -> (c_int, Vec<f64>) {
+            let mut v = vec![0.0; vrs.len()];
+            let s = unsafe { (self.get_real)(c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) };
+            (s, v)
+        }
+
+        pub fn set(&self, c: Comp, vrs: &[Vr], v: &[f64]) -> c_int {
+            assert_eq!(vrs.len(), v.len());
+            unsafe { (self.set_real)(c, vrs.as_ptr(), vrs.len(), v.as_ptr()) }
+        }
+
+        pub fn set_int(&self, c: Comp, vrs: &[Vr], v: &[c_int]) -> c_int {
+            unsafe { (self.set_integer)(c, vrs.as_ptr(), vrs.len(), v.as_ptr()) }
+        }
+
+        pub fn step(&self, c: Comp, t: f64, h: f64) -> c_int {
+            unsafe { (self.do_step)(c, t, h, 1) }
+        }
+
+        /// setupExperiment(0, no stop) and enter initialisation mode.
+        pub fn enter_init(&self, c: Comp) {
+            assert_eq!(
+                unsafe { (self.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0) },
+                OK
+            );
+            assert_eq!(unsafe { (self.enter_initialization_mode)(c) }, OK);
+        }
+
+        /// The serialised FMU state of `c` (its complete state), or None if unavailable.
+        pub fn serialized(&self, c: Comp) -> Option<Vec<u8>> {
+            let mut st: State = std::ptr::null_mut();
+            unsafe {
+                if (self.get_fmu_state)(c, &mut st) != OK {
+                    return None;
+                }
+                let mut n = 0usize;
+                let mut out = None;
+                if (self.serialized_fmu_state_size)(c, st, &mut n) == OK {
+                    let mut buf = vec![0u8; n];
+                    if (self.serialize_fmu_state)(c, st, buf.as_mut_ptr() as *mut c_char, n) == OK {
+                        out = Some(buf);
+                    }
+                }
+                assert_eq!((self.free_fmu_state)(c, &mut st), OK);
+                out
+            }
+        }
+    }
+
+    /// A closed loop of plant and controller instances over the raw ABI, for `secs` seconds at
+    /// 1 ms; returns the final plant pose and velocities and the controller's voltages.
+    pub fn closed_loop(plant: &Api, ctrl: &Api, secs: f64, log: &Log) -> Vec<f64> {
+        let pmd = super::description("wmr_plant");
+        let cmd = super::description("wmr_controller");
+        let vr = |md, names: &[&str]| names.iter().map(|n| super::vr(md, n)).collect::<Vec<_>>();
+        let (pose_p, pose_c) = (vr(&pmd, &["x", "y", "phi"]), vr(&cmd, &["x", "y", "phi"]));
+        let (u_p, u_c) = (vr(&pmd, &["u1", "u2"]), vr(&cmd, &["u1", "u2"]));
+        let cb = log.callbacks();
+        let p = plant.new_instance(c"plant", &cb, false);
+        let c = ctrl.new_instance(c"controller", &cb, false);
+        assert!(!p.is_null() && !c.is_null());
+        let exchange = || {
+            let (s, pose) = plant.get(p, &pose_p);
+            assert_eq!(s, OK);
+            assert_eq!(ctrl.set(c, &pose_c, &pose), OK);
+            let (s, u) = ctrl.get(c, &u_c);
+            assert_eq!(s, OK);
+            assert_eq!(plant.set(p, &u_p, &u), OK);
+        };
+        plant.enter_init(p);
+        ctrl.enter_init(c);
+        exchange();
+        unsafe {
+            assert_eq!((plant.exit_initialization_mode)(p), OK);
+            assert_eq!((ctrl.exit_initialization_mode)(c), OK);
+        }
+        let n = (secs / 1e-3).round() as usize;
+        for k in 0..n {
+            let t = k as f64 * 1e-3;
+            assert_eq!(ctrl.step(c, t, 1e-3), OK);
+            assert_eq!(plant.step(p, t, 1e-3), OK);
+            exchange();
+        }
+        let mut out = plant.get(p, &vr(&pmd, &["x", "y", "phi", "v", "omega"])).1;
+        out.extend(ctrl.get(c, &u_c).1);
+        unsafe {
+            (plant.free_instance)(p);
+            (ctrl.free_instance)(c);
+        }
+        out
+    }
 }

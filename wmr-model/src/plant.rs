@@ -88,6 +88,9 @@ impl PlantParams {
     }
 }
 
+/// The most RK4 sub-steps one call of [`Plant::step`] makes (bounds the time a step can take).
+pub const MAX_SUBSTEPS: u64 = 1_000_000;
+
 /// The plant state [x, y, phi, v, omega] of eq. (4).
 pub type State = Vector5<f64>;
 
@@ -141,10 +144,22 @@ impl Plant {
         )
     }
 
+    /// The number of RK4 sub-steps of a step `h`: `ceil(h / internal_step)`, or `None` when that
+    /// exceeds [`MAX_SUBSTEPS`] (or `h` is not a positive number).
+    pub fn substeps(&self, h: f64) -> Option<u64> {
+        let n = (h / self.params.internal_step).ceil().max(1.0);
+        (h > 0.0 && n <= MAX_SUBSTEPS as f64).then_some(n as u64)
+    }
+
     /// Advances by `h` > 0 with the voltages `u` = [u1, u2] held (zero-order hold), in
     /// `ceil(h / internal_step)` equal RK4 sub-steps.
+    ///
+    /// # Panics
+    /// If [`Plant::substeps`] is `None` for `h`: callers that take `h` from outside check it.
     pub fn step(&mut self, u: [f64; 2], h: f64) {
-        let n = (h / self.params.internal_step).ceil().max(1.0);
+        let n = self
+            .substeps(h)
+            .expect("step needs more than MAX_SUBSTEPS sub-steps") as f64;
         let dt = h / n;
         let t0 = self.time;
         let mut s = self.state;
@@ -248,6 +263,16 @@ mod tests {
             "{:?}",
             a.state() - b.state()
         );
+    }
+
+    #[test]
+    fn substeps_are_bounded() {
+        let p = Plant::new(PlantParams::default(), 0.0).unwrap();
+        assert_eq!(p.substeps(1e-3), Some(4));
+        assert_eq!(p.substeps(1e-9), Some(1));
+        assert_eq!(p.substeps(1e9), None);
+        assert_eq!(p.substeps(0.0), None);
+        assert_eq!(p.substeps(f64::NAN), None);
     }
 
     #[test]
