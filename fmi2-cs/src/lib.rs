@@ -13,6 +13,7 @@ pub mod ffi;
 pub mod instance;
 pub mod pack;
 pub mod snapshot;
+pub mod testing;
 pub mod types;
 pub mod variables;
 

@@ -1,0 +1,175 @@
+//! Test support for FMU crates: a counting global allocator and a check that the hot path of an
+//! instance (fmi2SetReal of the inputs, fmi2GetReal of every Real, fmi2DoStep) allocates nothing
+//! after initialisation. It drives the same generic entry points the exported `fmi2*` symbols
+//! forward to, linked into the test binary so that the binary's global allocator sees every
+//! allocation.
+//!
+//! ```ignore
+//! #[global_allocator]
+//! static ALLOC: fmi2_cs::testing::CountingAllocator = fmi2_cs::testing::CountingAllocator;
+//! ```
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::ffi::{c_char, c_int, c_void};
+
+use crate::Model;
+use crate::ffi;
+use crate::types::{CallbackFunctions, CallbackLogger};
+use crate::variables::Causality;
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Counts allocations (alloc, alloc_zeroed, realloc) made on the current thread while
+/// [`count_allocations`] runs; otherwise the system allocator.
+pub struct CountingAllocator;
+
+fn note() {
+    let _ = COUNTING.try_with(|on| {
+        if on.get() {
+            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+        }
+    });
+}
+
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+/// The number of allocations `f` makes on this thread (needs [`CountingAllocator`] installed as
+/// the global allocator).
+pub fn count_allocations(f: impl FnOnce()) -> usize {
+    COUNT.with(|c| c.set(0));
+    COUNTING.with(|on| on.set(true));
+    f();
+    COUNTING.with(|on| on.set(false));
+    COUNT.with(|c| c.get())
+}
+
+unsafe extern "C" fn silent(
+    _: *mut c_void,
+    _: *const c_char,
+    _: c_int,
+    _: *const c_char,
+    _: *const c_char,
+    _: *const c_char,
+) {
+}
+
+/// Instantiates `M`, applies `parameters` (value reference, value), initialises with `inputs`,
+/// steps `warmup` times, then returns the allocations made by `steps` rounds of
+/// fmi2SetReal(inputs) + fmi2GetReal(every Real) + fmi2DoStep(h). Panics if a call fails.
+pub fn hot_path_allocations<M: Model>(
+    parameters: &[(u32, f64)],
+    inputs: &[(u32, f64)],
+    h: f64,
+    warmup: usize,
+    steps: usize,
+) -> usize {
+    type Fixed = unsafe extern "C" fn(
+        *mut c_void,
+        *const c_char,
+        c_int,
+        *const c_char,
+        *const c_char,
+        *const c_char,
+    );
+    // The layer calls the logger with one variadic argument; on x86-64 System V that is passed
+    // like a sixth fixed argument, and this logger ignores everything anyway.
+    let logger = unsafe { std::mem::transmute::<Fixed, CallbackLogger>(silent) };
+    let cb = CallbackFunctions {
+        logger: Some(logger),
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: std::ptr::null_mut(),
+    };
+    let (_, guid) = crate::description::model_description_xml(M::info()).unwrap();
+    let guid = std::ffi::CString::new(guid).unwrap();
+    let all: Vec<u32> = M::info()
+        .variables
+        .iter()
+        .filter(|v| v.is_real())
+        .map(|v| v.vr)
+        .collect();
+    let outputs = M::info()
+        .variables
+        .iter()
+        .filter(|v| v.causality == Causality::Output)
+        .count();
+    assert!(outputs > 0);
+    let (in_vr, in_val): (Vec<u32>, Vec<f64>) = inputs.iter().copied().unzip();
+    let mut out = vec![0.0; all.len()];
+    unsafe {
+        let c = ffi::instantiate::<M>(
+            c"alloc-test".as_ptr(),
+            1,
+            guid.as_ptr(),
+            std::ptr::null(),
+            &cb,
+            0,
+            0,
+        );
+        assert!(!c.is_null());
+        let ok = |s: c_int, what: &str| assert_eq!(s, 0, "{what} failed");
+        for (vr, v) in parameters {
+            ok(ffi::set::<M, f64>(c, vr, 1, v), "setting a parameter");
+        }
+        ok(
+            ffi::setup_experiment::<M>(c, 0, 0.0, 0.0, 0, 0.0),
+            "fmi2SetupExperiment",
+        );
+        ok(
+            ffi::enter_initialization_mode::<M>(c),
+            "fmi2EnterInitializationMode",
+        );
+        ok(
+            ffi::set::<M, f64>(c, in_vr.as_ptr(), in_vr.len(), in_val.as_ptr()),
+            "fmi2SetReal",
+        );
+        ok(
+            ffi::exit_initialization_mode::<M>(c),
+            "fmi2ExitInitializationMode",
+        );
+        let mut t = 0.0;
+        let mut round = |t: &mut f64| {
+            ok(
+                ffi::set::<M, f64>(c, in_vr.as_ptr(), in_vr.len(), in_val.as_ptr()),
+                "fmi2SetReal",
+            );
+            ok(
+                ffi::get::<M, f64>(c, all.as_ptr(), all.len(), out.as_mut_ptr()),
+                "fmi2GetReal",
+            );
+            ok(ffi::do_step::<M>(c, *t, h, 1), "fmi2DoStep");
+            *t += h;
+        };
+        for _ in 0..warmup {
+            round(&mut t);
+        }
+        let n = count_allocations(|| {
+            for _ in 0..steps {
+                round(&mut t);
+            }
+        });
+        ffi::free_instance::<M>(c);
+        n
+    }
+}

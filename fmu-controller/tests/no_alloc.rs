@@ -1,0 +1,25 @@
+//! fmi2SetReal, fmi2GetReal and fmi2DoStep allocate nothing after initialisation (HIL benches
+//! need bounded latency), with and without the |s|^rho smoothing.
+#[global_allocator]
+static ALLOC: fmi2_cs::testing::CountingAllocator = fmi2_cs::testing::CountingAllocator;
+
+use wmr_controller::{WmrController, vr};
+
+#[test]
+fn hot_path_allocates_nothing() {
+    assert!(fmi2_cs::testing::count_allocations(|| drop(std::hint::black_box(vec![1u8; 64]))) >= 1);
+    let pose = [(vr::X, 0.1), (vr::Y, 0.2), (vr::PHI, 0.0)];
+    for smoothing in [0.0, 1e-3] {
+        let n = fmi2_cs::testing::hot_path_allocations::<WmrController>(
+            &[(vr::S0, smoothing)],
+            &pose,
+            1e-3,
+            10,
+            5_000,
+        );
+        assert_eq!(
+            n, 0,
+            "s0 = {smoothing}: {n} allocations in 5,000 rounds of SetReal + GetReal + DoStep"
+        );
+    }
+}

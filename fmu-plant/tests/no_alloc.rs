@@ -1,0 +1,23 @@
+//! fmi2SetReal, fmi2GetReal and fmi2DoStep allocate nothing after initialisation (HIL benches
+//! need bounded latency).
+#[global_allocator]
+static ALLOC: fmi2_cs::testing::CountingAllocator = fmi2_cs::testing::CountingAllocator;
+
+use wmr_plant::{WmrPlant, vr};
+
+#[test]
+fn hot_path_allocates_nothing() {
+    // The counter itself works: a Vec allocates.
+    assert!(fmi2_cs::testing::count_allocations(|| drop(std::hint::black_box(vec![1u8; 64]))) >= 1);
+    let n = fmi2_cs::testing::hot_path_allocations::<WmrPlant>(
+        &[],
+        &[(vr::U1, 1.0), (vr::U2, 0.5)],
+        1e-3,
+        10,
+        5_000,
+    );
+    assert_eq!(
+        n, 0,
+        "{n} allocations in 5,000 rounds of SetReal + GetReal + DoStep"
+    );
+}
