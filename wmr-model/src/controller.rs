@@ -646,17 +646,11 @@ impl Controller {
                 }
             }
         }
-        // Adaptation law (19): theta' = mu v_hat (xi - sigma sign(v_hat) theta).
-        let g1 = h * p.mu[0] * vh;
-        let keep1 = 1.0 - g1 * p.sigma[0] * sign(vh);
-        for (l, th) in st.theta1.iter_mut().enumerate() {
-            *th = *th * keep1 + g1 * self.basis.xi6(l);
-        }
-        let g2 = h * p.mu[1] * wh;
-        let keep2 = 1.0 - g2 * p.sigma[1] * sign(wh);
-        for (th, xi) in st.theta2.iter_mut().zip(&self.basis.xi5) {
-            *th = *th * keep2 + g2 * xi;
-        }
+        // Adaptation law (19), driven by v_hat and omega_hat.
+        self.basis
+            .adapt6(&mut st.theta1, h, p.mu[0], p.sigma[0], vh);
+        self.basis
+            .adapt5(&mut st.theta2, h, p.mu[1], p.sigma[1], wh);
         for i in 0..2 {
             // Integral of (29).
             st.integral[i] += h * ev.e_pow[i];

@@ -110,6 +110,32 @@ impl Basis {
     }
 }
 
+/// One forward-Euler step of the adaptation law (19) for one fuzzy system:
+/// theta' = mu y (xi - sigma sign(y) theta), with y the velocity estimate that drives it.
+/// Written as theta <- theta (1 - h mu y sigma sign(y)) + h mu y xi.
+#[inline]
+fn adapt(theta: &mut [f64], xi: impl Iterator<Item = f64>, h: f64, mu: f64, sigma: f64, y: f64) {
+    let gain = h * mu * y;
+    let keep = 1.0 - gain * sigma * crate::sign(y);
+    for (th, x) in theta.iter_mut().zip(xi) {
+        *th = *th * keep + gain * x;
+    }
+}
+
+impl Basis {
+    /// Adaptation (19) of theta_1 (729 rules) with this basis as xi_1.
+    pub fn adapt6(&self, theta: &mut [f64; RULES6], h: f64, mu: f64, sigma: f64, y: f64) {
+        let [n0, n1, n2] = self.n6;
+        let xi = self.xi5.iter().flat_map(|x| [x * n0, x * n1, x * n2]);
+        adapt(theta, xi, h, mu, sigma, y);
+    }
+
+    /// Adaptation (19) of theta_2 (243 rules) with this basis as xi_2.
+    pub fn adapt5(&self, theta: &mut [f64; RULES5], h: f64, mu: f64, sigma: f64, y: f64) {
+        adapt(theta, self.xi5.iter().copied(), h, mu, sigma, y);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -175,6 +201,29 @@ mod tests {
         let s6: f64 = (0..RULES6).map(|l| b.xi6(l)).sum();
         assert!((s6 - 1.0).abs() < 1e-12);
         assert!(b.xi5.iter().all(|x| x.is_finite() && *x >= 0.0));
+    }
+
+    #[test]
+    fn adaptation_is_one_euler_step_of_eq19() {
+        let sets = FuzzySets::default();
+        let mut b = Basis::default();
+        b.evaluate(&sets, &POINTS[2]);
+        let (h, mu, sigma) = (1e-3, 0.5, 0.1);
+        for y in [0.7, -0.3, 0.0] {
+            let mut t6 = [0.01; RULES6];
+            let mut t5 = [0.02; RULES5];
+            b.adapt6(&mut t6, h, mu, sigma, y);
+            b.adapt5(&mut t5, h, mu, sigma, y);
+            let sgn = crate::sign(y);
+            for (l, th) in t6.iter().enumerate() {
+                let want = 0.01 + h * mu * y * (b.xi6(l) - sigma * sgn * 0.01);
+                assert!((th - want).abs() < 1e-16, "theta1[{l}] for y = {y}");
+            }
+            for (l, (th, xi)) in t5.iter().zip(&b.xi5).enumerate() {
+                let want = 0.02 + h * mu * y * (xi - sigma * sgn * 0.02);
+                assert!((th - want).abs() < 1e-16, "theta2[{l}] for y = {y}");
+            }
+        }
     }
 
     #[test]

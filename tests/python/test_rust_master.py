@@ -1,0 +1,55 @@
+"""The Rust master wmr-cosim (target/release, built by scripts/test) against the fmpy master."""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from conftest import FMU_DIR, ROOT
+
+BIN = os.path.join(ROOT, "target", "release", "wmr-cosim")
+ENV = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "scripts"))
+
+
+@pytest.fixture(scope="module", autouse=True)
+def built():
+    if not os.path.isfile(BIN):
+        pytest.fail(f"{BIN} is missing: cargo build --release -p wmr-cosim (scripts/test does)")
+
+
+def rust(*args):
+    return subprocess.run([BIN, "--fmu-dir", FMU_DIR, *args], capture_output=True, text=True, cwd=ROOT)
+
+
+def fmpy_master(*args):
+    return subprocess.run([sys.executable, "-m", "wmrharness", "--fmu-dir", FMU_DIR, "run", "--no-figures", *args], capture_output=True, text=True, env=ENV, cwd=ROOT)
+
+
+@pytest.mark.parametrize("args", [["--stop", "20"], ["--stop", "4", "--config", "ism", "--set", "plant.m=40", "--set", "controller.k1=1.5"], ["--stop", "3", "--config", "hgo", "--step", "5e-4"]])
+def test_rust_master_equals_fmpy_master_to_the_last_bit(tmp_path, args):
+    r, p = tmp_path / "rust", tmp_path / "py"
+    a = rust(*args, "--out", str(r))
+    assert a.returncode == 0, a.stderr
+    b = fmpy_master(*args, "--out", str(p))
+    assert b.returncode == 0, b.stderr
+    # The same signals, written as the same text.
+    assert (r / "signals.csv").read_bytes() == (p / "signals.csv").read_bytes()
+    mr, mp = json.loads((r / "metrics.json").read_text()), json.loads((p / "metrics.json").read_text())
+    assert mr.keys() == mp.keys()
+    for k in mr:
+        if k.startswith("bias_"):
+            # Means: numpy sums pairwise, Rust in order; they differ in the last bits only.
+            assert mr[k] == pytest.approx(mp[k], rel=1e-12, abs=1e-15), k
+        else:
+            assert mr[k] == mp[k], k
+
+
+@pytest.mark.parametrize("args, needle", [(["--set", "plant.mass=3"], '"mass"'), (["--step", "-1"], "positive"), (["--config", "fast"], "unknown configuration"), (["--bogus"], "unknown option")])
+def test_rust_master_bad_input_is_named_exit_2_and_nothing_written(tmp_path, args, needle):
+    out = tmp_path / "run"
+    r = rust("--stop", "0.5", "--out", str(out), *args)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:") and needle in lines[0], r.stderr
+    assert not out.exists() and os.listdir(tmp_path) == []
