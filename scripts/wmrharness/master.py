@@ -5,6 +5,7 @@ same communication point (direct feedthrough), then both FMUs step from t to t +
 """
 from __future__ import annotations
 
+import ctypes
 import shutil
 from dataclasses import dataclass, field
 
@@ -147,15 +148,16 @@ def run(plant_fmu: str, controller_fmu: str, stop: float = 20.0, step: float = 1
         # h (no accumulated rounding); a variable pattern is repeated and accumulated.
         if steps is None:
             n = int(round(stop / step))
-            times = np.arange(n + 1) * step
-            hs = np.full(n, step)
+            times = (np.arange(n + 1) * step).tolist()
+            hs = [float(step)] * n
         else:
             pattern = np.asarray(steps, dtype=float)
             reps = int(np.ceil(stop / pattern.sum())) + 1
             hs = np.tile(pattern, reps)
             times = np.concatenate([[0.0], np.cumsum(hs)])
             times = times[times <= stop + 1e-12]
-            hs = hs[: len(times) - 1]
+            hs = hs[: len(times) - 1].tolist()
+            times = times.tolist()
         ctrl_out = ctrl.outputs()
         vr_plant_out = plant.vr(PLANT_OUTPUTS)
         vr_u_p = plant.vr(["u1", "u2"])
@@ -167,28 +169,46 @@ def run(plant_fmu: str, controller_fmu: str, stop: float = 20.0, step: float = 1
         n = len(times)
         plant_rec = np.empty((n, len(vr_plant_out)))
         ctrl_rec = np.empty((n, len(vr_ctrl_out)))
+        # The loop calls the C functions with value-reference and value arrays made once: the
+        # plant's pose is the first three of its outputs and the voltages are views into the
+        # controller's outputs, so nothing is converted or copied per step but the recording.
+        # (fmpy's getReal/setReal build new ctypes arrays from lists on every call.)
+        c_vr = lambda vrs: (ctypes.c_uint * len(vrs))(*vrs)
+        p_vr_out, c_vr_pose, c_vr_out, p_vr_u = c_vr(vr_plant_out), c_vr(vr_pose_c), c_vr(vr_ctrl_out), c_vr(vr_u_p)
+        p_out = (ctypes.c_double * len(vr_plant_out))()
+        c_out = (ctypes.c_double * len(vr_ctrl_out))()
+        pose = (ctypes.c_double * 3).from_buffer(p_out)
+        assert (i_u1, i_u2) == (0, 1), "u1, u2 are the controller's first outputs"
+        u = (ctypes.c_double * 2).from_buffer(c_out)
+        p_view, c_view = np.ctypeslib.as_array(p_out), np.ctypeslib.as_array(c_out)
+        ps, cs = plant.slave, ctrl.slave
+        p_get, p_set, p_step = ps.fmi2GetReal, ps.fmi2SetReal, ps.fmi2DoStep
+        c_get, c_set, c_step = cs.fmi2GetReal, cs.fmi2SetReal, cs.fmi2DoStep
+        pc, cc = ps.component, cs.component
+        n_p, n_c = len(vr_plant_out), len(vr_ctrl_out)
         bar = None
         if progress and n > 5000:
             from tqdm import tqdm
             bar = tqdm(total=n, unit="step", mininterval=0.5, leave=False)
         for k in range(n):
-            t = float(times[k])
-            plant_rec[k] = plant.slave.getReal(vr_plant_out)
-            ctrl.slave.setReal(vr_pose_c, list(plant_rec[k, :3]))
-            ctrl_rec[k] = ctrl.slave.getReal(vr_ctrl_out)
+            p_get(pc, p_vr_out, n_p, p_out)
+            c_set(cc, c_vr_pose, 3, pose)
+            c_get(cc, c_vr_out, n_c, c_out)
+            plant_rec[k] = p_view
+            ctrl_rec[k] = c_view
             if k == n - 1:
                 break
-            h = float(hs[k])
-            plant.slave.setReal(vr_u_p, [ctrl_rec[k, i_u1], ctrl_rec[k, i_u2]])
-            ctrl.slave.doStep(t, h)
-            plant.slave.doStep(t, h)
+            t, h = times[k], hs[k]
+            p_set(pc, p_vr_u, 2, u)
+            c_step(cc, t, h, 1)
+            p_step(pc, t, h, 1)
             if bar is not None and k % 1000 == 0:
                 bar.update(1000)
         if bar is not None:
             bar.close()
         signals = {name: plant_rec[:, i] for i, name in enumerate(PLANT_OUTPUTS)}
         signals.update({f"controller.{name}": ctrl_rec[:, i] for i, name in enumerate(ctrl_out)})
-        return Result(t=times, signals=signals)
+        return Result(t=np.asarray(times), signals=signals)
     finally:
         if not fmus:
             plant.close()

@@ -264,8 +264,9 @@ pub struct Evaluation {
     pub e_pow: [f64; 2],
 }
 
-/// The controller's dynamic state: everything that a snapshot must restore.
-#[derive(Debug, Clone, PartialEq)]
+/// The controller's dynamic state: everything that a snapshot must restore. `Copy`, so that
+/// copies are plain in-place moves of its numbers.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControllerState {
     /// Time of the next sample [s].
     pub t: f64,
@@ -364,7 +365,7 @@ impl ControllerState {
 
 /// The controller: parameters, state, and the scratch of the last evaluation (no allocation
 /// after construction).
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Controller {
     p: ControllerParams,
     a11: f64,
@@ -374,6 +375,31 @@ pub struct Controller {
     basis: Basis,
     /// The last evaluation and the measurement and time it was made for.
     cache: Option<([f64; 3], f64, Evaluation)>,
+}
+
+impl Clone for Controller {
+    fn clone(&self) -> Self {
+        Self {
+            p: self.p,
+            a11: self.a11,
+            a21: self.a21,
+            t0: self.t0,
+            state: self.state,
+            basis: self.basis,
+            cache: self.cache,
+        }
+    }
+
+    /// Copies in place (the FMI layer's pre-step backup): no temporary of the ~10 KB state.
+    fn clone_from(&mut self, src: &Self) {
+        self.p = src.p;
+        self.a11 = src.a11;
+        self.a21 = src.a21;
+        self.t0 = src.t0;
+        self.state = src.state;
+        self.basis = src.basis;
+        self.cache = src.cache;
+    }
 }
 
 /// Observer quantities at one sample.
@@ -702,7 +728,9 @@ impl Controller {
             .chain(&s.d2_hat)
             .chain(&s.filt)
             .all(|v| v.abs() <= 1e9);
-        let thetas = s.theta1.iter().chain(&s.theta2).all(|v| v.abs() <= 1e9);
+        // No short-circuit: a branch-free fold over the 972 parameters vectorises.
+        let within = |a: &[f64]| a.iter().fold(true, |ok, v| ok & (v.abs() <= 1e9));
+        let thetas = within(&s.theta1) & within(&s.theta2);
         if small && thetas {
             Ok(())
         } else {

@@ -53,7 +53,7 @@ impl FuzzySets {
 /// The basis vectors xi_2 (5 inputs, 243 rules) and xi_1 (6 inputs, 729 rules) of eq. (9) at one
 /// input point. The 6-input basis is xi_1[3 j + k] = xi_2[j] n6[k]: both share the product chain
 /// of the first five inputs (rule index l = (((l1 3 + l2) 3 + l3) 3 + l4) 3 + l5, then l6).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Basis {
     pub xi5: [f64; RULES5],
     pub n6: [f64; SETS],
