@@ -17,6 +17,9 @@ pub mod testing;
 pub mod types;
 pub mod variables;
 
+#[cfg(test)]
+mod tests;
+
 pub use instance::{Instance, LogCategory, Values};
 pub use types::Status;
 pub use variables::{Causality, ModelInfo, Start, Variability, Variable};
