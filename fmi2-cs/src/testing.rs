@@ -73,6 +73,28 @@ unsafe extern "C" fn silent(
 ) {
 }
 
+/// Callbacks whose logger discards every message. The layer calls the logger with one variadic
+/// argument, which the x86-64 System V ABI passes like a sixth fixed argument, so a fixed-argument
+/// function stands in for the C-variadic one stable Rust cannot define.
+pub fn silent_callbacks() -> CallbackFunctions {
+    type Fixed = unsafe extern "C" fn(
+        *mut c_void,
+        *const c_char,
+        c_int,
+        *const c_char,
+        *const c_char,
+        *const c_char,
+    );
+    let logger = unsafe { std::mem::transmute::<Fixed, CallbackLogger>(silent) };
+    CallbackFunctions {
+        logger: Some(logger),
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: std::ptr::null_mut(),
+    }
+}
+
 /// Instantiates `M`, applies `parameters` (value reference, value), initialises with `inputs`,
 /// steps `warmup` times, then returns the allocations made by `steps` rounds of
 /// fmi2SetReal(inputs) + fmi2GetReal(every Real) + fmi2DoStep(h). Panics if a call fails.
@@ -83,24 +105,7 @@ pub fn hot_path_allocations<M: Model>(
     warmup: usize,
     steps: usize,
 ) -> usize {
-    type Fixed = unsafe extern "C" fn(
-        *mut c_void,
-        *const c_char,
-        c_int,
-        *const c_char,
-        *const c_char,
-        *const c_char,
-    );
-    // The layer calls the logger with one variadic argument; on x86-64 System V that is passed
-    // like a sixth fixed argument, and this logger ignores everything anyway.
-    let logger = unsafe { std::mem::transmute::<Fixed, CallbackLogger>(silent) };
-    let cb = CallbackFunctions {
-        logger: Some(logger),
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: std::ptr::null_mut(),
-    };
+    let cb = silent_callbacks();
     let (_, guid) = crate::description::model_description_xml(M::info()).unwrap();
     let guid = std::ffi::CString::new(guid).unwrap();
     let all: Vec<u32> = M::info()

@@ -266,33 +266,8 @@ fn snapshots_round_trip_and_refuse_foreign_buffers() {
 #[test]
 fn panic_in_do_step_becomes_fatal_through_the_c_entry_points() {
     use crate::ffi;
-    use crate::types::CallbackFunctions;
-    use std::ffi::{c_char, c_int, c_void};
-    unsafe extern "C" fn quiet(
-        _: *mut c_void,
-        _: *const c_char,
-        _: c_int,
-        _: *const c_char,
-        _: *const c_char,
-        _: *const c_char,
-    ) {
-    }
-    type Fixed = unsafe extern "C" fn(
-        *mut c_void,
-        *const c_char,
-        c_int,
-        *const c_char,
-        *const c_char,
-        *const c_char,
-    );
-    let logger = unsafe { std::mem::transmute::<Fixed, crate::types::CallbackLogger>(quiet) };
-    let cb = CallbackFunctions {
-        logger: Some(logger),
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: std::ptr::null_mut(),
-    };
+    use std::ffi::c_int;
+    let cb = crate::testing::silent_callbacks();
     let (_, guid) = crate::description::model_description_xml(&INFO).unwrap();
     let guid = std::ffi::CString::new(guid).unwrap();
     unsafe {

@@ -198,6 +198,13 @@ impl ModelInfo {
         (reals, ints)
     }
 
+    /// The names of the Real variables with value references `vrs`, in that order.
+    pub fn real_names(&self, vrs: std::ops::RangeInclusive<u32>) -> Vec<&'static str> {
+        let (reals, _) = self.by_type();
+        vrs.filter_map(|k| reals.get(k as usize).map(|v| v.name))
+            .collect()
+    }
+
     /// Checks the table's invariants: unique names, dense value references per type, start
     /// values inside bounds, dependencies naming inputs. Tests of every model call it.
     pub fn check(&self) -> Result<(), String> {

@@ -299,16 +299,7 @@ mod tests {
 
     #[test]
     fn robot_parameters_are_contiguous_in_the_order_of_the_model() {
-        let names: Vec<&str> = (vr::M..=vr::R_A)
-            .map(|k| {
-                VARIABLES
-                    .iter()
-                    .find(|v| v.is_real() && v.vr == k)
-                    .unwrap()
-                    .name
-            })
-            .collect();
-        assert_eq!(names, RobotParams::NAMES);
+        assert_eq!(INFO.real_names(vr::M..=vr::R_A), RobotParams::NAMES);
     }
 
     #[test]
