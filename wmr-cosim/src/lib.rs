@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use model_description::{ModelDescription, VariableKind};
+use wmr_model::closed_loop::{Columns, Metrics};
 
 /// A one-line error for the user (exit code 2).
 #[derive(Debug)]
@@ -322,72 +323,42 @@ pub fn write_csv(trace: &Trace, path: &Path) -> std::io::Result<()> {
     std::fs::write(path, s)
 }
 
-/// First time after which `value <= bound` holds to the end.
-fn settling_time(t: &[f64], value: &[f64], bound: f64) -> Option<f64> {
-    match value.iter().rposition(|v| *v > bound) {
-        None => t.first().copied(),
-        Some(i) if i + 1 < t.len() => Some(t[i + 1]),
-        Some(_) => None,
-    }
-}
-
-/// The metrics of `scripts/wmrharness/metrics.py`, with the same keys.
+/// The metrics of `wmr_model::closed_loop::Metrics`, under the keys of the fmpy harness's
+/// `metrics.json`.
 pub fn metrics(tr: &Trace) -> serde_json::Value {
     let col = |n: &str| tr.column(n);
-    let maxabs = |names: &[&str]| -> Vec<f64> {
-        let cols: Vec<Vec<f64>> = names.iter().map(|n| col(n)).collect();
-        (0..tr.t.len())
-            .map(|k| cols.iter().fold(0.0_f64, |m, c| m.max(c[k].abs())))
-            .collect()
+    let c = |n: &str| col(&format!("controller.{n}"));
+    let (e1, e2, e3) = (c("e1"), c("e2"), c("e3"));
+    let (ev, ew, u1, u2) = (c("e_v"), c("e_omega"), c("u1"), c("u2"));
+    let (v, v_hat, omega, omega_hat) = (col("v"), c("v_hat"), col("omega"), c("omega_hat"));
+    let columns = Columns {
+        t: &tr.t,
+        e: [&e1, &e2, &e3],
+        e_theta: [&ev, &ew],
+        u: [&u1, &u2],
+        v: &v,
+        v_hat: &v_hat,
+        omega: &omega,
+        omega_hat: &omega_hat,
     };
-    let t = &tr.t;
-    let e = maxabs(&["controller.e1", "controller.e2", "controller.e3"]);
-    let eth = maxabs(&["controller.e_v", "controller.e_omega"]);
-    let end = *t.last().unwrap();
-    let max_where = |v: &[f64], keep: &dyn Fn(f64) -> bool| -> Option<f64> {
-        v.iter()
-            .zip(t)
-            .filter(|(_, ti)| keep(**ti))
-            .map(|(x, _)| *x)
-            .reduce(f64::max)
-    };
-    let last5 = move |ti: f64| ti >= end - 5.0 - 1e-12;
-    let (u1, u2) = (col("controller.u1"), col("controller.u2"));
-    let range = |u: &[f64]| {
-        [
-            u.iter().copied().fold(f64::INFINITY, f64::min),
-            u.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-        ]
-    };
-    let jump = (0..t.len() - 1)
-        .filter(|&k| t[k] >= 1.0)
-        .map(|k| (u1[k + 1] - u1[k]).abs().max((u2[k + 1] - u2[k]).abs()))
-        .fold(0.0, f64::max);
-    let mean_last5 = |a: &[f64], b: &[f64]| {
-        let d: Vec<f64> = (0..t.len())
-            .filter(|&k| last5(t[k]))
-            .map(|k| a[k] - b[k])
-            .collect();
-        d.iter().sum::<f64>() / d.len() as f64
-    };
-    let all_finite = tr.rows.iter().all(|v| v.is_finite());
+    let m = Metrics::from_columns(&columns, tr.rows.iter().all(|x| x.is_finite()));
     serde_json::json!({
-        "stop_time": end,
-        "samples": t.len(),
-        "settle_e_paper_bound": settling_time(t, &e, 2.402e-2),
-        "settle_e_1e-2": settling_time(t, &e, 1e-2),
-        "settle_e_theta_paper_bound": settling_time(t, &eth, 5.909e-4),
-        "settle_e_theta_1e-2": settling_time(t, &eth, 1e-2),
-        "max_e_theta_after_4.96s": max_where(&eth, &|ti| ti >= 4.96 - 1e-12),
-        "max_e_after_3.124s": max_where(&e, &|ti| ti >= 3.124 - 1e-12),
-        "max_e_last_5s": max_where(&e, &last5),
-        "max_e_theta_last_5s": max_where(&eth, &last5),
-        "u1_range": range(&u1),
-        "u2_range": range(&u2),
-        "max_u_jump_after_1s": jump,
-        "bias_v_hat_minus_v_last_5s": mean_last5(&col("controller.v_hat"), &col("v")),
-        "bias_omega_hat_minus_omega_last_5s": mean_last5(&col("controller.omega_hat"), &col("omega")),
-        "all_finite": all_finite,
+        "stop_time": m.stop_time,
+        "samples": m.samples,
+        "settle_e_paper_bound": m.settle_e_paper,
+        "settle_e_1e-2": m.settle_e_1e2,
+        "settle_e_theta_paper_bound": m.settle_e_theta_paper,
+        "settle_e_theta_1e-2": m.settle_e_theta_1e2,
+        "max_e_theta_after_4.96s": m.max_e_theta_after_4_96,
+        "max_e_after_3.124s": m.max_e_after_3_124,
+        "max_e_last_5s": m.max_e_last5,
+        "max_e_theta_last_5s": m.max_e_theta_last5,
+        "u1_range": m.u1_range,
+        "u2_range": m.u2_range,
+        "max_u_jump_after_1s": m.max_u_jump_after_1s,
+        "bias_v_hat_minus_v_last_5s": m.bias_v,
+        "bias_omega_hat_minus_omega_last_5s": m.bias_omega,
+        "all_finite": m.all_finite,
     })
 }
 
@@ -444,13 +415,5 @@ mod tests {
         for (x, want) in cases {
             assert_eq!(py_repr(x), want, "{x}");
         }
-    }
-
-    #[test]
-    fn settling_time_matches_the_python_definition() {
-        let t = [0.0, 1.0, 2.0, 3.0];
-        assert_eq!(settling_time(&t, &[1.0, 0.1, 1.0, 0.1], 0.5), Some(3.0));
-        assert_eq!(settling_time(&t, &[0.1; 4], 0.5), Some(0.0));
-        assert_eq!(settling_time(&t, &[0.1, 0.1, 0.1, 1.0], 0.5), None);
     }
 }

@@ -79,24 +79,32 @@ pub fn run(
     Ok(out)
 }
 
-/// Numbers the paper reports, and a few more, computed from a run.
+/// Numbers the paper reports, and a few more, computed from a run. The definitions are those of
+/// the fmpy harness (`scripts/wmrharness/metrics.py`); a window the run does not reach gives
+/// `None`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Metrics {
+    pub stop_time: f64,
+    pub samples: usize,
     /// First time after which max_i |e_i| stays below 2.402e-2 (the paper's bound), if it does.
     pub settle_e_paper: Option<f64>,
     /// First time after which max_i |e_i| stays below 1e-2.
     pub settle_e_1e2: Option<f64>,
     /// First time after which max_i |e_theta_i| stays below 5.909e-4.
     pub settle_e_theta_paper: Option<f64>,
+    /// First time after which max_i |e_theta_i| stays below 1e-2.
+    pub settle_e_theta_1e2: Option<f64>,
     /// max_i |e_theta_i| over [4.96 s, end].
-    pub max_e_theta_after_4_96: f64,
+    pub max_e_theta_after_4_96: Option<f64>,
+    /// max_i |e_i| over [3.124 s, end].
+    pub max_e_after_3_124: Option<f64>,
     /// max_i |e_i| over the last 5 s.
-    pub max_e_last5: f64,
+    pub max_e_last5: Option<f64>,
     /// max_i |e_theta_i| over the last 5 s.
-    pub max_e_theta_last5: f64,
+    pub max_e_theta_last5: Option<f64>,
     pub u1_range: [f64; 2],
     pub u2_range: [f64; 2],
-    /// Largest change of u1 or u2 between consecutive samples after t = 1 s (chattering).
+    /// Largest change of u1 or u2 between consecutive samples from t = 1 s on (chattering).
     pub max_u_jump_after_1s: f64,
     /// Mean of v_hat - v and omega_hat - omega over the last 5 s (observer bias).
     pub bias_v: f64,
@@ -105,59 +113,97 @@ pub struct Metrics {
     pub all_finite: bool,
 }
 
-/// First time after which `value(sample) <= bound` holds to the end.
-pub fn settling_time(
-    samples: &[Sample],
-    bound: f64,
-    value: impl Fn(&Sample) -> f64,
-) -> Option<f64> {
-    match samples.iter().rposition(|s| value(s) > bound) {
-        None => samples.first().map(|s| s.t),
-        Some(i) if i + 1 < samples.len() => Some(samples[i + 1].t),
+/// The signals the metrics need, one value per communication point.
+pub struct Columns<'a> {
+    pub t: &'a [f64],
+    /// e1, e2, e3.
+    pub e: [&'a [f64]; 3],
+    /// e_theta1, e_theta2.
+    pub e_theta: [&'a [f64]; 2],
+    /// u1, u2.
+    pub u: [&'a [f64]; 2],
+    pub v: &'a [f64],
+    pub v_hat: &'a [f64],
+    pub omega: &'a [f64],
+    pub omega_hat: &'a [f64],
+}
+
+/// First time after which `value <= bound` holds to the end.
+pub fn settling_time(t: &[f64], value: &[f64], bound: f64) -> Option<f64> {
+    match value.iter().rposition(|v| *v > bound) {
+        None => t.first().copied(),
+        Some(i) if i + 1 < t.len() => Some(t[i + 1]),
         Some(_) => None,
     }
 }
 
-fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+fn max_abs_of(cols: &[&[f64]], k: usize) -> f64 {
+    cols.iter().fold(0.0, |m, c| m.max(c[k].abs()))
 }
 
 impl Metrics {
-    pub fn of(samples: &[Sample]) -> Self {
-        let end = samples.last().map_or(0.0, |s| s.t);
-        let e = |s: &Sample| max_abs(&s.controller.e);
-        let eth = |s: &Sample| max_abs(&s.controller.e_theta);
-        let over = |from: f64, f: &dyn Fn(&Sample) -> f64| {
-            samples
-                .iter()
-                .filter(|s| s.t >= from - 1e-12)
-                .map(f)
-                .fold(0.0, f64::max)
+    /// From signal columns; `all_finite` says whether every recorded signal was finite.
+    pub fn from_columns(c: &Columns, all_finite: bool) -> Self {
+        let t = c.t;
+        let n = t.len();
+        let e: Vec<f64> = (0..n).map(|k| max_abs_of(&c.e, k)).collect();
+        let eth: Vec<f64> = (0..n).map(|k| max_abs_of(&c.e_theta, k)).collect();
+        let end = t.last().copied().unwrap_or(0.0);
+        let last5 = |ti: f64| ti >= end - 5.0 - 1e-12;
+        let max_where = |v: &[f64], keep: &dyn Fn(f64) -> bool| {
+            v.iter()
+                .zip(t)
+                .filter(|(_, ti)| keep(**ti))
+                .map(|(x, _)| *x)
+                .reduce(f64::max)
         };
-        let range = |i: usize| {
-            samples
-                .iter()
-                .fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], s| {
-                    [lo.min(s.controller.u[i]), hi.max(s.controller.u[i])]
+        let range = |u: &[f64]| {
+            u.iter()
+                .fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], x| {
+                    [lo.min(*x), hi.max(*x)]
                 })
         };
-        let jump = samples
-            .windows(2)
-            .filter(|w| w[0].t >= 1.0)
-            .map(|w| {
-                max_abs(&[
-                    w[1].controller.u[0] - w[0].controller.u[0],
-                    w[1].controller.u[1] - w[0].controller.u[1],
-                ])
-            })
+        let [u1, u2] = c.u;
+        let jump = (0..n.saturating_sub(1))
+            .filter(|&k| t[k] >= 1.0)
+            .map(|k| (u1[k + 1] - u1[k]).abs().max((u2[k + 1] - u2[k]).abs()))
             .fold(0.0, f64::max);
-        let tail: Vec<&Sample> = samples
-            .iter()
-            .filter(|s| s.t >= end - 5.0 - 1e-12)
-            .collect();
-        let mean = |f: &dyn Fn(&Sample) -> f64| {
-            tail.iter().map(|s| f(s)).sum::<f64>() / tail.len().max(1) as f64
+        let mean_last5 = |a: &[f64], b: &[f64]| {
+            let d: Vec<f64> = (0..n)
+                .filter(|&k| last5(t[k]))
+                .map(|k| a[k] - b[k])
+                .collect();
+            d.iter().sum::<f64>() / d.len().max(1) as f64
         };
+        Self {
+            stop_time: end,
+            samples: n,
+            settle_e_paper: settling_time(t, &e, 2.402e-2),
+            settle_e_1e2: settling_time(t, &e, 1e-2),
+            settle_e_theta_paper: settling_time(t, &eth, 5.909e-4),
+            settle_e_theta_1e2: settling_time(t, &eth, 1e-2),
+            max_e_theta_after_4_96: max_where(&eth, &|ti| ti >= 4.96 - 1e-12),
+            max_e_after_3_124: max_where(&e, &|ti| ti >= 3.124 - 1e-12),
+            max_e_last5: max_where(&e, &last5),
+            max_e_theta_last5: max_where(&eth, &last5),
+            u1_range: range(u1),
+            u2_range: range(u2),
+            max_u_jump_after_1s: jump,
+            bias_v: mean_last5(c.v_hat, c.v),
+            bias_omega: mean_last5(c.omega_hat, c.omega),
+            all_finite,
+        }
+    }
+
+    /// From the samples of [`run`].
+    pub fn of(samples: &[Sample]) -> Self {
+        let col = |f: &dyn Fn(&Sample) -> f64| samples.iter().map(f).collect::<Vec<f64>>();
+        let t = col(&|s| s.t);
+        let e = [0, 1, 2].map(|i| col(&|s| s.controller.e[i]));
+        let eth = [0, 1].map(|i| col(&|s| s.controller.e_theta[i]));
+        let u = [0, 1].map(|i| col(&|s| s.controller.u[i]));
+        let (v, v_hat) = (col(&|s| s.plant[3]), col(&|s| s.controller.estimate[3]));
+        let (omega, omega_hat) = (col(&|s| s.plant[4]), col(&|s| s.controller.estimate[4]));
         let all_finite = samples.iter().all(|s| {
             let c = &s.controller;
             s.plant
@@ -171,20 +217,17 @@ impl Metrics {
                 .chain(&c.vel_c)
                 .all(|v| v.is_finite())
         });
-        Self {
-            settle_e_paper: settling_time(samples, 2.402e-2, e),
-            settle_e_1e2: settling_time(samples, 1e-2, e),
-            settle_e_theta_paper: settling_time(samples, 5.909e-4, eth),
-            max_e_theta_after_4_96: over(4.96, &eth),
-            max_e_last5: over(end - 5.0, &e),
-            max_e_theta_last5: over(end - 5.0, &eth),
-            u1_range: range(0),
-            u2_range: range(1),
-            max_u_jump_after_1s: jump,
-            bias_v: mean(&|s| s.controller.estimate[3] - s.plant[3]),
-            bias_omega: mean(&|s| s.controller.estimate[4] - s.plant[4]),
-            all_finite,
-        }
+        let columns = Columns {
+            t: &t,
+            e: [&e[0], &e[1], &e[2]],
+            e_theta: [&eth[0], &eth[1]],
+            u: [&u[0], &u[1]],
+            v: &v,
+            v_hat: &v_hat,
+            omega: &omega,
+            omega_hat: &omega_hat,
+        };
+        Self::from_columns(&columns, all_finite)
     }
 }
 
@@ -209,15 +252,17 @@ mod tests {
             mk(3.0, 0.1),
             mk(4.0, 0.0),
         ];
+        let m = Metrics::of(&s);
+        assert_eq!(m.settle_e_1e2, Some(4.0));
+        assert_eq!(m.settle_e_paper, Some(4.0));
+        assert_eq!(m.max_e_last5, Some(1.0));
         assert_eq!(
-            settling_time(&s, 0.5, |s| s.controller.e[0].abs()),
-            Some(3.0)
+            m.max_e_theta_after_4_96, None,
+            "a 4 s run does not reach 4.96 s"
         );
-        assert_eq!(
-            settling_time(&s, 2.0, |s| s.controller.e[0].abs()),
-            Some(0.0)
-        );
-        let s = [mk(0.0, 0.0), mk(1.0, 1.0)];
-        assert_eq!(settling_time(&s, 0.5, |s| s.controller.e[0].abs()), None);
+        let t = [0.0, 1.0, 2.0, 3.0];
+        assert_eq!(settling_time(&t, &[1.0, 0.1, 1.0, 0.1], 0.5), Some(3.0));
+        assert_eq!(settling_time(&t, &[0.1; 4], 0.5), Some(0.0));
+        assert_eq!(settling_time(&t, &[0.1, 0.1, 0.1, 1.0], 0.5), None);
     }
 }

@@ -16,8 +16,8 @@ fn proposed_scheme_meets_the_papers_bounds() {
     let settle = m.settle_e_paper.expect("|e_i| never stays below 2.402e-2");
     assert!(settle <= 3.5, "|e_i| < 2.402e-2 only from {settle} s");
     assert!(
-        m.max_e_theta_after_4_96 < 3e-3,
-        "max |e_theta| after 4.96 s = {}",
+        m.max_e_theta_after_4_96.unwrap() < 3e-3,
+        "max |e_theta| after 4.96 s = {:?}",
         m.max_e_theta_after_4_96
     );
     // Voltages stay in the range a real 24 V drive has.
@@ -31,7 +31,7 @@ fn itsm_converges_faster_than_conventional_ism() {
     assert!(ism.all_finite);
     let (a, b) = (itsm.settle_e_paper.unwrap(), ism.settle_e_paper.unwrap());
     assert!(a < b, "ITSM settles at {a} s, ISM at {b} s");
-    assert!(itsm.max_e_theta_after_4_96 < ism.max_e_theta_after_4_96);
+    assert!(itsm.max_e_theta_after_4_96.unwrap() < ism.max_e_theta_after_4_96.unwrap());
 }
 
 #[test]
@@ -45,15 +45,15 @@ fn high_gain_observer_comparison_runs_finite_and_converges() {
 
 #[test]
 fn results_do_not_depend_on_the_communication_step() {
-    let reference = metrics(Configuration::Proposed, 1e-3).max_e_last5;
+    let reference = metrics(Configuration::Proposed, 1e-3).max_e_last5.unwrap();
     for h in [5e-4, 2e-3] {
         let m = metrics(Configuration::Proposed, h);
         assert!(m.all_finite);
-        let rel = (m.max_e_last5 - reference).abs() / reference;
+        let rel = (m.max_e_last5.unwrap() - reference).abs() / reference;
         assert!(
             rel < 0.2,
             "h = {h}: tail bound {} vs {reference} at 1 ms",
-            m.max_e_last5
+            m.max_e_last5.unwrap()
         );
     }
 }
