@@ -405,7 +405,7 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
         with::<M>(c, "fmi2SerializedFMUstateSize", |inst| {
             match (state_handle::<M>(state), size.is_null()) {
                 (Some(h), false) => {
-                    *size = h.snapshot.serialize(&inst_guid(inst)).len();
+                    *size = h.snapshot.serialize(&inst.guid.clone()).len();
                     Status::Ok
                 }
                 _ => inst.fail(
@@ -418,9 +418,6 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     }
 }
 
-fn inst_guid<M: Model>(inst: &Instance<M>) -> String {
-    inst.guid.clone()
-}
 
 pub unsafe fn serialize_fmu_state<M: Model>(
     c: Fmi2Component,
@@ -437,7 +434,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
                     "FMUstate is not a state of this model",
                 );
             };
-            let bytes = h.snapshot.serialize(&inst_guid(inst));
+            let bytes = h.snapshot.serialize(&inst.guid.clone());
             if bytes.len() > size {
                 let msg = format!(
                     "buffer of {size} bytes is too small; fmi2SerializedFMUstateSize says {}",
@@ -468,19 +465,10 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
             let (Some(bytes), false) = (slice(data as *const u8, size), state.is_null()) else {
                 return null_arg(inst, F, "serializedState or FMUstate");
             };
-            if let Err(s) = inst.require(
-                F,
-                &[
-                    crate::instance::FmiState::Instantiated,
-                    crate::instance::FmiState::InitializationMode,
-                    crate::instance::FmiState::StepComplete,
-                    crate::instance::FmiState::Terminated,
-                    crate::instance::FmiState::Error,
-                ],
-            ) {
+            if let Err(s) = inst.require(F, crate::instance::NOT_FATAL) {
                 return s;
             }
-            let guid = inst_guid(inst);
+            let guid = inst.guid.clone();
             match Snapshot::<M>::deserialize(bytes, &guid, inst.values()) {
                 Ok(snapshot) => {
                     if let Some(existing) = state_handle::<M>(*state) {

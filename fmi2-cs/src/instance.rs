@@ -234,15 +234,17 @@ impl Logger {
     }
 }
 
-/// The states of the FMI 2.0 Co-Simulation state machine.
+/// The states of the FMI 2.0 Co-Simulation state machine that an instance can be in. There is
+/// no Error state: a call refused for bad input changes nothing (the instance stays where it
+/// was), a diverged step is rolled back with fmi2Discard, and only a panic ends in Fatal.
+/// The numbers are the codes of the serialised format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FmiState {
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    Terminated,
-    Error,
-    Fatal,
+    Instantiated = 0,
+    InitializationMode = 1,
+    StepComplete = 2,
+    Terminated = 3,
+    Fatal = 5,
 }
 
 impl FmiState {
@@ -252,7 +254,6 @@ impl FmiState {
             FmiState::InitializationMode => "InitializationMode",
             FmiState::StepComplete => "StepComplete",
             FmiState::Terminated => "Terminated",
-            FmiState::Error => "Error",
             FmiState::Fatal => "Fatal",
         }
     }
@@ -262,32 +263,26 @@ impl FmiState {
     }
 
     pub(crate) fn from_code(c: u8) -> Option<Self> {
+        // Fatal is never serialised (fmi2GetFMUstate is refused in it).
         [
             FmiState::Instantiated,
             FmiState::InitializationMode,
             FmiState::StepComplete,
             FmiState::Terminated,
-            FmiState::Error,
-            FmiState::Fatal,
         ]
-        .get(c as usize)
-        .copied()
+        .into_iter()
+        .find(|s| s.code() == c)
     }
 }
 
 use FmiState::*;
 
 /// States in which values may be read.
-const GETTABLE: &[FmiState] = &[InitializationMode, StepComplete, Terminated, Error];
+const GETTABLE: &[FmiState] = &[InitializationMode, StepComplete, Terminated];
 /// States in which values may be written (which ones, the variable decides).
 const SETTABLE: &[FmiState] = &[Instantiated, InitializationMode, StepComplete];
-const NOT_FATAL: &[FmiState] = &[
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    Terminated,
-    Error,
-];
+pub(crate) const NOT_FATAL: &[FmiState] =
+    &[Instantiated, InitializationMode, StepComplete, Terminated];
 
 /// Relative and absolute tolerance on a communication point (libcosim counts time in integer
 /// nanoseconds, so its points differ from accumulated doubles by up to ~1e-9 s).
@@ -527,7 +522,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn terminate(&mut self) -> Status {
-        if let Err(s) = self.require("fmi2Terminate", &[StepComplete, Error]) {
+        if let Err(s) = self.require("fmi2Terminate", &[StepComplete]) {
             return s;
         }
         self.state = Terminated;
@@ -803,7 +798,7 @@ impl<M: Model> Instance<M> {
     /// fmi2GetRealStatus.
     pub fn real_status(&mut self, kind: i32, out: &mut f64) -> Status {
         const F: &str = "fmi2GetRealStatus";
-        if let Err(s) = self.require(F, &[StepComplete, Terminated, Error]) {
+        if let Err(s) = self.require(F, &[StepComplete, Terminated]) {
             return s;
         }
         if kind == crate::types::FMI2_LAST_SUCCESSFUL_TIME {
@@ -821,7 +816,7 @@ impl<M: Model> Instance<M> {
     /// fmi2GetBooleanStatus.
     pub fn boolean_status(&mut self, kind: i32, out: &mut bool) -> Status {
         const F: &str = "fmi2GetBooleanStatus";
-        if let Err(s) = self.require(F, &[StepComplete, Terminated, Error]) {
+        if let Err(s) = self.require(F, &[StepComplete, Terminated]) {
             return s;
         }
         if kind == crate::types::FMI2_TERMINATED {
@@ -839,7 +834,7 @@ impl<M: Model> Instance<M> {
     /// fmi2GetStatus, fmi2GetIntegerStatus, fmi2GetStringStatus: this FMU never steps
     /// asynchronously, so none of their kinds is provided.
     pub fn no_status(&mut self, func: &str, kind: i32) -> Status {
-        if let Err(s) = self.require(func, &[StepComplete, Terminated, Error]) {
+        if let Err(s) = self.require(func, &[StepComplete, Terminated]) {
             return s;
         }
         self.fail(
