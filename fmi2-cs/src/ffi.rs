@@ -418,7 +418,6 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     }
 }
 
-
 pub unsafe fn serialize_fmu_state<M: Model>(
     c: Fmi2Component,
     state: Fmi2FmuState,
