@@ -1,99 +1,114 @@
-//! The `modelDescription.xml` of a model, generated from its [`ModelInfo`].
+//! The `modelDescription.xml` of a model, generated from its [`ModelInfo`] and its declared
+//! variables ([`Model::Vars`]).
 
+use fmu_decl::{Causality, Declared, Kind, OwnedValue, Variable};
 use model_description as md;
 
-use crate::instance::LogCategory;
-use crate::variables::{Causality, ModelInfo, Start};
+use crate::logger::LogCategory;
+use crate::model::{Model, ModelInfo};
 
-/// SI units these FMUs may use, with their base-unit exponents (kg, m, s, A, rad).
-const UNITS: &[(&str, [i32; 5])] = &[
-    ("m", [0, 1, 0, 0, 0]),
-    ("rad", [0, 0, 0, 0, 1]),
-    ("s", [0, 0, 1, 0, 0]),
-    ("1/s", [0, 0, -1, 0, 0]),
-    ("m/s", [0, 1, -1, 0, 0]),
-    ("rad/s", [0, 0, -1, 0, 1]),
-    ("kg", [1, 0, 0, 0, 0]),
-    ("kg.m2", [1, 2, 0, 0, 0]),
-    ("V", [1, 2, -3, -1, 0]),
-    ("Ohm", [1, 2, -3, -2, 0]),
-    ("N.m/A", [1, 2, -2, -1, 0]),
-    ("V.s/rad", [1, 2, -2, -1, -1]),
-];
+fn scalar(v: &Variable, vr: u32) -> md::ScalarVariable {
+    let kind = match (v.kind, v.start.clone()) {
+        (Kind::Real, start) => md::VariableKind::Real(md::RealType {
+            unit: v.unit.map(str::to_string),
+            min: v.min,
+            max: v.max,
+            nominal: None,
+            start: match start {
+                Some(OwnedValue::Real(x)) => Some(x),
+                _ => None,
+            },
+        }),
+        (Kind::Integer, start) => md::VariableKind::Integer(md::IntegerType {
+            min: v.min.map(|m| m as i32),
+            max: v.max.map(|m| m as i32),
+            start: match start {
+                Some(OwnedValue::Integer(x)) => Some(x),
+                _ => None,
+            },
+        }),
+        (Kind::Boolean, start) => md::VariableKind::Boolean(md::BooleanType {
+            start: match start {
+                Some(OwnedValue::Boolean(x)) => Some(x),
+                _ => None,
+            },
+        }),
+        (Kind::String, start) => md::VariableKind::String(md::StringType {
+            start: match start {
+                Some(OwnedValue::String(x)) => Some(x),
+                _ => None,
+            },
+        }),
+    };
+    let initial = match v.causality {
+        Causality::Parameter => Some("exact"),
+        Causality::Input => None,
+        Causality::Output => Some("calculated"),
+    };
+    md::ScalarVariable {
+        name: v.name.to_string(),
+        value_reference: vr,
+        description: Some(v.description.to_string()),
+        causality: v.causality.as_str().to_string(),
+        variability: v.variability.as_str().to_string(),
+        initial: initial.map(str::to_string),
+        kind,
+    }
+}
 
-/// The unit's base-unit exponents, if it is one this layer knows.
-pub fn base_unit(name: &str) -> Option<md::BaseUnit> {
-    UNITS
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, [kg, m, s, a, rad])| md::BaseUnit {
-            kg: *kg,
-            m: *m,
-            s: *s,
-            a: *a,
-            rad: *rad,
-        })
+/// Checks the model's declaration: the table's invariants and that every unit is declared.
+pub fn check<M: Model>() -> Result<(), String> {
+    let table = M::Vars::table();
+    fmu_decl::check_table(table)?;
+    let info = M::info();
+    for v in table {
+        if let Some(u) = v.unit
+            && !info.units.iter().any(|x| x.name == u)
+        {
+            return Err(format!(
+                "variable `{}`: unit `{u}` is not among the model's unit definitions",
+                v.name
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The full model description with its content-derived GUID.
-pub fn model_description(info: &ModelInfo) -> Result<md::ModelDescription, String> {
-    info.check()?;
+pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
+    check::<M>()?;
+    let info: &ModelInfo = M::info();
+    let table = M::Vars::table();
     let index_of = |name: &str| {
-        info.variables
+        table
             .iter()
             .position(|v| v.name == name)
             .map(|i| i as u32 + 1)
             .ok_or_else(|| format!("unknown variable `{name}`"))
     };
-    let mut units: Vec<md::Unit> = Vec::new();
-    let mut variables = Vec::new();
-    for v in info.variables {
-        if let Some(u) = v.unit {
-            let base = base_unit(u).ok_or_else(|| {
-                format!(
-                    "variable `{}`: unit `{u}` is not in the SI catalogue",
-                    v.name
-                )
-            })?;
-            if !units.iter().any(|x| x.name == u) {
-                units.push(md::Unit {
-                    name: u.to_string(),
-                    base_unit: base,
-                });
-            }
-        }
-        let kind = match v.start {
-            Start::Real(start) => md::VariableKind::Real(md::RealType {
-                unit: v.unit.map(str::to_string),
-                min: v.min,
-                max: v.max,
-                nominal: None,
-                start,
-            }),
-            Start::Integer(start) => md::VariableKind::Integer(md::IntegerType {
-                min: v.min.map(|m| m as i32),
-                max: v.max.map(|m| m as i32),
-                start: Some(start),
-            }),
-        };
-        let initial = match v.causality {
-            Causality::Parameter => Some("exact"),
-            Causality::Input => None,
-            Causality::Output => Some("calculated"),
-        };
-        variables.push(md::ScalarVariable {
-            name: v.name.to_string(),
-            value_reference: v.vr,
-            description: Some(v.description.to_string()),
-            causality: v.causality.as_str().to_string(),
-            variability: v.variability.as_str().to_string(),
-            initial: initial.map(str::to_string),
-            kind,
-        });
-    }
+    let variables = table
+        .iter()
+        .enumerate()
+        .map(|(i, v)| scalar(v, i as u32))
+        .collect();
+    let units: Vec<md::Unit> = info
+        .units
+        .iter()
+        .filter(|u| table.iter().any(|v| v.unit == Some(u.name)))
+        .map(|u| md::Unit {
+            name: u.name.to_string(),
+            base_unit: md::BaseUnit {
+                kg: u.kg,
+                m: u.m,
+                s: u.s,
+                a: u.a,
+                rad: u.rad,
+            },
+        })
+        .collect();
     let mut outputs = Vec::new();
     let mut initial_unknowns = Vec::new();
-    for (i, v) in info.variables.iter().enumerate() {
+    for (i, v) in table.iter().enumerate() {
         if v.causality == Causality::Output {
             let deps = v
                 .depends_on
@@ -111,6 +126,7 @@ pub fn model_description(info: &ModelInfo) -> Result<md::ModelDescription, Strin
             });
         }
     }
+    let caps = info.capabilities;
     let d = md::ModelDescription {
         fmi_version: "2.0".into(),
         model_name: info.model_name.into(),
@@ -123,14 +139,14 @@ pub fn model_description(info: &ModelInfo) -> Result<md::ModelDescription, Strin
         co_simulation: md::CoSimulation {
             model_identifier: info.model_identifier.into(),
             needs_execution_tool: false,
-            can_handle_variable_communication_step_size: true,
+            can_handle_variable_communication_step_size: caps.variable_step,
             can_interpolate_inputs: false,
             max_output_derivative_order: 0,
             can_run_asynchronuously: false,
             can_be_instantiated_only_once_per_process: false,
             can_not_use_memory_management_functions: true,
-            can_get_and_set_fmu_state: true,
-            can_serialize_fmu_state: true,
+            can_get_and_set_fmu_state: caps.get_set_state,
+            can_serialize_fmu_state: caps.serialize_state,
             provides_directional_derivative: false,
         },
         unit_definitions: (!units.is_empty()).then_some(md::UnitDefinitions { units }),
@@ -161,8 +177,8 @@ pub fn model_description(info: &ModelInfo) -> Result<md::ModelDescription, Strin
 }
 
 /// The XML text and the GUID of a model.
-pub fn model_description_xml(info: &ModelInfo) -> Result<(String, String), String> {
-    let d = model_description(info)?;
+pub fn model_description_xml<M: Model>() -> Result<(String, String), String> {
+    let d = model_description::<M>()?;
     let xml = d.to_xml().map_err(|e| e.to_string())?;
     Ok((xml, d.guid))
 }

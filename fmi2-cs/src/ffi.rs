@@ -15,9 +15,12 @@ use std::any::Any;
 use std::ffi::{CStr, c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use crate::Model;
-use crate::instance::{Instance, LogSink, Logger, Scalar};
+use crate::access::{CValue, Fmi2Bool};
+use crate::instance::Instance;
+use crate::logger::{LogSink, Logger};
+use crate::model::Model;
 use crate::snapshot::Snapshot;
+use crate::states::Function;
 use crate::types::*;
 
 /// The instance behind an fmi2Component, with a tag that tells our instances from foreign
@@ -73,7 +76,7 @@ unsafe fn instance<'a, M: Model>(c: Fmi2Component) -> Option<&'a mut Handle<M>> 
 /// Runs `f` on the instance behind `c` inside the panic barrier.
 pub unsafe fn with<M: Model>(
     c: Fmi2Component,
-    func: &'static str,
+    func: Function,
     f: impl FnOnce(&mut Instance<M>) -> Status,
 ) -> c_int {
     let Some(h) = (unsafe { instance::<M>(c) }) else {
@@ -82,7 +85,7 @@ pub unsafe fn with<M: Model>(
     let inst: *mut Instance<M> = &mut h.instance;
     match catch_unwind(AssertUnwindSafe(|| f(unsafe { &mut *inst }))) {
         Ok(s) => s as c_int,
-        Err(p) => unsafe { &mut *inst }.on_panic(func, &panic_message(&*p)) as c_int,
+        Err(p) => unsafe { &mut *inst }.on_panic(func.name(), &panic_message(&*p)) as c_int,
     }
 }
 
@@ -108,8 +111,8 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     }
 }
 
-fn null_arg<M: Model>(inst: &mut Instance<M>, func: &str, what: &str) -> Status {
-    inst.fail(Status::Error, func, &format!("{what} is NULL"))
+fn null_arg<M: Model>(inst: &mut Instance<M>, func: Function, what: &str) -> Status {
+    inst.fail(Status::Error, func.name(), &format!("{what} is NULL"))
 }
 
 pub fn get_types_platform() -> *const c_char {
@@ -153,15 +156,18 @@ pub unsafe fn instantiate<M: Model>(
             log.log(Status::Error, &format!("fmi2Instantiate: {msg}"));
             std::ptr::null_mut()
         };
-        if name.is_null() || shown.is_empty() {
-            return refuse("instanceName is NULL, empty or not UTF-8".into());
+        if name.is_null() || shown.trim().is_empty() {
+            return refuse(
+                "instanceName is NULL, not UTF-8, or has no character other than white space"
+                    .into(),
+            );
         }
         if fmu_type != FMI2_CO_SIMULATION {
             return refuse(format!(
                 "fmuType = {fmu_type}: this FMU supports only fmi2CoSimulation ({FMI2_CO_SIMULATION})"
             ));
         }
-        let expected = match crate::description::model_description_xml(M::info()) {
+        let expected = match crate::description::model_description_xml::<M>() {
             Ok((_, g)) => g,
             Err(e) => return refuse(format!("internal: cannot build the model description: {e}")),
         };
@@ -204,16 +210,17 @@ pub unsafe fn set_debug_logging<M: Model>(
     n: usize,
     categories: *const Fmi2String,
 ) -> c_int {
+    const F: Function = Function::SetDebugLogging;
     unsafe {
-        with::<M>(c, "fmi2SetDebugLogging", |inst| {
+        with::<M>(c, F, |inst| {
             let Some(cats) = slice(categories, n) else {
-                return null_arg(inst, "fmi2SetDebugLogging", "categories");
+                return null_arg(inst, F, "categories");
             };
             let mut names = Vec::with_capacity(n);
             for &p in cats {
                 match cstr(p) {
                     Some(s) => names.push(s),
-                    None => return null_arg(inst, "fmi2SetDebugLogging", "a category name"),
+                    None => return null_arg(inst, F, "a category name"),
                 }
             }
             inst.set_debug_logging(on != FMI2_FALSE, &names)
@@ -230,7 +237,7 @@ pub unsafe fn setup_experiment<M: Model>(
     stop: f64,
 ) -> c_int {
     unsafe {
-        with::<M>(c, "fmi2SetupExperiment", |inst| {
+        with::<M>(c, Function::SetupExperiment, |inst| {
             inst.setup_experiment(
                 (tol_defined != FMI2_FALSE).then_some(tol),
                 start,
@@ -241,27 +248,27 @@ pub unsafe fn setup_experiment<M: Model>(
 }
 
 macro_rules! simple {
-    ($fn:ident, $method:ident, $name:literal) => {
+    ($fn:ident, $method:ident, $f:ident) => {
         pub unsafe fn $fn<M: Model>(c: Fmi2Component) -> c_int {
-            unsafe { with::<M>(c, $name, |inst| inst.$method()) }
+            unsafe { with::<M>(c, Function::$f, |inst| inst.$method()) }
         }
     };
 }
 simple!(
     enter_initialization_mode,
     enter_initialization_mode,
-    "fmi2EnterInitializationMode"
+    EnterInitializationMode
 );
 simple!(
     exit_initialization_mode,
     exit_initialization_mode,
-    "fmi2ExitInitializationMode"
+    ExitInitializationMode
 );
-simple!(terminate, terminate, "fmi2Terminate");
-simple!(reset, reset, "fmi2Reset");
+simple!(terminate, terminate, Terminate);
+simple!(reset, reset, Reset);
 
-/// fmi2GetReal, fmi2GetInteger.
-pub unsafe fn get<M: Model, T: Scalar>(
+/// fmi2GetReal, fmi2GetInteger, fmi2GetBoolean (`T` = [`Fmi2Bool`] for fmi2Boolean arrays).
+pub unsafe fn get<M: Model, T: CValue>(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
     n: usize,
@@ -277,8 +284,8 @@ pub unsafe fn get<M: Model, T: Scalar>(
     }
 }
 
-/// fmi2SetReal, fmi2SetInteger.
-pub unsafe fn set<M: Model, T: Scalar>(
+/// fmi2SetReal, fmi2SetInteger, fmi2SetBoolean.
+pub unsafe fn set<M: Model, T: CValue>(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
     n: usize,
@@ -292,36 +299,67 @@ pub unsafe fn set<M: Model, T: Scalar>(
     }
 }
 
-/// fmi2Get/SetBoolean and fmi2Get/SetString: these models have no such variables.
-pub unsafe fn no_such_type<M: Model>(
+/// fmi2GetBoolean: fmi2Boolean is a C int.
+pub unsafe fn get_boolean<M: Model>(
     c: Fmi2Component,
-    func: &'static str,
-    ty: &'static str,
-    setter: bool,
     vr: *const Fmi2ValueReference,
     n: usize,
-    value: *const c_void,
+    value: *mut Fmi2Boolean,
 ) -> c_int {
+    unsafe { get::<M, Fmi2Bool>(c, vr, n, value as *mut Fmi2Bool) }
+}
+
+/// fmi2SetBoolean.
+pub unsafe fn set_boolean<M: Model>(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    value: *const Fmi2Boolean,
+) -> c_int {
+    unsafe { set::<M, Fmi2Bool>(c, vr, n, value as *const Fmi2Bool) }
+}
+
+/// fmi2GetString: the strings stay valid until the next fmi2GetString of the instance.
+pub unsafe fn get_string<M: Model>(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    value: *mut Fmi2String,
+) -> c_int {
+    const F: Function = Function::GetString;
     unsafe {
-        with::<M>(c, func, |inst| {
-            let states = if setter {
-                Instance::<M>::setter_states()
-            } else {
-                Instance::<M>::getter_states()
-            };
-            match slice(vr, n) {
-                Some(vrs) if n == 0 || !value.is_null() => inst.no_such_type(func, ty, vrs, states),
-                _ => null_arg(inst, func, "vr or value"),
+        with::<M>(c, F, |inst| match (slice(vr, n), slice_mut(value, n)) {
+            (Some(vr), Some(out)) => inst.get_strings(vr, out),
+            _ => null_arg(inst, F, "vr or value"),
+        })
+    }
+}
+
+/// fmi2SetString: the FMU copies the strings.
+pub unsafe fn set_string<M: Model>(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    value: *const Fmi2String,
+) -> c_int {
+    const F: Function = Function::SetString;
+    unsafe {
+        with::<M>(c, F, |inst| match (slice(vr, n), slice(value, n)) {
+            (Some(vr), Some(ptrs)) => {
+                let texts: Vec<Option<&str>> = ptrs.iter().map(|&p| cstr(p)).collect();
+                inst.set_strings(vr, &texts)
             }
+            _ => null_arg(inst, F, "vr or value"),
         })
     }
 }
 
 pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> c_int {
+    const F: Function = Function::GetFMUstate;
     unsafe {
-        with::<M>(c, "fmi2GetFMUstate", |inst| {
+        with::<M>(c, F, |inst| {
             if state.is_null() {
-                return null_arg(inst, "fmi2GetFMUstate", "FMUstate");
+                return null_arg(inst, F, "FMUstate");
             }
             if let Some(existing) = state_handle::<M>(*state) {
                 return inst.snapshot_into(&mut existing.snapshot);
@@ -329,7 +367,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState
             if !(*state).is_null() {
                 return inst.fail(
                     Status::Error,
-                    "fmi2GetFMUstate",
+                    F.name(),
                     "*FMUstate is neither NULL nor a state of this model",
                 );
             }
@@ -356,25 +394,28 @@ unsafe fn state_handle<'a, M: Model>(s: Fmi2FmuState) -> Option<&'a mut StateHan
 }
 
 pub unsafe fn set_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuState) -> c_int {
+    const F: Function = Function::SetFMUstate;
     unsafe {
-        with::<M>(c, "fmi2SetFMUstate", |inst| {
-            match state_handle::<M>(state) {
-                Some(h) => inst.restore(&h.snapshot),
-                None => inst.fail(
-                    Status::Error,
-                    "fmi2SetFMUstate",
-                    "FMUstate is NULL or not a state of this model",
-                ),
-            }
+        with::<M>(c, F, |inst| match state_handle::<M>(state) {
+            Some(h) => inst.restore(&h.snapshot),
+            None => inst.fail(
+                Status::Error,
+                F.name(),
+                "FMUstate is NULL or not a state of this model",
+            ),
         })
     }
 }
 
 pub unsafe fn free_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> c_int {
+    const F: Function = Function::FreeFMUstate;
     unsafe {
-        with::<M>(c, "fmi2FreeFMUstate", |inst| {
+        with::<M>(c, F, |inst| {
+            if let Err(s) = inst.require(F) {
+                return s;
+            }
             if state.is_null() {
-                return null_arg(inst, "fmi2FreeFMUstate", "FMUstate");
+                return null_arg(inst, F, "FMUstate");
             }
             if (*state).is_null() {
                 return Status::Ok;
@@ -388,7 +429,7 @@ pub unsafe fn free_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuStat
                 }
                 None => inst.fail(
                     Status::Error,
-                    "fmi2FreeFMUstate",
+                    F.name(),
                     "*FMUstate is not a state of this model",
                 ),
             }
@@ -401,16 +442,20 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     state: Fmi2FmuState,
     size: *mut usize,
 ) -> c_int {
+    const F: Function = Function::SerializedFMUstateSize;
     unsafe {
-        with::<M>(c, "fmi2SerializedFMUstateSize", |inst| {
+        with::<M>(c, F, |inst| {
             match (state_handle::<M>(state), size.is_null()) {
-                (Some(h), false) => {
-                    *size = h.snapshot.serialize(&inst.guid.clone()).len();
-                    Status::Ok
-                }
+                (Some(h), false) => match inst.serialize(F, &h.snapshot) {
+                    Ok(bytes) => {
+                        *size = bytes.len();
+                        Status::Ok
+                    }
+                    Err(s) => s,
+                },
                 _ => inst.fail(
                     Status::Error,
-                    "fmi2SerializedFMUstateSize",
+                    F.name(),
                     "FMUstate is not a state of this model, or size is NULL",
                 ),
             }
@@ -424,29 +469,33 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     out: *mut Fmi2Byte,
     size: usize,
 ) -> c_int {
+    const F: Function = Function::SerializeFMUstate;
     unsafe {
-        with::<M>(c, "fmi2SerializeFMUstate", |inst| {
+        with::<M>(c, F, |inst| {
             let Some(h) = state_handle::<M>(state) else {
                 return inst.fail(
                     Status::Error,
-                    "fmi2SerializeFMUstate",
+                    F.name(),
                     "FMUstate is not a state of this model",
                 );
             };
-            let bytes = h.snapshot.serialize(&inst.guid.clone());
+            let bytes = match inst.serialize(F, &h.snapshot) {
+                Ok(b) => b,
+                Err(s) => return s,
+            };
             if bytes.len() > size {
                 let msg = format!(
                     "buffer of {size} bytes is too small; fmi2SerializedFMUstateSize says {}",
                     bytes.len()
                 );
-                return inst.fail(Status::Error, "fmi2SerializeFMUstate", &msg);
+                return inst.fail(Status::Error, F.name(), &msg);
             }
             match slice_mut(out as *mut u8, bytes.len()) {
                 Some(dst) => {
                     dst.copy_from_slice(&bytes);
                     Status::Ok
                 }
-                None => null_arg(inst, "fmi2SerializeFMUstate", "serializedState"),
+                None => null_arg(inst, F, "serializedState"),
             }
         })
     }
@@ -458,17 +507,13 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     size: usize,
     state: *mut Fmi2FmuState,
 ) -> c_int {
+    const F: Function = Function::DeSerializeFMUstate;
     unsafe {
-        with::<M>(c, "fmi2DeSerializeFMUstate", |inst| {
-            const F: &str = "fmi2DeSerializeFMUstate";
+        with::<M>(c, F, |inst| {
             let (Some(bytes), false) = (slice(data as *const u8, size), state.is_null()) else {
                 return null_arg(inst, F, "serializedState or FMUstate");
             };
-            if let Err(s) = inst.require(F, crate::instance::NOT_FATAL) {
-                return s;
-            }
-            let guid = inst.guid.clone();
-            match Snapshot::<M>::deserialize(bytes, &guid, inst.values()) {
+            match inst.deserialize(bytes) {
                 Ok(snapshot) => {
                     if let Some(existing) = state_handle::<M>(*state) {
                         existing.snapshot = snapshot;
@@ -480,46 +525,44 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
                     }
                     Status::Ok
                 }
-                Err(e) => inst.fail(Status::Error, F, &e.0),
+                Err(s) => s,
             }
         })
     }
 }
 
 /// Functions whose capability flag is false: fmi2Error with the reason.
-pub unsafe fn unsupported<M: Model>(
-    c: Fmi2Component,
-    func: &'static str,
-    why: &'static str,
-) -> c_int {
-    unsafe { with::<M>(c, func, |inst| inst.fail(Status::Error, func, why)) }
+pub unsafe fn unsupported<M: Model>(c: Fmi2Component, f: Function, why: &'static str) -> c_int {
+    unsafe { with::<M>(c, f, |inst| inst.unsupported(f, why)) }
 }
 
 pub unsafe fn do_step<M: Model>(c: Fmi2Component, t: f64, h: f64, _no_prior: Fmi2Boolean) -> c_int {
-    unsafe { with::<M>(c, "fmi2DoStep", |inst| inst.do_step(t, h)) }
+    unsafe { with::<M>(c, Function::DoStep, |inst| inst.do_step(t, h)) }
 }
 
+/// fmi2GetStatus, fmi2GetIntegerStatus, fmi2GetStringStatus.
 pub unsafe fn get_status<M: Model>(
     c: Fmi2Component,
-    func: &'static str,
+    f: Function,
     kind: c_int,
     out: *mut c_void,
 ) -> c_int {
     unsafe {
-        with::<M>(c, func, |inst| {
+        with::<M>(c, f, |inst| {
             if out.is_null() {
-                return null_arg(inst, func, "value");
+                return null_arg(inst, f, "value");
             }
-            inst.no_status(func, kind)
+            inst.no_status(f, kind)
         })
     }
 }
 
 pub unsafe fn get_real_status<M: Model>(c: Fmi2Component, kind: c_int, out: *mut f64) -> c_int {
+    const F: Function = Function::GetRealStatus;
     unsafe {
-        with::<M>(c, "fmi2GetRealStatus", |inst| match out.as_mut() {
+        with::<M>(c, F, |inst| match out.as_mut() {
             Some(o) => inst.real_status(kind, o),
-            None => null_arg(inst, "fmi2GetRealStatus", "value"),
+            None => null_arg(inst, F, "value"),
         })
     }
 }
@@ -529,8 +572,9 @@ pub unsafe fn get_boolean_status<M: Model>(
     kind: c_int,
     out: *mut Fmi2Boolean,
 ) -> c_int {
+    const F: Function = Function::GetBooleanStatus;
     unsafe {
-        with::<M>(c, "fmi2GetBooleanStatus", |inst| match out.as_mut() {
+        with::<M>(c, F, |inst| match out.as_mut() {
             Some(o) => {
                 let mut b = false;
                 let s = inst.boolean_status(kind, &mut b);
@@ -539,351 +583,7 @@ pub unsafe fn get_boolean_status<M: Model>(
                 }
                 s
             }
-            None => null_arg(inst, "fmi2GetBooleanStatus", "value"),
+            None => null_arg(inst, F, "value"),
         })
     }
-}
-
-/// Emits the 34 FMI 2.0 common and Co-Simulation functions for one [`Model`] type. Invoke once,
-/// in the `cdylib` crate of the FMU.
-#[macro_export]
-macro_rules! export_fmi2 {
-    ($model:ty) => {
-        mod __fmi2_exports {
-            #![allow(non_snake_case, clippy::missing_safety_doc)]
-            use super::*;
-            use std::ffi::{c_char, c_int, c_void};
-            use $crate::ffi;
-            use $crate::types::*;
-            type M = $model;
-
-            #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
-                ffi::get_types_platform()
-            }
-            #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2GetVersion() -> *const c_char {
-                ffi::get_version()
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetDebugLogging(
-                c: Fmi2Component,
-                on: Fmi2Boolean,
-                n: usize,
-                cats: *const Fmi2String,
-            ) -> c_int {
-                unsafe { ffi::set_debug_logging::<M>(c, on, n, cats) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2Instantiate(
-                name: Fmi2String,
-                ty: c_int,
-                guid: Fmi2String,
-                res: Fmi2String,
-                f: *const CallbackFunctions,
-                visible: Fmi2Boolean,
-                log: Fmi2Boolean,
-            ) -> Fmi2Component {
-                unsafe { ffi::instantiate::<M>(name, ty, guid, res, f, visible, log) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
-                unsafe { ffi::free_instance::<M>(c) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetupExperiment(
-                c: Fmi2Component,
-                tol_defined: Fmi2Boolean,
-                tol: f64,
-                start: f64,
-                stop_defined: Fmi2Boolean,
-                stop: f64,
-            ) -> c_int {
-                unsafe {
-                    ffi::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop)
-                }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> c_int {
-                unsafe { ffi::enter_initialization_mode::<M>(c) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> c_int {
-                unsafe { ffi::exit_initialization_mode::<M>(c) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> c_int {
-                unsafe { ffi::terminate::<M>(c) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> c_int {
-                unsafe { ffi::reset::<M>(c) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetReal(
-                c: Fmi2Component,
-                vr: *const Fmi2ValueReference,
-                n: usize,
-                v: *mut f64,
-            ) -> c_int {
-                unsafe { ffi::get::<M, f64>(c, vr, n, v) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetInteger(
-                c: Fmi2Component,
-                vr: *const Fmi2ValueReference,
-                n: usize,
-                v: *mut Fmi2Integer,
-            ) -> c_int {
-                unsafe { ffi::get::<M, Fmi2Integer>(c, vr, n, v) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBoolean(
-                c: Fmi2Component,
-                vr: *const Fmi2ValueReference,
-                n: usize,
-                v: *mut Fmi2Boolean,
-            ) -> c_int {
-                unsafe {
-                    ffi::no_such_type::<M>(
-                        c,
-                        "fmi2GetBoolean",
-                        "Boolean",
-                        false,
-                        vr,
-                        n,
-                        v as *const c_void,
-                    )
-                }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetString(
-                c: Fmi2Component,
-                vr: *const Fmi2ValueReference,
-                n: usize,
-                v: *mut Fmi2String,
-            ) -> c_int {
-                unsafe {
-                    ffi::no_such_type::<M>(
-                        c,
-                        "fmi2GetString",
-                        "String",
-                        false,
-                        vr,
-                        n,
-                        v as *const c_void,
-                    )
-                }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetReal(
-                c: Fmi2Component,
-                vr: *const Fmi2ValueReference,
-                n: usize,
-                v: *const f64,
-            ) -> c_int {
-                unsafe { ffi::set::<M, f64>(c, vr, n, v) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetInteger(
-                c: Fmi2Component,
-                vr: *const Fmi2ValueReference,
-                n: usize,
-                v: *const Fmi2Integer,
-            ) -> c_int {
-                unsafe { ffi::set::<M, Fmi2Integer>(c, vr, n, v) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetBoolean(
-                c: Fmi2Component,
-                vr: *const Fmi2ValueReference,
-                n: usize,
-                v: *const Fmi2Boolean,
-            ) -> c_int {
-                unsafe {
-                    ffi::no_such_type::<M>(
-                        c,
-                        "fmi2SetBoolean",
-                        "Boolean",
-                        true,
-                        vr,
-                        n,
-                        v as *const c_void,
-                    )
-                }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetString(
-                c: Fmi2Component,
-                vr: *const Fmi2ValueReference,
-                n: usize,
-                v: *const Fmi2String,
-            ) -> c_int {
-                unsafe {
-                    ffi::no_such_type::<M>(
-                        c,
-                        "fmi2SetString",
-                        "String",
-                        true,
-                        vr,
-                        n,
-                        v as *const c_void,
-                    )
-                }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetFMUstate(
-                c: Fmi2Component,
-                s: *mut Fmi2FmuState,
-            ) -> c_int {
-                unsafe { ffi::get_fmu_state::<M>(c, s) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, s: Fmi2FmuState) -> c_int {
-                unsafe { ffi::set_fmu_state::<M>(c, s) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2FreeFMUstate(
-                c: Fmi2Component,
-                s: *mut Fmi2FmuState,
-            ) -> c_int {
-                unsafe { ffi::free_fmu_state::<M>(c, s) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
-                c: Fmi2Component,
-                s: Fmi2FmuState,
-                size: *mut usize,
-            ) -> c_int {
-                unsafe { ffi::serialized_fmu_state_size::<M>(c, s, size) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(
-                c: Fmi2Component,
-                s: Fmi2FmuState,
-                out: *mut Fmi2Byte,
-                size: usize,
-            ) -> c_int {
-                unsafe { ffi::serialize_fmu_state::<M>(c, s, out, size) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
-                c: Fmi2Component,
-                data: *const Fmi2Byte,
-                size: usize,
-                s: *mut Fmi2FmuState,
-            ) -> c_int {
-                unsafe { ffi::deserialize_fmu_state::<M>(c, data, size, s) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
-                c: Fmi2Component,
-                _u: *const Fmi2ValueReference,
-                _nu: usize,
-                _k: *const Fmi2ValueReference,
-                _nk: usize,
-                _dk: *const f64,
-                _du: *mut f64,
-            ) -> c_int {
-                unsafe {
-                    ffi::unsupported::<M>(
-                        c,
-                        "fmi2GetDirectionalDerivative",
-                        "not provided (providesDirectionalDerivative = false)",
-                    )
-                }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
-                c: Fmi2Component,
-                _vr: *const Fmi2ValueReference,
-                _n: usize,
-                _o: *const Fmi2Integer,
-                _v: *const f64,
-            ) -> c_int {
-                unsafe {
-                    ffi::unsupported::<M>(
-                        c,
-                        "fmi2SetRealInputDerivatives",
-                        "not supported (canInterpolateInputs = false): inputs are held over a step",
-                    )
-                }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
-                c: Fmi2Component,
-                _vr: *const Fmi2ValueReference,
-                _n: usize,
-                _o: *const Fmi2Integer,
-                _v: *mut f64,
-            ) -> c_int {
-                unsafe {
-                    ffi::unsupported::<M>(
-                        c,
-                        "fmi2GetRealOutputDerivatives",
-                        "not supported (maxOutputDerivativeOrder = 0)",
-                    )
-                }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2DoStep(
-                c: Fmi2Component,
-                t: f64,
-                h: f64,
-                no_prior: Fmi2Boolean,
-            ) -> c_int {
-                unsafe { ffi::do_step::<M>(c, t, h, no_prior) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> c_int {
-                unsafe {
-                    ffi::unsupported::<M>(
-                        c,
-                        "fmi2CancelStep",
-                        "no asynchronous step to cancel (canRunAsynchronuously = false)",
-                    )
-                }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStatus(
-                c: Fmi2Component,
-                k: c_int,
-                v: *mut c_int,
-            ) -> c_int {
-                unsafe { ffi::get_status::<M>(c, "fmi2GetStatus", k, v as *mut c_void) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetRealStatus(
-                c: Fmi2Component,
-                k: c_int,
-                v: *mut f64,
-            ) -> c_int {
-                unsafe { ffi::get_real_status::<M>(c, k, v) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetIntegerStatus(
-                c: Fmi2Component,
-                k: c_int,
-                v: *mut Fmi2Integer,
-            ) -> c_int {
-                unsafe { ffi::get_status::<M>(c, "fmi2GetIntegerStatus", k, v as *mut c_void) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBooleanStatus(
-                c: Fmi2Component,
-                k: c_int,
-                v: *mut Fmi2Boolean,
-            ) -> c_int {
-                unsafe { ffi::get_boolean_status::<M>(c, k, v) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStringStatus(
-                c: Fmi2Component,
-                k: c_int,
-                v: *mut Fmi2String,
-            ) -> c_int {
-                unsafe { ffi::get_status::<M>(c, "fmi2GetStringStatus", k, v as *mut c_void) }
-            }
-        }
-    };
 }

@@ -4,8 +4,10 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use fmu_decl::Declared;
+
 use crate::description::model_description_xml;
-use crate::variables::{ModelInfo, Start};
+use crate::model::Model;
 
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -15,21 +17,19 @@ fn escape(s: &str) -> String {
 }
 
 /// documentation/index.html: the model, its equations and every variable.
-pub fn documentation_html(info: &ModelInfo, guid: &str) -> String {
+pub fn documentation_html<M: Model>(guid: &str) -> String {
+    let info = M::info();
     let mut rows = String::new();
-    for v in info.variables {
-        let start = match v.start {
-            Start::Real(Some(s)) => s.to_string(),
-            Start::Real(None) => String::new(),
-            Start::Integer(i) => i.to_string(),
-        };
-        let ty = if v.is_real() { "Real" } else { "Integer" };
+    for (vr, v) in M::Vars::table().iter().enumerate() {
+        let start = v.start.as_ref().map(|s| s.to_string()).unwrap_or_default();
+        let ty = v.kind.name();
         rows.push_str(&format!(
-            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{ty}</td><td>{}</td><td>{start}</td><td>{}</td><td>{}</td></tr>\n",
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{ty}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
             escape(v.name),
-            v.vr,
+            vr,
             v.causality.as_str(),
             v.unit.unwrap_or(""),
+            escape(&start),
             escape(v.description),
             escape(&v.depends_on.join(", ")),
         ));
@@ -49,8 +49,9 @@ pub fn documentation_html(info: &ModelInfo, guid: &str) -> String {
 
 /// Writes `<out_dir>/<model_identifier>.fmu` from the shared library at `library` and returns
 /// its path. Entries have fixed time stamps so the same inputs give the same archive.
-pub fn pack(info: &ModelInfo, library: &Path, out_dir: &Path) -> Result<PathBuf, String> {
-    let (xml, guid) = model_description_xml(info)?;
+pub fn pack<M: Model>(library: &Path, out_dir: &Path) -> Result<PathBuf, String> {
+    let info = M::info();
+    let (xml, guid) = model_description_xml::<M>()?;
     let so =
         std::fs::read(library).map_err(|e| format!("cannot read {}: {e}", library.display()))?;
     std::fs::create_dir_all(out_dir)
@@ -63,7 +64,7 @@ pub fn pack(info: &ModelInfo, library: &Path, out_dir: &Path) -> Result<PathBuf,
     let opts = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .last_modified_time(zip::DateTime::default());
-    let html = documentation_html(info, &guid);
+    let html = documentation_html::<M>(&guid);
     let entries: [(String, &[u8]); 3] = [
         ("modelDescription.xml".into(), xml.as_bytes()),
         (
@@ -87,7 +88,8 @@ pub fn pack(info: &ModelInfo, library: &Path, out_dir: &Path) -> Result<PathBuf,
 /// The command line of each FMU crate's `pack` binary: `pack [OUT_DIR]` packs the shared library
 /// that sits beside the running executable (cargo's target directory) into OUT_DIR (default
 /// `target/fmu`), and also writes OUT_DIR/<id>.modelDescription.xml for inspection.
-pub fn pack_main(info: &ModelInfo) -> std::process::ExitCode {
+pub fn pack_main<M: Model>() -> std::process::ExitCode {
+    let info = M::info();
     let out = std::env::args_os()
         .nth(1)
         .map(PathBuf::from)
@@ -99,8 +101,8 @@ pub fn pack_main(info: &ModelInfo) -> std::process::ExitCode {
     let result = lib
         .ok_or_else(|| "cannot locate the executable's directory".to_string())
         .and_then(|lib| {
-            let fmu = pack(info, &lib, &out)?;
-            let (xml, _) = model_description_xml(info)?;
+            let fmu = pack::<M>(&lib, &out)?;
+            let (xml, _) = model_description_xml::<M>()?;
             let xml_path = out.join(format!("{}.modelDescription.xml", info.model_identifier));
             std::fs::write(&xml_path, xml)
                 .map_err(|e| format!("cannot write {}: {e}", xml_path.display()))?;

@@ -1,82 +1,110 @@
-//! FMU-state snapshots and their serialised form.
+//! FMU-state snapshots (fmi2GetFMUstate / fmi2SetFMUstate) and their serialised form.
 //!
-//! Format (little endian, pointer-free), version 1:
+//! Format (little endian, pointer-free), version 2:
 //! `b"FMI2CSST"`, u32 format version, u32 GUID length + GUID bytes (ties a buffer to one model
-//! and interface version), u8 state, u8 terminated, u8 has-model, f64 start time,
-//! u8 stop-defined + f64 stop time, f64 time, f64 last successful time, u32 n + n f64 Reals,
-//! u32 n + n i32 Integers, u32 n + n f64 model state, u64 FNV-1a checksum of all preceding bytes.
-//! A buffer from another model or version, a truncated or altered one, is refused.
+//! and interface version), u8 state, u8 terminated, f64 start time, u8 stop-defined + f64 stop
+//! time, f64 time, f64 last successful time, u8 fixed-step-defined + f64 fixed step, u32 number
+//! of variables, then per variable a type tag (0 Real, 1 Integer, 2 Boolean, 3 String) and its
+//! value (f64, i32, u8, u32 length + UTF-8), u8 has-model, u32 model state version + u32 length +
+//! the model's own typed record, u64 FNV-1a checksum of all preceding bytes.
+//! A buffer from another model or version, a truncated or altered one, or one whose contents
+//! break the model's declared ranges is refused with the reason.
 
-use crate::instance::{FmiState, Values};
-use crate::{Model, ModelError};
+use fmu_decl::{Causality, Declared, Kind, Value};
 
-const MAGIC: &[u8; 8] = b"FMI2CSST";
-const FORMAT_VERSION: u32 = 1;
+use crate::instance::Instance;
+use crate::model::{Model, ModelError};
+use crate::record::{StateReader, StateWriter};
+use crate::states::{FmiState, Function};
+use crate::types::Status;
+
+pub const MAGIC: &[u8; 8] = b"FMI2CSST";
+pub const FORMAT_VERSION: u32 = 2;
 
 /// A copy of everything an instance is.
 #[derive(Debug, Clone)]
-pub struct Snapshot<M> {
+pub struct Snapshot<M: Model> {
     pub state: FmiState,
     pub start_time: f64,
     pub stop_time: Option<f64>,
     pub time: f64,
     pub last_successful_time: f64,
+    pub fixed_step: Option<f64>,
     pub terminated: bool,
-    pub values: Values,
+    pub vars: M::Vars,
     pub model: Option<M>,
 }
 
-fn fnv1a(bytes: &[u8]) -> u64 {
+/// FNV-1a, 64 bit.
+pub fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
         (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3)
     })
 }
 
+fn tag(kind: Kind) -> u8 {
+    match kind {
+        Kind::Real => 0,
+        Kind::Integer => 1,
+        Kind::Boolean => 2,
+        Kind::String => 3,
+    }
+}
+
+fn write_opt(w: &mut StateWriter, x: Option<f64>) {
+    w.bool(x.is_some());
+    w.f64(x.unwrap_or(0.0));
+}
+
+fn read_opt(r: &mut StateReader, what: &str) -> Result<Option<f64>, ModelError> {
+    let defined = r.bool(what)?;
+    let x = r.finite(what)?;
+    Ok(defined.then_some(x))
+}
+
 impl<M: Model> Snapshot<M> {
     pub fn serialize(&self, guid: &str) -> Vec<u8> {
-        let mut model_state = Vec::new();
-        if let Some(m) = &self.model {
-            m.save_state(&mut model_state);
-        }
-        let mut b = Vec::with_capacity(
-            64 + guid.len()
-                + 8 * (self.values.real.len() + model_state.len())
-                + 4 * self.values.integer.len(),
-        );
-        b.extend_from_slice(MAGIC);
-        b.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-        b.extend_from_slice(&(guid.len() as u32).to_le_bytes());
-        b.extend_from_slice(guid.as_bytes());
-        b.push(self.state.code());
-        b.push(self.terminated as u8);
-        b.push(self.model.is_some() as u8);
-        b.extend_from_slice(&self.start_time.to_le_bytes());
-        b.push(self.stop_time.is_some() as u8);
-        b.extend_from_slice(&self.stop_time.unwrap_or(0.0).to_le_bytes());
-        b.extend_from_slice(&self.time.to_le_bytes());
-        b.extend_from_slice(&self.last_successful_time.to_le_bytes());
-        b.extend_from_slice(&(self.values.real.len() as u32).to_le_bytes());
-        self.values
-            .real
-            .iter()
-            .for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
-        b.extend_from_slice(&(self.values.integer.len() as u32).to_le_bytes());
-        self.values
-            .integer
-            .iter()
-            .for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
-        b.extend_from_slice(&(model_state.len() as u32).to_le_bytes());
-        model_state
-            .iter()
-            .for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
+        let mut b = Vec::with_capacity(256 + 16 * M::Vars::LEN);
+        self.write_body(guid, &mut b);
         let sum = fnv1a(&b);
         b.extend_from_slice(&sum.to_le_bytes());
         b
     }
 
-    /// Parses a buffer written by [`Snapshot::serialize`] for the model with `guid` whose value
-    /// store has the shape of `template`.
-    pub fn deserialize(bytes: &[u8], guid: &str, template: &Values) -> Result<Self, ModelError> {
+    fn write_body(&self, guid: &str, b: &mut Vec<u8>) {
+        b.extend_from_slice(MAGIC);
+        let mut w = StateWriter::new(b);
+        w.u32(FORMAT_VERSION);
+        w.bytes(guid.as_bytes());
+        w.u32(self.state.code() as u32);
+        w.bool(self.terminated);
+        w.f64(self.start_time);
+        write_opt(&mut w, self.stop_time);
+        w.f64(self.time);
+        w.f64(self.last_successful_time);
+        write_opt(&mut w, self.fixed_step);
+        w.u32(M::Vars::LEN as u32);
+        for i in 0..M::Vars::LEN {
+            let v = self.vars.get(i).expect("index below LEN");
+            w.u8(tag(v.kind()));
+            match v {
+                Value::Real(x) => w.f64(x),
+                Value::Integer(x) => w.i32(x),
+                Value::Boolean(x) => w.bool(x),
+                Value::String(s) => w.bytes(s.as_bytes()),
+            }
+        }
+        w.bool(self.model.is_some());
+        let mut model = Vec::new();
+        if let Some(m) = &self.model {
+            m.save_state(&mut StateWriter::new(&mut model));
+        }
+        w.u32(M::STATE_VERSION);
+        w.bytes(&model);
+    }
+
+    /// Parses a buffer written by [`Snapshot::serialize`] for the model with `guid`.
+    pub fn deserialize(bytes: &[u8], guid: &str) -> Result<Self, ModelError> {
         let err = |m: &str| ModelError::new(format!("serialized FMU state refused: {m}"));
         if bytes.len() < MAGIC.len() + 12 || &bytes[..8] != MAGIC {
             return Err(err(
@@ -84,8 +112,8 @@ impl<M: Model> Snapshot<M> {
             ));
         }
         let (body, sum) = bytes.split_at(bytes.len() - 8);
-        let mut r = Reader { b: body, at: 8 };
-        let version = r.u32().ok_or_else(|| err("truncated"))?;
+        let mut r = StateReader::new(&body[8..]);
+        let version = r.u32("format version").map_err(|e| err(&e.0))?;
         if version != FORMAT_VERSION {
             return Err(err(&format!(
                 "format version {version}, this FMU reads version {FORMAT_VERSION}"
@@ -94,58 +122,85 @@ impl<M: Model> Snapshot<M> {
         if u64::from_le_bytes(sum.try_into().unwrap()) != fnv1a(body) {
             return Err(err("checksum mismatch (truncated or altered buffer)"));
         }
-        let n = r.u32().ok_or_else(|| err("truncated"))? as usize;
-        let g = r.take(n).ok_or_else(|| err("truncated"))?;
+        Self::read_body(&mut r, guid).map_err(|e| err(&e.0))
+    }
+
+    fn read_body(r: &mut StateReader, guid: &str) -> Result<Self, ModelError> {
+        let g = r.bytes("GUID")?;
         if g != guid.as_bytes() {
-            return Err(err(&format!(
+            return Err(ModelError::new(format!(
                 "it belongs to the model with GUID {} (this one is {guid})",
                 String::from_utf8_lossy(g)
             )));
         }
-        let trunc = || err("truncated");
-        let state = FmiState::from_code(r.u8().ok_or_else(trunc)?)
-            .ok_or_else(|| err("invalid instance state"))?;
-        let terminated = r.u8().ok_or_else(trunc)? != 0;
-        let has_model = r.u8().ok_or_else(trunc)? != 0;
-        let start_time = r.f64().ok_or_else(trunc)?;
-        let stop_defined = r.u8().ok_or_else(trunc)? != 0;
-        let stop = r.f64().ok_or_else(trunc)?;
-        let time = r.f64().ok_or_else(trunc)?;
-        let last_successful_time = r.f64().ok_or_else(trunc)?;
-        let nr = r.u32().ok_or_else(trunc)? as usize;
-        if nr != template.real.len() {
-            return Err(err("number of Real variables differs from this model's"));
+        let code = r.u32("instance state")?;
+        let state = u8::try_from(code)
+            .ok()
+            .and_then(FmiState::from_code)
+            .ok_or_else(|| ModelError::new(format!("invalid instance state code {code}")))?;
+        let terminated = r.bool("terminated flag")?;
+        let start_time = r.finite("start time")?;
+        let stop_time = read_opt(r, "stop time")?;
+        let time = r.finite("time")?;
+        let last_successful_time = r.finite("last successful time")?;
+        let fixed_step = read_opt(r, "fixed step")?;
+        let n = r.u32("number of variables")? as usize;
+        if n != M::Vars::LEN {
+            return Err(ModelError::new(format!(
+                "{n} variables where this model has {}",
+                M::Vars::LEN
+            )));
         }
-        let real = (0..nr)
-            .map(|_| r.f64())
-            .collect::<Option<Vec<_>>>()
-            .ok_or_else(trunc)?;
-        let ni = r.u32().ok_or_else(trunc)? as usize;
-        if ni != template.integer.len() {
-            return Err(err("number of Integer variables differs from this model's"));
+        let mut vars = M::Vars::default();
+        for (i, var) in M::Vars::table().iter().enumerate() {
+            if r.u8("type tag")? != tag(var.kind) {
+                return Err(ModelError::new(format!(
+                    "variable `{}` is stored with another type",
+                    var.name
+                )));
+            }
+            let text;
+            let value = match var.kind {
+                Kind::Real => Value::Real(r.f64(var.name)?),
+                Kind::Integer => Value::Integer(r.i32(var.name)?),
+                Kind::Boolean => Value::Boolean(r.bool(var.name)?),
+                Kind::String => {
+                    text = std::str::from_utf8(r.bytes(var.name)?)
+                        .map_err(|_| ModelError::new(format!("`{}` is not UTF-8", var.name)))?;
+                    Value::String(text)
+                }
+            };
+            if var.causality != Causality::Output
+                && let Some(x) = value.as_f64()
+            {
+                if !x.is_finite() {
+                    return Err(ModelError::new(format!(
+                        "`{}` = {x} is not finite",
+                        var.name
+                    )));
+                }
+                if let Some(why) = var.out_of_range(x) {
+                    return Err(ModelError::new(why));
+                }
+            }
+            vars.set(i, value)
+                .map_err(|e| ModelError::new(format!("`{}`: {e}", var.name)))?;
         }
-        let integer = (0..ni)
-            .map(|_| r.i32())
-            .collect::<Option<Vec<_>>>()
-            .ok_or_else(trunc)?;
-        let nm = r.u32().ok_or_else(trunc)? as usize;
-        let model_state = (0..nm.min(body.len() / 8))
-            .map(|_| r.f64())
-            .collect::<Option<Vec<_>>>()
-            .ok_or_else(trunc)?;
-        if model_state.len() != nm || r.at != body.len() {
-            return Err(err("length mismatch"));
+        let has_model = r.bool("model flag")?;
+        let model_version = r.u32("model state version")?;
+        if model_version != M::STATE_VERSION {
+            return Err(ModelError::new(format!(
+                "model state version {model_version}, this FMU reads version {}",
+                M::STATE_VERSION
+            )));
         }
-        if ![start_time, stop, time, last_successful_time]
-            .iter()
-            .all(|t| t.is_finite())
-        {
-            return Err(err("non-finite time"));
-        }
-        let values = Values { real, integer };
+        let record = r.bytes("model state")?;
+        r.finish()?;
         let model = if has_model {
-            let mut m = M::configure(&values, start_time).map_err(|e| err(&e.0))?;
-            m.load_state(&model_state).map_err(|e| err(&e.0))?;
+            let mut m = M::configure(&vars, start_time)?;
+            let mut mr = StateReader::new(record);
+            m.load_state(&mut mr)?;
+            mr.finish()?;
             Some(m)
         } else {
             None
@@ -153,41 +208,115 @@ impl<M: Model> Snapshot<M> {
         Ok(Self {
             state,
             start_time,
-            stop_time: stop_defined.then_some(stop),
+            stop_time,
             time,
             last_successful_time,
+            fixed_step,
             terminated,
-            values,
+            vars,
             model,
         })
     }
 }
 
-struct Reader<'a> {
-    b: &'a [u8],
-    at: usize,
-}
+impl<M: Model> Instance<M> {
+    fn require_state_capability(&mut self, f: Function) -> Result<(), Status> {
+        self.require(f)?;
+        let caps = M::info().capabilities;
+        let provided = match f {
+            Function::SerializedFMUstateSize
+            | Function::SerializeFMUstate
+            | Function::DeSerializeFMUstate => caps.serialize_state,
+            _ => caps.get_set_state,
+        };
+        if provided {
+            Ok(())
+        } else {
+            Err(self.fail(
+                Status::Error,
+                f.name(),
+                "not provided (canGetAndSetFMUstate / canSerializeFMUstate = false)",
+            ))
+        }
+    }
 
-impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize) -> Option<&'a [u8]> {
-        let end = self.at.checked_add(n)?;
-        let s = self.b.get(self.at..end)?;
-        self.at = end;
-        Some(s)
+    /// fmi2GetFMUstate into a new snapshot.
+    pub fn snapshot(&mut self) -> Result<Snapshot<M>, Status> {
+        self.require_state_capability(Function::GetFMUstate)?;
+        self.maybe_panic(Function::GetFMUstate);
+        Ok(Snapshot {
+            state: self.state,
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+            time: self.time,
+            last_successful_time: self.last_successful_time,
+            fixed_step: self.fixed_step,
+            terminated: self.terminated,
+            vars: self.vars.clone(),
+            model: self.model.as_deref().cloned(),
+        })
     }
-    fn u8(&mut self) -> Option<u8> {
-        self.take(1).map(|s| s[0])
+
+    /// Overwrites `snap` in place (fmi2GetFMUstate with a non-NULL state): no new allocation
+    /// when the sizes match.
+    pub fn snapshot_into(&mut self, snap: &mut Snapshot<M>) -> Status {
+        if let Err(s) = self.require_state_capability(Function::GetFMUstate) {
+            return s;
+        }
+        self.maybe_panic(Function::GetFMUstate);
+        snap.state = self.state;
+        snap.start_time = self.start_time;
+        snap.stop_time = self.stop_time;
+        snap.time = self.time;
+        snap.last_successful_time = self.last_successful_time;
+        snap.fixed_step = self.fixed_step;
+        snap.terminated = self.terminated;
+        snap.vars.clone_from(&self.vars);
+        match (&mut snap.model, self.model.as_deref()) {
+            (Some(dst), Some(src)) => dst.clone_from(src),
+            (dst, src) => *dst = src.cloned(),
+        }
+        Status::Ok
     }
-    fn u32(&mut self) -> Option<u32> {
-        self.take(4)
-            .map(|s| u32::from_le_bytes(s.try_into().unwrap()))
+
+    /// fmi2SetFMUstate.
+    pub fn restore(&mut self, snap: &Snapshot<M>) -> Status {
+        if let Err(s) = self.require_state_capability(Function::SetFMUstate) {
+            return s;
+        }
+        self.maybe_panic(Function::SetFMUstate);
+        self.state = snap.state;
+        self.start_time = snap.start_time;
+        self.stop_time = snap.stop_time;
+        self.time = snap.time;
+        self.last_successful_time = snap.last_successful_time;
+        self.fixed_step = snap.fixed_step;
+        self.terminated = snap.terminated;
+        self.vars.clone_from(&snap.vars);
+        match (&mut self.model, &snap.model) {
+            (Some(dst), Some(src)) => dst.as_mut().clone_from(src),
+            (dst, src) => *dst = src.clone().map(Box::new),
+        }
+        match (&mut self.backup, &self.model) {
+            (Some(_), Some(_)) => {}
+            (b, m) => *b = m.clone(),
+        }
+        self.outputs_dirty = true;
+        self.config_dirty = self.state == FmiState::InitializationMode;
+        Status::Ok
     }
-    fn i32(&mut self) -> Option<i32> {
-        self.take(4)
-            .map(|s| i32::from_le_bytes(s.try_into().unwrap()))
+
+    /// The serialised form of `snap` for this instance's GUID (checks the capability).
+    pub fn serialize(&mut self, f: Function, snap: &Snapshot<M>) -> Result<Vec<u8>, Status> {
+        self.require_state_capability(f)?;
+        Ok(snap.serialize(&self.guid))
     }
-    fn f64(&mut self) -> Option<f64> {
-        self.take(8)
-            .map(|s| f64::from_le_bytes(s.try_into().unwrap()))
+
+    /// fmi2DeSerializeFMUstate: a snapshot from bytes, or the logged reason for refusing them.
+    pub fn deserialize(&mut self, bytes: &[u8]) -> Result<Snapshot<M>, Status> {
+        const F: Function = Function::DeSerializeFMUstate;
+        self.require_state_capability(F)?;
+        Snapshot::deserialize(bytes, &self.guid)
+            .map_err(|e| self.fail(Status::Error, F.name(), &e.0))
     }
 }

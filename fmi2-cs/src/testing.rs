@@ -13,10 +13,11 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::ffi::{c_char, c_int, c_void};
 
-use crate::Model;
+use fmu_decl::{Declared, Kind};
+
 use crate::ffi;
+use crate::model::Model;
 use crate::types::{CallbackFunctions, CallbackLogger};
-use crate::variables::Causality;
 
 thread_local! {
     static COUNTING: Cell<bool> = const { Cell::new(false) };
@@ -95,6 +96,11 @@ pub fn silent_callbacks() -> CallbackFunctions {
     }
 }
 
+/// The value reference of `M`'s variable `name` (panics if there is none).
+pub fn vr<M: Model>(name: &str) -> u32 {
+    M::Vars::index_of(name).unwrap_or_else(|| panic!("no variable `{name}`")) as u32
+}
+
 /// Instantiates `M`, applies `parameters` (value reference, value), initialises with `inputs`,
 /// steps `warmup` times, then returns the allocations made by `steps` rounds of
 /// fmi2SetReal(inputs) + fmi2GetReal(every Real) + fmi2DoStep(h). Panics if a call fails.
@@ -106,20 +112,17 @@ pub fn hot_path_allocations<M: Model>(
     steps: usize,
 ) -> usize {
     let cb = silent_callbacks();
-    let (_, guid) = crate::description::model_description_xml(M::info()).unwrap();
+    let (_, guid) = crate::description::model_description_xml::<M>().unwrap();
     let guid = std::ffi::CString::new(guid).unwrap();
-    let all: Vec<u32> = M::info()
-        .variables
-        .iter()
-        .filter(|v| v.is_real())
-        .map(|v| v.vr)
+    let table = M::Vars::table();
+    let all: Vec<u32> = (0..table.len() as u32)
+        .filter(|&i| table[i as usize].kind == Kind::Real)
         .collect();
-    let outputs = M::info()
-        .variables
-        .iter()
-        .filter(|v| v.causality == Causality::Output)
-        .count();
-    assert!(outputs > 0);
+    assert!(
+        table
+            .iter()
+            .any(|v| v.causality == fmu_decl::Causality::Output)
+    );
     let (in_vr, in_val): (Vec<u32>, Vec<f64>) = inputs.iter().copied().unzip();
     let mut out = vec![0.0; all.len()];
     unsafe {

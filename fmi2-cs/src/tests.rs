@@ -1,48 +1,72 @@
 //! The layer on its own, with a toy model (an integrator y' = k u with a direct-feedthrough
-//! output y + u): state machine, all-or-nothing setters, lazy feedthrough, validation at
-//! fmi2ExitInitializationMode, rollback of a diverged step, snapshots, and the panic barrier.
+//! output y + u, a Boolean and a String): state machine, all-or-nothing setters, lazy
+//! feedthrough, validation at fmi2ExitInitializationMode, rollback of a rejected and of a
+//! diverged step, snapshots, and the panic barrier.
 
 use std::sync::{Arc, Mutex};
 
-use crate::instance::{FmiState, LogSink, Logger};
+use fmu_decl::{Declared, Unit};
+
+use crate::access::Fmi2Bool;
+use crate::logger::{LogSink, Logger};
 use crate::snapshot::Snapshot;
-use crate::variables::DefaultExperiment;
-use crate::{Instance, Model, ModelError, ModelInfo, Status, StepReport, Values, Variable};
+use crate::{
+    Capabilities, DefaultExperiment, FmiState, Function, Instance, Model, ModelError, ModelInfo,
+    StateReader, StateWriter, Status, StepError, StepReport,
+};
+
+#[derive(Debug, Clone, PartialEq, Declared)]
+struct ToyVars {
+    /// input
+    #[var(input)]
+    u: f64,
+    /// integral of k u
+    #[var(output)]
+    y: f64,
+    /// y + u (direct feedthrough)
+    #[var(output, depends = ["u"])]
+    y_plus_u: f64,
+    /// gain; 13 is refused at initialisation
+    #[var(start = 1.0, min = 0.0, unit = "1/s")]
+    k: f64,
+    /// |y| beyond this is divergence
+    #[var(start = 100.0)]
+    limit: f64,
+    /// 2 = panic in doStep
+    #[var(start = 1, min = 1, max = 2)]
+    mode: i32,
+    /// y is frozen while this is false
+    #[var(input, start = true)]
+    enabled: bool,
+    /// a label copied to `echo`
+    #[var(start = "toy")]
+    label: String,
+    /// the label at initialisation
+    #[var(output)]
+    echo: String,
+}
 
 const U: u32 = 0;
 const Y: u32 = 1;
 const Y_PLUS_U: u32 = 2;
 const K: u32 = 3;
-const LIMIT: u32 = 4;
-const MODE: u32 = 0;
-
-static VARS: [Variable; 6] = [
-    Variable::input("u", U, 0.0, None, "input"),
-    Variable::output("y", Y, None, "integral of k u", &[]),
-    Variable::output(
-        "y_plus_u",
-        Y_PLUS_U,
-        None,
-        "y + u (direct feedthrough)",
-        &["u"],
-    ),
-    Variable::parameter("k", K, 1.0, None, "gain; 13 is refused at initialisation")
-        .bounded(Some(0.0), None),
-    Variable::parameter("limit", LIMIT, 100.0, None, "|y| beyond this is divergence"),
-    Variable::switch("mode", MODE, 1, 1, 2, "2 = panic in doStep"),
-];
+const MODE: u32 = 5;
+const ENABLED: u32 = 6;
+const LABEL: u32 = 7;
+const ECHO: u32 = 8;
 
 static INFO: ModelInfo = ModelInfo {
     model_name: "Toy",
     model_identifier: "toy",
     description: "an integrator",
     version: "0",
-    variables: &VARS,
     default_experiment: DefaultExperiment {
         start: 0.0,
         stop: 1.0,
         step: 0.1,
     },
+    capabilities: Capabilities::ALL,
+    units: &[Unit::new("1/s", [0, 0, -1, 0, 0])],
     documentation: "",
 };
 
@@ -52,33 +76,44 @@ struct Toy {
     k: f64,
     limit: f64,
     panic: bool,
+    label: String,
 }
 
 impl Model for Toy {
+    type Vars = ToyVars;
+    const STATE_VERSION: u32 = 1;
     fn info() -> &'static ModelInfo {
         &INFO
     }
-    fn configure(v: &Values, _: f64) -> Result<Self, ModelError> {
-        let k = v.real[K as usize];
-        if k == 13.0 {
+    fn configure(v: &ToyVars, _: f64) -> Result<Self, ModelError> {
+        if v.k == 13.0 {
             return Err(ModelError::new("parameter `k` = 13: unlucky"));
         }
         Ok(Toy {
             y: 0.0,
-            k,
-            limit: v.real[LIMIT as usize],
-            panic: v.integer[MODE as usize] == 2,
+            k: v.k,
+            limit: v.limit,
+            panic: v.mode == 2,
+            label: v.label.clone(),
         })
     }
-    fn calculate(&mut self, v: &mut Values) {
-        v.real[Y as usize] = self.y;
-        v.real[Y_PLUS_U as usize] = self.y + v.real[U as usize];
+    fn calculate(&mut self, v: &mut ToyVars) {
+        v.y = self.y;
+        v.y_plus_u = self.y + v.u;
+        if v.echo != self.label {
+            v.echo.clone_from(&self.label);
+        }
     }
-    fn do_step(&mut self, v: &Values, _t: f64, h: f64) -> Result<StepReport, ModelError> {
+    fn do_step(&mut self, v: &ToyVars, _t: f64, h: f64) -> Result<StepReport, StepError> {
         if self.panic {
             panic!("toy panic");
         }
-        self.y += self.k * v.real[U as usize] * h;
+        if h > 2.0 {
+            return Err(StepError::Rejected(format!("h = {h} > 2")));
+        }
+        if v.enabled {
+            self.y += self.k * v.u * h;
+        }
         Ok(StepReport::default())
     }
     fn health(&self) -> Result<(), String> {
@@ -88,11 +123,11 @@ impl Model for Toy {
             Err(format!("|y| = {} > limit", self.y.abs()))
         }
     }
-    fn save_state(&self, out: &mut Vec<f64>) {
-        out.push(self.y);
+    fn save_state(&self, w: &mut StateWriter) {
+        w.f64(self.y);
     }
-    fn load_state(&mut self, s: &[f64]) -> Result<(), ModelError> {
-        self.y = *s.first().ok_or_else(|| ModelError::new("empty"))?;
+    fn load_state(&mut self, r: &mut StateReader) -> Result<(), ModelError> {
+        self.y = r.finite("y")?;
         Ok(())
     }
 }
@@ -129,9 +164,18 @@ fn last(l: &Lines) -> String {
 }
 
 #[test]
-fn table_is_valid() {
-    INFO.check().unwrap();
-    crate::description::model_description(&INFO).unwrap();
+fn table_is_valid_and_value_references_follow_the_declaration() {
+    crate::description::check::<Toy>().unwrap();
+    let md = crate::description::model_description::<Toy>().unwrap();
+    for (name, vr) in [
+        ("u", U),
+        ("k", K),
+        ("mode", MODE),
+        ("enabled", ENABLED),
+        ("echo", ECHO),
+    ] {
+        assert_eq!(md.variable(name).unwrap().1.value_reference, vr);
+    }
 }
 
 #[test]
@@ -170,10 +214,12 @@ fn setters_are_all_or_nothing_and_checked() {
     assert!(last(&l).contains("`y` is an output"));
     assert_eq!(i.set(&[K], &[2.0]), Status::Error);
     assert!(last(&l).contains("`k` is a fixed parameter"));
-    assert_eq!(
-        i.values().real[U as usize],
-        2.0,
-        "nothing of the rejected calls was applied"
+    assert_eq!(i.vars().u, 2.0, "nothing of the rejected calls was applied");
+    assert_eq!(i.set(&[MODE], &[1.0]), Status::Error);
+    assert!(
+        last(&l).contains("unknown Real value reference 5 (it is the Integer variable `mode`)"),
+        "{}",
+        last(&l)
     );
     // Declared bounds, before initialisation.
     let (mut fresh, l) = toy();
@@ -189,6 +235,88 @@ fn setters_are_all_or_nothing_and_checked() {
         "{}",
         last(&l)
     );
+}
+
+#[test]
+fn booleans_and_strings_are_variables_like_the_others() {
+    let (mut i, l) = toy();
+    assert_eq!(i.set(&[ENABLED], &[Fmi2Bool(2)]), Status::Error);
+    assert!(
+        last(&l).contains("`enabled` = 2 is neither fmi2True"),
+        "{}",
+        last(&l)
+    );
+    assert_eq!(i.set_strings(&[LABEL], &[Some("bench")]), Status::Ok);
+    assert_eq!(i.set_strings(&[LABEL], &[None]), Status::Error);
+    assert_eq!(i.set_strings(&[ECHO], &[Some("x")]), Status::Error);
+    assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
+    assert_eq!(i.enter_initialization_mode(), Status::Ok);
+    assert_eq!(i.exit_initialization_mode(), Status::Ok);
+    let mut out = [std::ptr::null(); 2];
+    assert_eq!(i.get_strings(&[LABEL, ECHO], &mut out), Status::Ok);
+    let text = |p| {
+        unsafe { std::ffi::CStr::from_ptr(p) }
+            .to_str()
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(
+        (text(out[0]), text(out[1])),
+        ("bench".into(), "bench".into())
+    );
+    assert_eq!(
+        i.set_strings(&[LABEL], &[Some("late")]),
+        Status::Error,
+        "a fixed String parameter after initialisation"
+    );
+    // The Boolean input freezes the integrator.
+    assert_eq!(i.set(&[U,], &[1.0]), Status::Ok);
+    assert_eq!(i.set(&[ENABLED], &[Fmi2Bool(0)]), Status::Ok);
+    assert_eq!(i.do_step(0.0, 0.5), Status::Ok);
+    let mut b = [Fmi2Bool(1)];
+    assert_eq!(i.get(&[ENABLED], &mut b), Status::Ok);
+    assert_eq!(b, [Fmi2Bool(0)]);
+    let mut y = [1.0];
+    assert_eq!(i.get(&[Y], &mut y), Status::Ok);
+    assert_eq!(y, [0.0]);
+    // Snapshots keep both.
+    let bytes = i.snapshot().unwrap().serialize("{guid}");
+    let back = Snapshot::<Toy>::deserialize(&bytes, "{guid}").unwrap();
+    assert_eq!(back.vars, *i.vars());
+    assert_eq!(back.vars.label, "bench");
+    assert!(!back.vars.enabled);
+}
+
+#[test]
+fn the_guard_follows_the_one_table() {
+    let (mut i, l) = toy();
+    for f in Function::ALL {
+        let allowed = f.allowed().contains(&FmiState::Instantiated);
+        assert_eq!(i.require(*f).is_ok(), allowed, "{f:?}");
+    }
+    assert!(last(&l).contains("illegal call sequence"));
+    assert_eq!(Function::by_name("fmi2DoStep"), Some(Function::DoStep));
+    assert_eq!(Function::DoStep.allowed(), [FmiState::StepComplete]);
+}
+
+#[test]
+fn a_step_the_model_cannot_take_is_discarded_and_the_instance_goes_on() {
+    let (mut i, l) = running();
+    assert_eq!(i.set(&[U], &[1.0]), Status::Ok);
+    assert_eq!(i.do_step(0.0, 3.0), Status::Discard);
+    assert!(last(&l).contains("not taken: h = 3 > 2"), "{}", last(&l));
+    let (mut t, mut term) = (-1.0, true);
+    assert_eq!(
+        i.real_status(crate::types::FMI2_LAST_SUCCESSFUL_TIME, &mut t),
+        Status::Ok
+    );
+    assert_eq!(
+        i.boolean_status(crate::types::FMI2_TERMINATED, &mut term),
+        Status::Ok
+    );
+    assert_eq!((t, term), (0.0, false));
+    assert_eq!(i.do_step(0.0, 1.0), Status::Ok, "a shorter retry works");
+    assert_eq!(i.time(), 1.0);
 }
 
 #[test]
@@ -251,16 +379,16 @@ fn snapshots_round_trip_and_refuse_foreign_buffers() {
     let snap = i.snapshot().unwrap();
     let bytes = snap.serialize("{guid}");
     assert_eq!(i.do_step(0.25, 0.25), Status::Ok);
-    let back = Snapshot::<Toy>::deserialize(&bytes, "{guid}", i.values()).unwrap();
+    let back = Snapshot::<Toy>::deserialize(&bytes, "{guid}").unwrap();
     assert_eq!(i.restore(&back), Status::Ok);
     let mut y = [0.0];
     assert_eq!(i.get(&[Y], &mut y), Status::Ok);
     assert_eq!((y[0], i.time()), (0.25, 0.25));
-    assert!(Snapshot::<Toy>::deserialize(&bytes, "{other}", i.values()).is_err());
-    assert!(Snapshot::<Toy>::deserialize(&bytes[..bytes.len() - 1], "{guid}", i.values()).is_err());
+    assert!(Snapshot::<Toy>::deserialize(&bytes, "{other}").is_err());
+    assert!(Snapshot::<Toy>::deserialize(&bytes[..bytes.len() - 1], "{guid}").is_err());
     let mut flipped = bytes.clone();
     flipped[40] ^= 1;
-    assert!(Snapshot::<Toy>::deserialize(&flipped, "{guid}", i.values()).is_err());
+    assert!(Snapshot::<Toy>::deserialize(&flipped, "{guid}").is_err());
 }
 
 #[test]
@@ -268,7 +396,7 @@ fn panic_in_do_step_becomes_fatal_through_the_c_entry_points() {
     use crate::ffi;
     use std::ffi::c_int;
     let cb = crate::testing::silent_callbacks();
-    let (_, guid) = crate::description::model_description_xml(&INFO).unwrap();
+    let (_, guid) = crate::description::model_description_xml::<Toy>().unwrap();
     let guid = std::ffi::CString::new(guid).unwrap();
     unsafe {
         let c =
@@ -285,7 +413,19 @@ fn panic_in_do_step_becomes_fatal_through_the_c_entry_points() {
             "fatal: only free is allowed"
         );
         ffi::free_instance::<Toy>(c);
-        // The wrong GUID is refused.
+        // A name of white space only is refused, and so is the wrong GUID.
+        assert!(
+            ffi::instantiate::<Toy>(
+                c" \t".as_ptr(),
+                1,
+                guid.as_ptr(),
+                std::ptr::null(),
+                &cb,
+                0,
+                0
+            )
+            .is_null()
+        );
         assert!(
             ffi::instantiate::<Toy>(
                 c"t".as_ptr(),

@@ -3,15 +3,17 @@
 #[global_allocator]
 static ALLOC: fmi2_cs::testing::CountingAllocator = fmi2_cs::testing::CountingAllocator;
 
-use wmr_controller::{WmrController, vr};
+use fmi2_cs::testing::vr;
+use wmr_controller::WmrController;
 
 #[test]
 fn hot_path_allocates_nothing() {
     assert!(fmi2_cs::testing::count_allocations(|| drop(std::hint::black_box(vec![1u8; 64]))) >= 1);
-    let pose = [(vr::X, 0.1), (vr::Y, 0.2), (vr::PHI, 0.0)];
+    let v = vr::<WmrController>;
+    let pose = [(v("x"), 0.1), (v("y"), 0.2), (v("phi"), 0.0)];
     for smoothing in [0.0, 1e-3] {
         let n = fmi2_cs::testing::hot_path_allocations::<WmrController>(
-            &[(vr::S0, smoothing)],
+            &[(v("s0"), smoothing)],
             &pose,
             1e-3,
             10,

@@ -3,7 +3,8 @@
 #[global_allocator]
 static ALLOC: fmi2_cs::testing::CountingAllocator = fmi2_cs::testing::CountingAllocator;
 
-use wmr_plant::{WmrPlant, vr};
+use fmi2_cs::testing::vr;
+use wmr_plant::WmrPlant;
 
 #[test]
 fn hot_path_allocates_nothing() {
@@ -11,7 +12,7 @@ fn hot_path_allocates_nothing() {
     assert!(fmi2_cs::testing::count_allocations(|| drop(std::hint::black_box(vec![1u8; 64]))) >= 1);
     let n = fmi2_cs::testing::hot_path_allocations::<WmrPlant>(
         &[],
-        &[(vr::U1, 1.0), (vr::U2, 0.5)],
+        &[(vr::<WmrPlant>("u1"), 1.0), (vr::<WmrPlant>("u2"), 0.5)],
         1e-3,
         10,
         5_000,

@@ -202,6 +202,7 @@ pub enum VariableKind {
     Real(RealType),
     Integer(IntegerType),
     Boolean(BooleanType),
+    String(StringType),
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -232,6 +233,12 @@ pub struct IntegerType {
 pub struct BooleanType {
     #[serde(rename = "@start", skip_serializing_if = "Option::is_none", default)]
     pub start: Option<bool>,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct StringType {
+    #[serde(rename = "@start", skip_serializing_if = "Option::is_none", default)]
+    pub start: Option<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

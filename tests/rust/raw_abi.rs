@@ -4,7 +4,7 @@
 //! nothing.
 use std::ffi::{CStr, c_char};
 
-use wmr_fmu_tests::raw::{Api, Callbacks, ERROR, Log, OK};
+use wmr_fmu_tests::raw::{Api, Callbacks, DISCARD, ERROR, Log, OK};
 use wmr_fmu_tests::{description, vr};
 
 #[test]
@@ -113,9 +113,17 @@ fn hostile_calls_are_refused_with_a_named_reason_and_change_nothing() {
             .iter()
             .any(|l| l.contains("does not match the FMU's time"))
     );
-    // A step at the controller's stability limit is refused, then normal steps work.
-    assert_eq!(fmu.step(c, 0.0, 0.05), ERROR);
+    // A step at the controller's stability limit is not taken (fmi2Discard, the FMU stays at
+    // t = 0 and is not terminated), then normal steps work.
+    assert_eq!(fmu.step(c, 0.0, 0.05), DISCARD);
     assert!(log.take().iter().any(|l| l.contains("stability limit")));
+    let (mut last, mut terminated) = (-1.0, 1);
+    assert_eq!(unsafe { (fmu.get_real_status)(c, 2, &mut last) }, OK);
+    assert_eq!(
+        unsafe { (fmu.get_boolean_status)(c, 3, &mut terminated) },
+        OK
+    );
+    assert_eq!((last, terminated), (0.0, 0));
     assert_eq!(fmu.get(c, &outs), (OK, before));
     assert_eq!(fmu.step(c, 0.0, 1e-3), OK);
     assert_eq!(unsafe { (fmu.terminate)(c) }, OK);

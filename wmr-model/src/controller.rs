@@ -15,9 +15,10 @@
 //!   Remark 4), voltages (34).
 
 use crate::fuzzy::{Basis, FuzzySets, RULES5, RULES6};
-use crate::params::{ParamError, RobotParams, check};
+use crate::params::{POSITIVE, ParamError, RobotParams, check};
 use crate::reference::Reference;
 use crate::{sig_pow, sign};
+use fmu_decl::Declared;
 
 /// Which sliding surface the ITSMC uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -55,184 +56,184 @@ pub enum RobustTerm {
     BoundaryLayer = 2,
 }
 
-macro_rules! int_enum {
-    ($t:ty, $name:literal, $($v:path = $n:literal),+) => {
-        impl $t {
-            /// The FMI Integer encoding of this choice.
-            pub fn code(self) -> i32 { self as i32 }
-            /// Decodes the FMI Integer parameter, naming it in the error.
-            pub fn from_code(code: i32) -> Result<Self, ParamError> {
-                match code {
-                    $($n => Ok($v),)+
-                    _ => Err(ParamError::new($name, code as f64, concat!("must be one of ", $(stringify!($n), " "),+))),
-                }
-            }
-        }
-    };
-}
-int_enum!(
-    SlidingSurface,
-    "sliding_surface",
-    SlidingSurface::IntegralTerminal = 1,
-    SlidingSurface::ConventionalIntegral = 2
-);
-int_enum!(
-    ObserverKind,
-    "observer",
-    ObserverKind::AdaptiveFuzzy = 1,
-    ObserverKind::HighGain = 2
-);
-int_enum!(
-    RobustTerm,
-    "robust_term",
-    RobustTerm::Sign = 1,
-    RobustTerm::BoundaryLayer = 2
-);
+fmu_decl::integer_enum!(SlidingSurface {
+    IntegralTerminal = 1,
+    ConventionalIntegral = 2
+});
+fmu_decl::integer_enum!(ObserverKind {
+    AdaptiveFuzzy = 1,
+    HighGain = 2
+});
+fmu_decl::integer_enum!(RobustTerm {
+    Sign = 1,
+    BoundaryLayer = 2
+});
 
-/// All controller parameters. Defaults are those of section V. Pairs `[a, b]` hold the
-/// parameters indexed i = 1, 2 in the paper (FMI names `a1`, `a2`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// All controller parameters, declared once: defaults are those of section V. Pairs `[a, b]`
+/// hold the parameters indexed i = 1, 2 in the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Declared)]
 pub struct ControllerParams {
-    /// The controller's nominal model (a11, a21 of eq. 4 are derived from it).
-    pub robot: RobotParams,
+    #[var(flatten)]
     pub reference: Reference,
-    /// Observer gains l1, l2 of (10).
+    /// The controller's nominal model (a11, a21 of eq. 4 are derived from it).
+    #[var(flatten)]
+    pub robot: RobotParams,
+    /// Observer gain l1 (eq. 10)
+    #[var(start = 30.0, min = POSITIVE)]
     pub l1: f64,
+    /// Observer gain l2 (eq. 10), > 1/2 (Theorem 1)
+    #[var(start = 50.0, min = 0.5)]
     pub l2: f64,
-    /// Adaptation gains mu_i and leakage sigma_i of (19).
+    #[var(name = "mu1", start = 0.5, min = POSITIVE, description = "Adaptation gain mu1 (eq. 19)")]
+    #[var(name = "mu2", start = 0.5, min = POSITIVE, description = "Adaptation gain mu2 (eq. 19)")]
     pub mu: [f64; 2],
+    #[var(name = "sigma1", start = 0.1, min = POSITIVE, description = "Leakage sigma1 (eq. 19)")]
+    #[var(name = "sigma2", start = 0.1, min = POSITIVE, description = "Leakage sigma2 (eq. 19)")]
     pub sigma: [f64; 2],
-    /// Kinematic controller gains of (16).
+    /// Kinematic gain k1 (eq. 16)
+    #[var(start = 1.0, min = POSITIVE)]
     pub k1: f64,
+    /// Kinematic gain k2 (eq. 16)
+    #[var(start = 3.0, min = POSITIVE)]
     pub k2: f64,
+    /// Kinematic gain k3 (eq. 16)
+    #[var(start = 10.0, min = POSITIVE)]
     pub k3: f64,
-    /// Filter time constants of (57).
+    #[var(name = "alpha1", unit = "s", start = 0.01, min = POSITIVE, description = "Filter time constant alpha1 (eq. 57)")]
+    #[var(name = "alpha2", unit = "s", start = 0.01, min = POSITIVE, description = "Filter time constant alpha2 (eq. 57)")]
     pub alpha: [f64; 2],
-    /// Sliding surface (29).
+    #[var(name = "beta1", start = 1.0, min = POSITIVE, description = "Sliding surface gain beta1 (eq. 29)")]
+    #[var(name = "beta2", start = 1.0, min = POSITIVE, description = "Sliding surface gain beta2 (eq. 29)")]
     pub beta: [f64; 2],
+    #[var(name = "gamma1", start = 0.8, min = POSITIVE, description = "Terminal exponent gamma1, 0 < gamma1 < 1 (eq. 29)")]
+    #[var(name = "gamma2", start = 0.8, min = POSITIVE, description = "Terminal exponent gamma2, 0 < gamma2 < 1 (eq. 29)")]
     pub gamma: [f64; 2],
-    /// k_i1 (linear) and k_i2 (power) gains of (31): k_lin = [k11, k21], k_pow = [k12, k22].
+    /// k_i1, the linear reaching gains of (31): [k11, k21].
+    #[var(name = "k11", start = 5.0, min = POSITIVE, description = "Linear reaching gain k11 (eq. 31)")]
+    #[var(name = "k21", start = 5.0, min = POSITIVE, description = "Linear reaching gain k21 (eq. 31)")]
     pub k_lin: [f64; 2],
+    /// k_i2, the power reaching gains of (31): [k12, k22].
+    #[var(name = "k12", start = 5.0, min = POSITIVE, description = "Power reaching gain k12 (eq. 31)")]
+    #[var(name = "k22", start = 5.0, min = POSITIVE, description = "Power reaching gain k22 (eq. 31)")]
     pub k_pow: [f64; 2],
+    /// Reaching exponent rho, 0 < rho < 1 (eq. 31)
+    #[var(start = 0.3, min = POSITIVE)]
     pub rho: f64,
-    /// Robust term (32)-(33).
+    #[var(name = "eta1", start = 0.1, min = POSITIVE, description = "Robust margin eta1 (eq. 32)")]
+    #[var(name = "eta2", start = 0.1, min = POSITIVE, description = "Robust margin eta2 (eq. 32)")]
     pub eta: [f64; 2],
+    #[var(name = "varsigma1", start = 0.001, min = POSITIVE, description = "Adaptation gain varsigma1 (eq. 33)")]
+    #[var(name = "varsigma2", start = 0.001, min = POSITIVE, description = "Adaptation gain varsigma2 (eq. 33)")]
     pub varsigma: [f64; 2],
-    /// Remark 4: boundary-layer widths epsilon_i and lower bounds delta_i of d2hat_i.
+    #[var(name = "epsilon1", start = 0.01, min = POSITIVE, description = "Boundary-layer width epsilon1 (Remark 4; robust_term = 2)")]
+    #[var(name = "epsilon2", start = 0.01, min = POSITIVE, description = "Boundary-layer width epsilon2 (Remark 4; robust_term = 2)")]
     pub epsilon: [f64; 2],
+    #[var(name = "delta1", start = 0.001, min = POSITIVE, description = "Lower bound delta1 of d2hat_1 (Remark 4; robust_term = 2)")]
+    #[var(name = "delta2", start = 0.001, min = POSITIVE, description = "Lower bound delta2 of d2hat_2 (Remark 4; robust_term = 2)")]
     pub delta: [f64; 2],
-    /// Fuzzy sets of section V.
+    #[var(flatten)]
     pub sets: FuzzySets,
-    /// theta_i(0) (section V: 0.01 for every rule) and d2hat_i(0) (0.01).
+    /// Initial value of every fuzzy parameter theta_i (section V)
+    #[var(start = 0.01)]
     pub theta0: f64,
+    /// Initial robust gains d2hat_i(0) (section V)
+    #[var(start = 0.01)]
     pub d2_hat0: f64,
-    /// Initial observer pose [x_hat, y_hat, phi_hat] (section V: 0); v_hat(0) = omega_hat(0) = 0.
+    /// Initial observer pose; v_hat(0) = omega_hat(0) = 0.
+    #[var(
+        name = "x_hat0",
+        unit = "m",
+        description = "Initial observer x_hat (section V: 0)"
+    )]
+    #[var(
+        name = "y_hat0",
+        unit = "m",
+        description = "Initial observer y_hat (section V: 0)"
+    )]
+    #[var(
+        name = "phi_hat0",
+        unit = "rad",
+        description = "Initial observer phi_hat (section V: 0)"
+    )]
     pub observer_pose0: [f64; 3],
-    /// High-gain observer parameter eps (comparison 2).
+    /// High-gain observer parameter eps (observer = 2)
+    #[var(unit = "s", start = 0.01, min = POSITIVE)]
     pub hgo_eps: f64,
-    /// Smoothing of k_i2 |s|^rho sign(s) near 0 (not in the paper; 0 = off): inside
-    /// |s| < s0 the power law is replaced by its chord k_i2 s0^rho s / s0, removing the infinite
-    /// slope at 0 that makes the sampled loop chatter (PAPER-NOTES, "Chattering from |s|^rho").
+    /// Half-width of a linear zone replacing |s|^rho near 0 (not in the paper; 0 = off)
+    ///
+    /// Inside |s| < s0 the power law k_i2 |s|^rho sign(s) is replaced by its chord
+    /// k_i2 s0^rho s / s0, removing the infinite slope at 0 that makes the sampled loop chatter
+    /// (docs/paper-notes.md, "Chattering from |s|^rho").
+    #[var(
+        start = 0.0,
+        min = 0.0,
+        description = "Half-width of a linear zone replacing |s|^rho near 0 (not in the paper; 0 = off)"
+    )]
     pub s0: f64,
+    #[var(start = SlidingSurface::IntegralTerminal, min = 1, max = 2, description = "1 = integral terminal sliding surface (eq. 29), 2 = conventional integral sliding surface (section V, comparison 1)")]
     pub sliding_surface: SlidingSurface,
+    #[var(start = ObserverKind::AdaptiveFuzzy, min = 1, max = 2, description = "1 = adaptive fuzzy observer (eq. 10), 2 = high-gain observer (section V, comparison 2)")]
     pub observer: ObserverKind,
+    #[var(start = RobustTerm::Sign, min = 1, max = 2, description = "1 = sign law (eq. 32-33), 2 = boundary layer with the adaptation of Remark 4")]
     pub robust_term: RobustTerm,
-}
-
-impl Default for ControllerParams {
-    fn default() -> Self {
-        Self {
-            robot: RobotParams::default(),
-            reference: Reference::default(),
-            l1: 30.0,
-            l2: 50.0,
-            mu: [0.5; 2],
-            sigma: [0.1; 2],
-            k1: 1.0,
-            k2: 3.0,
-            k3: 10.0,
-            alpha: [0.01; 2],
-            beta: [1.0; 2],
-            gamma: [0.8; 2],
-            k_lin: [5.0; 2],
-            k_pow: [5.0; 2],
-            rho: 0.3,
-            eta: [0.1; 2],
-            varsigma: [0.001; 2],
-            epsilon: [0.01; 2],
-            delta: [0.001; 2],
-            sets: FuzzySets::default(),
-            theta0: 0.01,
-            d2_hat0: 0.01,
-            observer_pose0: [0.0; 3],
-            hgo_eps: 0.01,
-            s0: 0.0,
-            sliding_surface: SlidingSurface::IntegralTerminal,
-            observer: ObserverKind::AdaptiveFuzzy,
-            robust_term: RobustTerm::Sign,
-        }
-    }
 }
 
 impl ControllerParams {
     /// The paper's stability conditions and physical sense, each failure naming the FMI variable.
     pub fn validate(&self) -> Result<(), ParamError> {
         use check::*;
+        let n = Self::NAMES;
         self.robot.validate()?;
         let r = &self.reference;
-        finite("v_r", r.v_r)?;
-        finite("omega_r", r.omega_r)?;
-        for (n, v) in ["x_r0", "y_r0", "phi_r0"].into_iter().zip(r.pose0) {
-            finite(n, v)?;
+        finite(n.reference.v_r, r.v_r)?;
+        finite(n.reference.omega_r, r.omega_r)?;
+        for (name, v) in n.reference.pose0.into_iter().zip(r.pose0) {
+            finite(name, v)?;
         }
-        positive("l1", self.l1)?;
+        positive(n.l1, self.l1)?;
         // V1-bar of Theorem 1 is positive definite only for l2 > 1/2.
-        greater_than("l2", self.l2, 0.5, "must be > 1/2 (Theorem 1)")?;
+        greater_than(n.l2, self.l2, 0.5, "must be > 1/2 (Theorem 1)")?;
         type Rule = fn(&'static str, f64) -> Result<(), ParamError>;
-        let pairs: [(&[&'static str; 2], &[f64; 2], Rule); 10] = [
-            (&["mu1", "mu2"], &self.mu, positive),
-            (&["sigma1", "sigma2"], &self.sigma, positive),
-            (&["alpha1", "alpha2"], &self.alpha, positive),
-            (&["beta1", "beta2"], &self.beta, positive),
-            (&["gamma1", "gamma2"], &self.gamma, open_unit),
-            (&["k11", "k21"], &self.k_lin, positive),
-            (&["k12", "k22"], &self.k_pow, positive),
-            (&["eta1", "eta2"], &self.eta, positive),
-            (&["varsigma1", "varsigma2"], &self.varsigma, positive),
-            (&["epsilon1", "epsilon2"], &self.epsilon, positive),
+        let pairs: [([&'static str; 2], &[f64; 2], Rule); 11] = [
+            (n.mu, &self.mu, positive),
+            (n.sigma, &self.sigma, positive),
+            (n.alpha, &self.alpha, positive),
+            (n.beta, &self.beta, positive),
+            (n.gamma, &self.gamma, open_unit),
+            (n.k_lin, &self.k_lin, positive),
+            (n.k_pow, &self.k_pow, positive),
+            (n.eta, &self.eta, positive),
+            (n.varsigma, &self.varsigma, positive),
+            (n.epsilon, &self.epsilon, positive),
+            (n.delta, &self.delta, positive),
         ];
         for (names, values, rule) in pairs {
             rule(names[0], values[0])?;
             rule(names[1], values[1])?;
         }
-        positive("delta1", self.delta[0])?;
-        positive("delta2", self.delta[1])?;
-        positive("k1", self.k1)?;
-        positive("k2", self.k2)?;
-        positive("k3", self.k3)?;
-        open_unit("rho", self.rho)?;
+        positive(n.k1, self.k1)?;
+        positive(n.k2, self.k2)?;
+        positive(n.k3, self.k3)?;
+        open_unit(n.rho, self.rho)?;
         let c = self.sets.centres;
-        for (n, v) in ["fuzzy_c1", "fuzzy_c2", "fuzzy_c3"].into_iter().zip(c) {
-            finite(n, v)?;
+        for (name, v) in n.sets.centres.into_iter().zip(c) {
+            finite(name, v)?;
         }
         if !(c[0] < c[1] && c[1] < c[2]) {
             return Err(ParamError::new(
-                "fuzzy_c2",
+                n.sets.centres[1],
                 c[1],
                 "centres must satisfy fuzzy_c1 < fuzzy_c2 < fuzzy_c3",
             ));
         }
-        positive("fuzzy_width", self.sets.width)?;
-        finite("theta0", self.theta0)?;
-        finite("d2_hat0", self.d2_hat0)?;
-        for (n, v) in ["x_hat0", "y_hat0", "phi_hat0"]
-            .into_iter()
-            .zip(self.observer_pose0)
-        {
-            finite(n, v)?;
+        positive(n.sets.width, self.sets.width)?;
+        finite(n.theta0, self.theta0)?;
+        finite(n.d2_hat0, self.d2_hat0)?;
+        for (name, v) in n.observer_pose0.into_iter().zip(self.observer_pose0) {
+            finite(name, v)?;
         }
-        positive("hgo_eps", self.hgo_eps)?;
-        non_negative("s0", self.s0)
+        positive(n.hgo_eps, self.hgo_eps)?;
+        non_negative(n.s0, self.s0)
     }
 }
 
@@ -820,12 +821,14 @@ mod tests {
             edit(&mut p);
             assert_eq!(p.validate().expect_err(name).name, name);
         }
-        assert_eq!(
-            SlidingSurface::from_code(3).unwrap_err().name,
-            "sliding_surface"
-        );
-        assert_eq!(ObserverKind::from_code(0).unwrap_err().name, "observer");
-        assert_eq!(RobustTerm::from_code(-1).unwrap_err().name, "robust_term");
-        assert_eq!(RobustTerm::from_code(2).unwrap(), RobustTerm::BoundaryLayer);
+        assert_eq!(SlidingSurface::from_code(3), None);
+        assert_eq!(ObserverKind::from_code(0), None);
+        assert_eq!(RobustTerm::from_code(2), Some(RobustTerm::BoundaryLayer));
+        let mut p = ControllerParams::default();
+        let e = p
+            .set_named("observer", fmu_decl::Value::Integer(3))
+            .unwrap_err();
+        assert!(e.contains("`observer`"), "{e}");
+        assert_eq!(p, ControllerParams::default());
     }
 }

@@ -8,6 +8,8 @@
 //! of per-input normalised memberships. Those are computed as a softmax of the exponents, which
 //! is exact and never underflows to 0/0.
 
+use fmu_decl::Declared;
+
 /// Fuzzy sets per input.
 pub const SETS: usize = 3;
 /// Rules of the 5-input system g2 (3^5).
@@ -15,21 +17,25 @@ pub const RULES5: usize = 243;
 /// Rules of the 6-input system g1 (3^6).
 pub const RULES6: usize = 729;
 
-/// Gaussian membership functions mu_j(x) = exp(-((x - c_j) / width)^2 / 2) of section V.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Gaussian membership functions mu_j(x) = exp(-((x - c_j) / width)^2 / 2) of section V
+/// (centres -1.25, 0, 1.25 and width 0.6).
+#[derive(Debug, Clone, Copy, PartialEq, Declared)]
 pub struct FuzzySets {
+    #[var(name = "fuzzy_c1", start = -1.25, description = "Centre of the first Gaussian fuzzy set (section V)")]
+    #[var(
+        name = "fuzzy_c2",
+        start = 0.0,
+        description = "Centre of the second Gaussian fuzzy set (section V)"
+    )]
+    #[var(
+        name = "fuzzy_c3",
+        start = 1.25,
+        description = "Centre of the third Gaussian fuzzy set (section V)"
+    )]
     pub centres: [f64; SETS],
+    /// Width of the Gaussian fuzzy sets (section V)
+    #[var(name = "fuzzy_width", start = 0.6, min = crate::params::POSITIVE)]
     pub width: f64,
-}
-
-impl Default for FuzzySets {
-    /// Section V: centres -1.25, 0, 1.25 and width 0.6.
-    fn default() -> Self {
-        Self {
-            centres: [-1.25, 0.0, 1.25],
-            width: 0.6,
-        }
-    }
 }
 
 impl FuzzySets {

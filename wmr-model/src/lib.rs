@@ -21,6 +21,24 @@ pub mod reference;
 
 pub use params::{Coefficients, ParamError, RobotParams};
 
+use fmu_decl::Unit;
+
+/// The SI units the robot's variables use, with their exponents of kg, m, s, A, rad.
+pub const UNITS: &[Unit] = &[
+    Unit::new("m", [0, 1, 0, 0, 0]),
+    Unit::new("rad", [0, 0, 0, 0, 1]),
+    Unit::new("s", [0, 0, 1, 0, 0]),
+    Unit::new("1/s", [0, 0, -1, 0, 0]),
+    Unit::new("m/s", [0, 1, -1, 0, 0]),
+    Unit::new("rad/s", [0, 0, -1, 0, 1]),
+    Unit::new("kg", [1, 0, 0, 0, 0]),
+    Unit::new("kg.m2", [1, 2, 0, 0, 0]),
+    Unit::new("V", [1, 2, -3, -1, 0]),
+    Unit::new("Ohm", [1, 2, -3, -2, 0]),
+    Unit::new("N.m/A", [1, 2, -2, -1, 0]),
+    Unit::new("V.s/rad", [1, 2, -2, -1, -1]),
+];
+
 /// sign(x) with sign(0) = 0, as the paper's sign function (`f64::signum(0.0)` is +1).
 #[inline]
 pub fn sign(x: f64) -> f64 {

@@ -3,8 +3,10 @@
 
 /// A parameter that breaks a rule. `name` is the FMI variable name (the interface contract), so
 /// an FMU can pass the message on unchanged.
+use fmu_decl::Declared;
+
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("parameter `{name}` = {value}: {rule}")]
+#[error("parameter `{name}` = {}: {rule}", fmu_decl::number(*.value))]
 pub struct ParamError {
     pub name: &'static str,
     pub value: f64,
@@ -72,80 +74,40 @@ pub mod check {
     }
 }
 
-/// Robot and actuator parameters of eq. (2)-(4). The field comments give the FMI names.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The smallest positive number: the lower bound of a parameter that must be > 0.
+pub const POSITIVE: f64 = f64::MIN_POSITIVE;
+
+/// Robot and actuator parameters of eq. (2)-(4), one declared block used by the plant and by
+/// the controller's nominal model. Defaults are those of section V (the paper's reference [20]).
+#[derive(Debug, Clone, Copy, PartialEq, Declared)]
 pub struct RobotParams {
-    /// `m` [kg]
+    /// Mass of the robot
+    #[var(unit = "kg", start = 32.0, min = POSITIVE)]
     pub m: f64,
-    /// `I` [kg m^2]
+    /// Moment of inertia about C; must exceed m d^2
+    #[var(name = "I", unit = "kg.m2", start = 19.455, min = POSITIVE)]
     pub inertia: f64,
-    /// `R`: half of the axle length [m]
+    /// Half of the distance between the driving wheels
+    #[var(name = "R", unit = "m", start = 0.75, min = POSITIVE)]
     pub axle_half: f64,
-    /// `r`: wheel radius [m]
+    /// Wheel radius
+    #[var(name = "r", unit = "m", start = 0.15, min = POSITIVE)]
     pub wheel_radius: f64,
-    /// `d`: distance P-C [m]
+    /// Distance from P (axle midpoint) to C
+    #[var(unit = "m", start = 0.3, min = 0.0)]
     pub d: f64,
-    /// `N`: gear ratio
+    /// Gear ratio
+    #[var(name = "N", start = 20.0, min = POSITIVE)]
     pub gear_ratio: f64,
-    /// `K_T`: motor torque constant [N m/A]
+    /// Motor torque constant
+    #[var(name = "K_T", unit = "N.m/A", start = 0.2639, min = POSITIVE)]
     pub k_t: f64,
-    /// `K_b`: back-emf constant [V s/rad]
+    /// Back-emf constant
+    #[var(name = "K_b", unit = "V.s/rad", start = 0.019, min = 0.0)]
     pub k_b: f64,
-    /// `R_a`: armature resistance [Ohm]
+    /// Armature resistance
+    #[var(name = "R_a", unit = "Ohm", start = 1.6, min = POSITIVE)]
     pub r_a: f64,
-}
-
-impl RobotParams {
-    /// Section V, from the paper's reference [20].
-    pub const SECTION_V: Self = Self {
-        m: 32.0,
-        inertia: 19.455,
-        axle_half: 0.75,
-        wheel_radius: 0.15,
-        d: 0.3,
-        gear_ratio: 20.0,
-        k_t: 0.2639,
-        k_b: 0.019,
-        r_a: 1.6,
-    };
-}
-
-impl RobotParams {
-    /// The FMI names of the fields, in the order of [`RobotParams::from_array`].
-    pub const NAMES: [&'static str; 9] = ["m", "I", "R", "r", "d", "N", "K_T", "K_b", "R_a"];
-
-    /// From values in the order of [`RobotParams::NAMES`].
-    pub fn from_array(
-        [
-            m,
-            inertia,
-            axle_half,
-            wheel_radius,
-            d,
-            gear_ratio,
-            k_t,
-            k_b,
-            r_a,
-        ]: [f64; 9],
-    ) -> Self {
-        Self {
-            m,
-            inertia,
-            axle_half,
-            wheel_radius,
-            d,
-            gear_ratio,
-            k_t,
-            k_b,
-            r_a,
-        }
-    }
-}
-
-impl Default for RobotParams {
-    fn default() -> Self {
-        Self::SECTION_V
-    }
 }
 
 /// The coefficients of eq. (4).
@@ -163,18 +125,19 @@ impl RobotParams {
     /// (2,2) entry of M-bar in eq. (2)).
     pub fn validate(&self) -> Result<(), ParamError> {
         use check::*;
-        positive("m", self.m)?;
-        positive("I", self.inertia)?;
-        positive("R", self.axle_half)?;
-        positive("r", self.wheel_radius)?;
-        non_negative("d", self.d)?;
-        positive("N", self.gear_ratio)?;
-        positive("K_T", self.k_t)?;
-        non_negative("K_b", self.k_b)?;
-        positive("R_a", self.r_a)?;
+        let n = Self::NAMES;
+        positive(n.m, self.m)?;
+        positive(n.inertia, self.inertia)?;
+        positive(n.axle_half, self.axle_half)?;
+        positive(n.wheel_radius, self.wheel_radius)?;
+        non_negative(n.d, self.d)?;
+        positive(n.gear_ratio, self.gear_ratio)?;
+        positive(n.k_t, self.k_t)?;
+        non_negative(n.k_b, self.k_b)?;
+        positive(n.r_a, self.r_a)?;
         if self.reduced_inertia() <= 0.0 {
             return Err(ParamError::new(
-                "I",
+                n.inertia,
                 self.inertia,
                 "must exceed m*d^2 (I - m d^2 is the reduced inertia of eq. 2)",
             ));

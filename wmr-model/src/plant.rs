@@ -1,6 +1,7 @@
 //! The Type (2,0) robot driven by two DC motors: kinematics (1) and dynamics (4), with the
 //! lumped uncertainty f of section V added as written in eq. (4) (PAPER-NOTES item 1).
 
+use fmu_decl::Declared;
 use nalgebra::Vector5;
 
 use crate::params::{ParamError, RobotParams, check};
@@ -8,27 +9,20 @@ use crate::sign;
 
 /// Coefficients of the lumped uncertainty of section V:
 /// f_i = c_v vel_i + c_c sign(vel_i) + A_d sin(w_d t), vel = (v, omega).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Declared)]
 pub struct Uncertainty {
-    /// `c_v` [1/s]
+    /// Uncertainty f_i = c_v vel_i + c_c sign(vel_i) + A_d sin(w_d t): viscous coefficient (section V)
+    #[var(start = 0.8)]
     pub c_v: f64,
-    /// `c_c`
+    /// Uncertainty: Coulomb coefficient (section V)
+    #[var(start = 0.5)]
     pub c_c: f64,
-    /// `A_d`
+    /// Uncertainty: disturbance amplitude (section V)
+    #[var(name = "A_d", start = 3.0)]
     pub a_d: f64,
-    /// `w_d` [rad/s]
+    /// Uncertainty: disturbance frequency (section V)
+    #[var(unit = "rad/s", start = 0.01)]
     pub w_d: f64,
-}
-
-impl Default for Uncertainty {
-    fn default() -> Self {
-        Self {
-            c_v: 0.8,
-            c_c: 0.5,
-            a_d: 3.0,
-            w_d: 0.01,
-        }
-    }
 }
 
 impl Uncertainty {
@@ -47,44 +41,42 @@ impl Uncertainty {
     }
 }
 
-/// Plant parameters: the robot, the uncertainty, the initial state and the integrator's
-/// largest internal step.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Plant parameters: the robot, the initial state, the uncertainty and the integrator's
+/// largest internal step (section V: initial state [0.1, 0.2, 0, 0, 0]).
+#[derive(Debug, Clone, Copy, PartialEq, Declared)]
 pub struct PlantParams {
+    #[var(flatten)]
     pub robot: RobotParams,
-    pub uncertainty: Uncertainty,
-    /// Initial state [x0, y0, phi0, v0, omega0] (section V: [0.1, 0.2, 0, 0, 0]).
+    #[var(name = "x0", unit = "m", start = 0.1, description = "Initial x")]
+    #[var(name = "y0", unit = "m", start = 0.2, description = "Initial y")]
+    #[var(name = "phi0", unit = "rad", description = "Initial heading")]
+    #[var(name = "v0", unit = "m/s", description = "Initial linear velocity")]
+    #[var(
+        name = "omega0",
+        unit = "rad/s",
+        description = "Initial angular velocity"
+    )]
     pub initial: [f64; 5],
-    /// `internal_step` [s]: longest RK4 sub-step.
+    #[var(flatten)]
+    pub uncertainty: Uncertainty,
+    /// Longest internal RK4 step; a doStep is split into equal sub-steps no longer than this
+    #[var(unit = "s", start = 2.5e-4, min = crate::params::POSITIVE)]
     pub internal_step: f64,
 }
-
-impl Default for PlantParams {
-    fn default() -> Self {
-        Self {
-            robot: RobotParams::default(),
-            uncertainty: Uncertainty::default(),
-            initial: [0.1, 0.2, 0.0, 0.0, 0.0],
-            internal_step: 2.5e-4,
-        }
-    }
-}
-
-/// FMI names of the initial state, in state order.
-pub const INITIAL_NAMES: [&str; 5] = ["x0", "y0", "phi0", "v0", "omega0"];
 
 impl PlantParams {
     pub fn validate(&self) -> Result<(), ParamError> {
         self.robot.validate()?;
+        let n = Self::NAMES;
         let u = &self.uncertainty;
-        check::finite("c_v", u.c_v)?;
-        check::finite("c_c", u.c_c)?;
-        check::finite("A_d", u.a_d)?;
-        check::finite("w_d", u.w_d)?;
-        for (name, v) in INITIAL_NAMES.iter().zip(self.initial) {
+        check::finite(n.uncertainty.c_v, u.c_v)?;
+        check::finite(n.uncertainty.c_c, u.c_c)?;
+        check::finite(n.uncertainty.a_d, u.a_d)?;
+        check::finite(n.uncertainty.w_d, u.w_d)?;
+        for (name, v) in n.initial.into_iter().zip(self.initial) {
             check::finite(name, v)?;
         }
-        check::positive("internal_step", self.internal_step)
+        check::positive(n.internal_step, self.internal_step)
     }
 }
 

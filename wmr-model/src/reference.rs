@@ -1,26 +1,34 @@
 //! The reference robot of eq. (13) with constant v_r and omega_r, integrated in closed form (no
 //! integrator drift, exact at any time).
 
-/// Reference robot parameters: constant velocities and the pose at the experiment's start.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Reference {
-    /// `v_r` [m/s]
-    pub v_r: f64,
-    /// `omega_r` [rad/s]
-    pub omega_r: f64,
-    /// `x_r0`, `y_r0`, `phi_r0`
-    pub pose0: [f64; 3],
-}
+use fmu_decl::Declared;
 
-impl Default for Reference {
-    /// Section V: v_r = 0.5, omega_r = 1, q_r(0) = 0.
-    fn default() -> Self {
-        Self {
-            v_r: 0.5,
-            omega_r: 1.0,
-            pose0: [0.0; 3],
-        }
-    }
+/// Reference robot parameters: constant velocities and the pose at the experiment's start
+/// (section V: v_r = 0.5, omega_r = 1, q_r(0) = 0).
+#[derive(Debug, Clone, Copy, PartialEq, Declared)]
+pub struct Reference {
+    /// Reference linear velocity (section V)
+    #[var(unit = "m/s", start = 0.5)]
+    pub v_r: f64,
+    /// Reference angular velocity (section V)
+    #[var(unit = "rad/s", start = 1.0)]
+    pub omega_r: f64,
+    #[var(
+        name = "x_r0",
+        unit = "m",
+        description = "Reference robot x at the start time"
+    )]
+    #[var(
+        name = "y_r0",
+        unit = "m",
+        description = "Reference robot y at the start time"
+    )]
+    #[var(
+        name = "phi_r0",
+        unit = "rad",
+        description = "Reference robot heading at the start time"
+    )]
+    pub pose0: [f64; 3],
 }
 
 /// sin(x) / x, 1 at 0.

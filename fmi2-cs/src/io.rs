@@ -1,0 +1,191 @@
+//! fmi2Get* and fmi2Set* of an instance: every value reference, type, causality, variability
+//! and value is checked against the model's declared table before anything is read or written,
+//! so a refused call changes nothing.
+
+use std::ffi::CString;
+
+use fmu_decl::{Causality, Declared, Kind, Value, Variability, Variable};
+
+use crate::access::{CValue, shown};
+use crate::instance::Instance;
+use crate::model::Model;
+use crate::states::{FmiState, Function};
+use crate::types::Status;
+
+/// The message for the first output of `vars` that is a non-finite Real, if any.
+pub(crate) fn non_finite_output<M: Model>(vars: &M::Vars) -> Option<String> {
+    M::Vars::table().iter().enumerate().find_map(|(i, v)| {
+        let bad = v.causality == Causality::Output
+            && matches!(vars.get(i), Some(Value::Real(x)) if !x.is_finite());
+        bad.then(|| {
+            format!(
+                "output `{}` evaluated to {} for the present inputs; not handed on",
+                v.name,
+                shown(vars.get(i).unwrap())
+            )
+        })
+    })
+}
+
+/// The row of value reference `vr` if it is a variable of type `kind`, else the message.
+fn row_of(vr: u32, kind: Kind, table: &'static [Variable]) -> Result<&'static Variable, String> {
+    match table.get(vr as usize) {
+        Some(v) if v.kind == kind => Ok(v),
+        Some(v) => Err(format!(
+            "unknown {} value reference {vr} (it is the {} variable `{}`)",
+            kind.name(),
+            v.kind.name(),
+            v.name
+        )),
+        None => Err(format!("unknown {} value reference {vr}", kind.name())),
+    }
+}
+
+impl<M: Model> Instance<M> {
+    /// Checks every reference of a get; refreshes outputs if one is asked for.
+    fn prepare_get(&mut self, f: Function, kind: Kind, vrs: &[u32]) -> Result<(), Status> {
+        self.require(f)?;
+        let table = M::Vars::table();
+        let mut needs_outputs = false;
+        for &vr in vrs {
+            match row_of(vr, kind, table) {
+                Ok(v) => needs_outputs |= v.causality == Causality::Output,
+                Err(msg) => return Err(self.fail(Status::Error, f.name(), &msg)),
+            }
+        }
+        self.maybe_panic(f);
+        if needs_outputs {
+            self.refresh_outputs(f)?;
+        }
+        Ok(())
+    }
+
+    /// fmi2GetReal, fmi2GetInteger, fmi2GetBoolean.
+    pub fn get<T: CValue>(&mut self, vrs: &[u32], out: &mut [T]) -> Status {
+        if let Err(s) = self.prepare_get(T::GET, T::KIND, vrs) {
+            return s;
+        }
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            *o = T::from_value(self.vars.get(vr as usize).expect("checked reference"));
+        }
+        Status::Ok
+    }
+
+    /// fmi2GetString: the pointers stay valid until the next fmi2GetString of this instance.
+    pub fn get_strings(&mut self, vrs: &[u32], out: &mut [*const std::ffi::c_char]) -> Status {
+        if let Err(s) = self.prepare_get(Function::GetString, Kind::String, vrs) {
+            return s;
+        }
+        self.strings.clear();
+        for &vr in vrs {
+            let s = match self.vars.get(vr as usize) {
+                Some(Value::String(s)) => s,
+                _ => "",
+            };
+            self.strings
+                .push(CString::new(s.replace('\0', "?")).unwrap_or_default());
+        }
+        for (o, s) in out.iter_mut().zip(&self.strings) {
+            *o = s.as_ptr();
+        }
+        Status::Ok
+    }
+
+    /// The reason why `var` may not be set to `value` now, if any.
+    fn settable(&self, var: &Variable, value: Value<'_>) -> Option<String> {
+        match var.causality {
+            Causality::Output => {
+                return Some(format!("`{}` is an output and cannot be set", var.name));
+            }
+            Causality::Parameter
+                if var.variability == Variability::Fixed
+                    && !matches!(
+                        self.state,
+                        FmiState::Instantiated | FmiState::InitializationMode
+                    ) =>
+            {
+                return Some(format!(
+                    "`{}` is a fixed parameter: set it before fmi2ExitInitializationMode (or after fmi2Reset)",
+                    var.name
+                ));
+            }
+            _ => {}
+        }
+        value.as_f64().and_then(|x| var.out_of_range(x))
+    }
+
+    /// Checks every (reference, value) pair of a set; Ok(true) when a parameter is among them.
+    fn check_set<'v>(
+        &mut self,
+        f: Function,
+        kind: Kind,
+        pairs: impl Iterator<Item = (u32, Result<Value<'v>, String>)>,
+    ) -> Result<bool, Status> {
+        self.require(f)?;
+        let table = M::Vars::table();
+        let mut parameter = false;
+        for (vr, value) in pairs {
+            let why = match (row_of(vr, kind, table), value) {
+                (Err(msg), _) => Some(msg),
+                (Ok(var), Err(bad)) => Some(format!("`{}` = {bad}", var.name)),
+                (Ok(var), Ok(v)) => {
+                    parameter |= var.causality == Causality::Parameter;
+                    self.settable(var, v)
+                }
+            };
+            if let Some(why) = why {
+                return Err(self.fail(Status::Error, f.name(), &why));
+            }
+        }
+        Ok(parameter)
+    }
+
+    fn after_set(&mut self, f: Function, touched_parameter: bool) {
+        self.outputs_dirty = true;
+        if self.state == FmiState::InitializationMode || touched_parameter {
+            self.config_dirty = true;
+        }
+        self.maybe_panic(f);
+    }
+
+    /// fmi2SetReal, fmi2SetInteger, fmi2SetBoolean; all or nothing.
+    pub fn set<T: CValue>(&mut self, vrs: &[u32], vals: &[T]) -> Status {
+        let pairs = vrs.iter().zip(vals).map(|(&vr, &v)| (vr, v.to_value()));
+        let parameter = match self.check_set(T::SET, T::KIND, pairs) {
+            Ok(p) => p,
+            Err(s) => return s,
+        };
+        for (&vr, &v) in vrs.iter().zip(vals) {
+            let value = v.to_value().expect("checked value");
+            if let Err(e) = self.vars.set(vr as usize, value) {
+                // The declaration's bounds admit a value its field refuses: a bug of the model.
+                panic!("value reference {vr} passed the checks but was refused: {e}");
+            }
+        }
+        self.after_set(T::SET, parameter);
+        Status::Ok
+    }
+
+    /// fmi2SetString; all or nothing. A NULL string is refused.
+    pub fn set_strings(&mut self, vrs: &[u32], vals: &[Option<&str>]) -> Status {
+        let pairs = vrs.iter().zip(vals).map(|(&vr, v)| {
+            (
+                vr,
+                v.map(Value::String)
+                    .ok_or_else(|| "NULL or not UTF-8 (give \"\" for an empty string)".to_string()),
+            )
+        });
+        let parameter = match self.check_set(Function::SetString, Kind::String, pairs) {
+            Ok(p) => p,
+            Err(s) => return s,
+        };
+        for (&vr, v) in vrs.iter().zip(vals) {
+            let value = Value::String(v.expect("checked value"));
+            if let Err(e) = self.vars.set(vr as usize, value) {
+                panic!("value reference {vr} passed the checks but was refused: {e}");
+            }
+        }
+        self.after_set(Function::SetString, parameter);
+        Status::Ok
+    }
+}

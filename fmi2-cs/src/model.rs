@@ -1,0 +1,130 @@
+//! What a model gives the layer: its declared variables, its static description, and how it is
+//! built, evaluated, stepped and saved.
+
+use fmu_decl::{Declared, Unit};
+
+use crate::record::{StateReader, StateWriter};
+
+/// A failure a model reports (an invalid parameter, a step it cannot take). The message should
+/// name the variable concerned; it reaches the importer's logger.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ModelError(pub String);
+
+impl ModelError {
+    pub fn new(msg: impl std::fmt::Display) -> Self {
+        Self(msg.to_string())
+    }
+}
+
+impl std::fmt::Display for ModelError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// Why a step was not taken: the status the importer gets. The instance is rolled back in
+/// both cases and stays usable.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum StepError {
+    /// The step cannot be taken as asked (too long for the model's integrator or its
+    /// stability limit): fmi2Discard, fmi2LastSuccessfulTime = the current time, and a master
+    /// may retry with a shorter step.
+    Rejected(String),
+    /// The model diverged: fmi2Discard with fmi2Terminated = true (it cannot go on from here
+    /// with these parameters).
+    Diverged(String),
+}
+
+/// What a successful step may add: a warning to log (status fmi2Warning).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct StepReport {
+    pub warning: Option<String>,
+}
+
+/// The default experiment of the model description.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DefaultExperiment {
+    pub start: f64,
+    pub stop: f64,
+    pub step: f64,
+}
+
+/// Capability flags a model declares; the layer honours each of them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Capabilities {
+    /// False: every fmi2DoStep must use the step of the first one.
+    pub variable_step: bool,
+    /// fmi2GetFMUstate, fmi2SetFMUstate, fmi2FreeFMUstate.
+    pub get_set_state: bool,
+    /// fmi2SerializedFMUstateSize, fmi2SerializeFMUstate, fmi2DeSerializeFMUstate.
+    pub serialize_state: bool,
+}
+
+impl Capabilities {
+    pub const ALL: Self = Self {
+        variable_step: true,
+        get_set_state: true,
+        serialize_state: true,
+    };
+}
+
+/// Everything static about a model but its variables (those come from [`Model::Vars`]).
+#[derive(Debug, Clone, Copy)]
+pub struct ModelInfo {
+    pub model_name: &'static str,
+    /// Also the name of the shared library and of the .fmu file.
+    pub model_identifier: &'static str,
+    pub description: &'static str,
+    pub version: &'static str,
+    pub default_experiment: DefaultExperiment,
+    pub capabilities: Capabilities,
+    /// The units the variables use (every variable's unit must be one of them).
+    pub units: &'static [Unit],
+    /// HTML fragment for documentation/index.html: the model's equations.
+    pub documentation: &'static str,
+}
+
+/// A simulation model behind an FMI Co-Simulation interface.
+///
+/// The layer owns a [`Model::Vars`] value holding every variable: the importer writes
+/// parameters and inputs there, [`Model::calculate`] writes the outputs. The variable's index in
+/// the declaration is its value reference.
+pub trait Model: Clone + Send + Sized + 'static {
+    /// Every variable of the model, declared once with `#[derive(Declared)]`.
+    type Vars: Declared + Send;
+
+    /// The static description: names, default experiment, capabilities, units.
+    fn info() -> &'static ModelInfo;
+
+    /// Builds the model at `start_time` from the parameter and input values (called when the
+    /// importer first needs outputs in initialisation mode and at fmi2ExitInitializationMode).
+    /// An invalid parameter is an error naming it.
+    fn configure(vars: &Self::Vars, start_time: f64) -> Result<Self, ModelError>;
+
+    /// Writes every output for the present inputs into `vars`. Must not allocate.
+    fn calculate(&mut self, vars: &mut Self::Vars);
+
+    /// Advances from the communication point `t` by `h` > 0 with the present inputs. Must not
+    /// allocate on success without a warning.
+    fn do_step(&mut self, vars: &Self::Vars, t: f64, h: f64) -> Result<StepReport, StepError>;
+
+    /// `Err(reason)` when the state is no longer finite or has left its physical range. Checked
+    /// after every step; a failed step is rolled back.
+    fn health(&self) -> Result<(), String>;
+
+    /// The version of the record [`Model::save_state`] writes; a buffer of another version is
+    /// refused.
+    const STATE_VERSION: u32;
+
+    /// Writes the dynamic state (everything [`Model::configure`] does not rebuild).
+    fn save_state(&self, w: &mut StateWriter);
+
+    /// Reads a state written by [`Model::save_state`] into a freshly configured model.
+    fn load_state(&mut self, r: &mut StateReader) -> Result<(), ModelError>;
+
+    /// A deliberately injected fault for tests of the panic barrier (never true otherwise):
+    /// the layer panics in the entry point named, after its checks.
+    fn injected_panic(_vars: &Self::Vars, _function: &str) -> bool {
+        false
+    }
+}
