@@ -231,7 +231,7 @@ fn setters_are_all_or_nothing_and_checked() {
     );
     assert_eq!(fresh.set(&[K], &[-1.0]), Status::Error);
     assert!(
-        last(&l).contains("`k` = -1 is outside its range [0, inf]"),
+        last(&l).contains("`k` = -1 is outside its range [0, inf)"),
         "{}",
         last(&l)
     );

@@ -222,10 +222,17 @@ impl Variable {
         let below = self.min.is_some_and(|m| value < m);
         let above = self.max.is_some_and(|m| value > m);
         (below || above).then(|| {
-            let lo = self.min.map_or("-inf".into(), number);
-            let hi = self.max.map_or("inf".into(), number);
+            // The smallest positive number as a lower bound means "> 0".
+            let lo = match self.min {
+                None => "(-inf".to_string(),
+                Some(m) if m == f64::MIN_POSITIVE => "(0".to_string(),
+                Some(m) => format!("[{}", number(m)),
+            };
+            let hi = self
+                .max
+                .map_or("inf)".into(), |m| format!("{}]", number(m)));
             format!(
-                "`{}` = {} is outside its range [{lo}, {hi}]",
+                "`{}` = {} is outside its range {lo}, {hi}",
                 self.name,
                 number(value)
             )

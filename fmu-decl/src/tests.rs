@@ -122,7 +122,7 @@ fn numbers_in_messages_are_readable() {
     let v = &Inner::table()[0];
     assert_eq!(
         v.out_of_range(-1.0).unwrap(),
-        "`m` = -1 is outside its range [2.2250738585072014e-308, inf]"
+        "`m` = -1 is outside its range (0, inf)"
     );
     assert_eq!(v.out_of_range(1.0), None);
 }

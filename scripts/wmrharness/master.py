@@ -1,37 +1,47 @@
-"""A Gauss-Seidel co-simulation master for the two FMUs (the wiring of ARCHITECTURE.md).
+"""A Gauss-Seidel co-simulation master on fmpy for the systems of `systems/*.toml` (the wiring of
+the closed loop of section V lives there, not here).
 
-Per communication step h: the controller's voltages are computed from the plant's pose at the
-same communication point (direct feedthrough), then both FMUs step from t to t + h.
+Per communication point, components are visited in the system's order: each first gets the
+inputs fed by components visited before it (so a direct-feedthrough output reflects them), then
+its outputs are read; inputs fed by later components are set after every component was read and
+held over the step; then every component steps from t to t + h. The Rust master (wmr-cosim, over
+the wmr-system crate) makes the same calls in the same order, so both give the same signals.
 """
 from __future__ import annotations
 
 import ctypes
+import math
+import os
 import shutil
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
 
-PLANT_OUTPUTS = ["x", "y", "phi", "v", "omega"]
-CONFIGURATIONS = {
-    "proposed": {},
-    "ism": {"controller.sliding_surface": 2},
-    "hgo": {"controller.observer": 2},
-}
-
-
-class MasterError(ValueError):
-    """Bad input to the master: a one-line message naming what was wrong."""
+from .system import Binding, MasterError, System, show  # noqa: F401 (re-exported)
 
 
 class Fmu:
-    """One FMU instance with name-based access."""
+    """One FMU instance with name-based access; the FMU's log messages are kept in `messages`
+    (status, text) so a refusal can be reported with the FMU's own reason."""
 
     def __init__(self, path: str, instance_name: str):
+        if not os.path.isfile(path):
+            raise MasterError(f"{path} does not exist: run scripts/build-fmus first")
         self.path = path
+        self.name = instance_name
         self.md = read_model_description(path)
         self.vars = {v.name: v for v in self.md.modelVariables}
+        self.messages: list[tuple[int, str]] = []
         self.dir = extract(path)
         self.slave = FMU2Slave(
             guid=self.md.guid,
@@ -39,89 +49,239 @@ class Fmu:
             modelIdentifier=self.md.coSimulation.modelIdentifier,
             instanceName=instance_name,
         )
-        self.slave.instantiate()
+        self.callbacks = _callbacks(instance_name, self.messages)
+        self.slave.instantiate(callbacks=self.callbacks)
+        # Instantiated, initialised (StepComplete or later), freed.
+        self.running = False
 
     def vr(self, names):
         return [self.vars[n].valueReference for n in names]
 
     def outputs(self):
-        return [v.name for v in self.md.modelVariables if v.causality == "output"]
+        """The names of the Real outputs, in model-variable order."""
+        return [v.name for v in self.md.modelVariables if v.causality == "output" and v.type == "Real"]
 
-    def set(self, name: str, value: float):
+    def set(self, name: str, value):
         var = self.vars[name]
         if var.type == "Integer":
             self.slave.setInteger([var.valueReference], [int(value)])
+        elif var.type == "Boolean":
+            self.slave.setBoolean([var.valueReference], [bool(value)])
         else:
             self.slave.setReal([var.valueReference], [float(value)])
 
+    def refusal(self, what: str) -> MasterError:
+        """The error after a refused call: the FMU's last error message, if it logged one."""
+        errors = [m for s, m in self.messages if s >= 2]
+        return MasterError(f"{self.name}: {errors[-1] if errors else what}")
+
     def close(self):
-        try:
-            self.slave.terminate()
-        except Exception:
-            pass
+        """Terminates an initialised instance (never an illegal call) and frees it."""
+        if self.running:
+            try:
+                self.slave.terminate()
+            except FMICallException:
+                pass
+        self.running = False
         self.slave.freeInstance()
         shutil.rmtree(self.dir, ignore_errors=True)
 
 
-def parse_sets(items, plant_md, controller_md):
-    """Parses `plant.NAME=VALUE` / `controller.NAME=VALUE` into {(fmu, name): value}."""
-    mds = {"plant": plant_md, "controller": controller_md}
-    out = {}
-    for item in items:
-        key, sep, text = item.partition("=")
-        fmu, dot, name = key.partition(".")
-        if not sep or not dot or fmu not in mds:
-            raise MasterError(f"--set {item!r}: expected plant.NAME=VALUE or controller.NAME=VALUE")
-        var = {v.name: v for v in mds[fmu].modelVariables}.get(name)
-        if var is None or var.causality != "parameter":
-            raise MasterError(f"--set {item!r}: {fmu} has no parameter named {name!r}")
+# fmpy's native logger proxy (which formats the FMU's variadic arguments) keeps one Python
+# logger per process, so there is one callbacks structure, and messages are routed to their
+# instance by name (instance names of live instances should differ).
+_SINKS: dict[str, list] = {}
+_CALLBACKS = None
+
+
+def _log(env, instance, status, category, message):
+    name = instance.decode("utf-8", "replace") if instance else ""
+    text = message.decode("utf-8", "replace") if message else ""
+    _SINKS.setdefault(name, []).append((status, text))
+    if status == 1:
+        print(f"warning: {name}: {text}", file=sys.stderr, flush=True)
+
+
+def _callbacks(name: str, sink: list):
+    """The callbacks with the logger that appends (status, message) to `sink` for instance
+    `name` and prints warnings to stderr."""
+    global _CALLBACKS
+    _SINKS[name] = sink
+    if _CALLBACKS is None:
+        from fmpy import calloc, free
+        from fmpy.logging import addLoggerProxy
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(_log)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(ctypes.byref(cb))
+        _CALLBACKS = cb
+    return _CALLBACKS
+
+
+def resolve(system: System, fmus, b: Binding):
+    """A binding checked against the component's description: (fmu, name, value of the declared
+    type), or a MasterError naming what was wrong (the messages of the Rust master)."""
+    comp = system.components[b.component].name
+    text = b.value if isinstance(b.value, str) else show(b.value)
+    key = f"{comp}.{b.name}={text}"
+    var = fmus[b.component].vars.get(b.name)
+    if var is None or var.causality != "parameter":
+        raise MasterError(f"--set {key!r}: {comp} has no parameter named {b.name!r}")
+    v = b.value
+    if var.type == "Integer":
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise MasterError(f"--set {key!r}: {text!r} is not an integer")
+    elif var.type == "Real":
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise MasterError(f"--set {key!r}: {text!r} is not a number")
+        v = float(v)
+        if not math.isfinite(v):
+            raise MasterError(f"--set {key!r}: {text!r} is not a finite number")
+    elif var.type == "Boolean":
+        if not isinstance(v, bool):
+            raise MasterError(f"--set {key!r}: {text!r} is not true or false")
+    else:
+        raise MasterError(f"--set {key!r}: String parameters are not set by this master")
+    return fmus[b.component], b.name, v
+
+
+class _Group:
+    """The inputs of one component set in one phase: value references, and per input the
+    (component, output index) it comes from."""
+
+    def __init__(self):
+        self.vrs, self.sources = [], []
+
+    def freeze(self):
+        n = len(self.vrs)
+        self.c_vrs = (ctypes.c_uint * n)(*self.vrs)
+        self.values = (ctypes.c_double * n)()
+        self.n = n
+
+
+class Session:
+    """A system's FMUs initialised and wired: `exchange()` at a communication point, `step(t, h)`
+    over a step, `close()` at the end. FMUs handed in (`fmus`) are used as they are and left
+    open; otherwise they are instantiated from `fmu_dir` and freed by `close()`."""
+
+    def __init__(self, system: System, bindings, stop=None, fmu_dir=None, fmus=None):
+        self.system = system
+        self.owned = fmus is None
+        if fmus is None:
+            fmus = []
+            try:
+                for c in system.components:
+                    fmus.append(Fmu(os.path.join(fmu_dir, f"{c.fmu}.fmu"), c.name))
+            except Exception:
+                for f in fmus:
+                    f.close()
+                raise
+        self.fmus = list(fmus)
         try:
-            value = int(text) if var.type == "Integer" else float(text)
-        except ValueError:
-            kind = "an integer" if var.type == "Integer" else "a number"
-            raise MasterError(f"--set {item!r}: {text!r} is not {kind}") from None
-        if var.type != "Integer" and not np.isfinite(value):
-            raise MasterError(f"--set {item!r}: {text!r} is not a finite number")
-        out[(fmu, name)] = value
-    return out
+            self._wire()
+            self._initialize(bindings, stop)
+        except Exception:
+            self.close()
+            raise
 
+    def _wire(self):
+        self.read = [f.outputs() for f in self.fmus]
+        early = [_Group() for _ in self.fmus]
+        late = [_Group() for _ in self.fmus]
+        for src_key, dst_key in self.system.connections:
+            src, out = self.system.endpoint(src_key)
+            dst, inp = self.system.endpoint(dst_key)
+            if out not in self.read[src]:
+                raise MasterError(f"connection {src_key} -> {dst_key}: no output {out!r}")
+            g = early[dst] if src < dst else late[dst]
+            g.vrs.append(self.fmus[dst].vr([inp])[0])
+            g.sources.append((src, self.read[src].index(out)))
+        # Every component's outputs are a slice of one buffer, so a row is recorded in one copy.
+        widths = [len(r) for r in self.read]
+        self.buffer = (ctypes.c_double * max(1, sum(widths)))()
+        self.row = np.ctypeslib.as_array(self.buffer)[: sum(widths)]
+        offsets = np.cumsum([0] + widths)
+        self.outputs = [(ctypes.c_double * w).from_buffer(self.buffer, 8 * int(o)) for w, o in zip(widths, offsets)]
+        # The exchange as a flat plan of (component, C function, arguments, copies before it):
+        # the fmpy wrappers raise FMICallException on a refusal.
+        plan = []
 
-def configuration_sets(name: str):
-    if name not in CONFIGURATIONS:
-        raise MasterError(f"unknown configuration {name!r} (one of {', '.join(CONFIGURATIONS)})")
-    return [f"{k}={v}" for k, v in CONFIGURATIONS[name].items()]
+        def add_set(i, g):
+            if g.vrs:
+                g.freeze()
+                s = self.fmus[i].slave
+                copies = [(g.values, j, self.outputs[c], k) for j, (c, k) in enumerate(g.sources)]
+                plan.append((i, s.fmi2SetReal, (s.component, g.c_vrs, g.n, g.values), copies))
 
+        for i, f in enumerate(self.fmus):
+            add_set(i, early[i])
+            s = f.slave
+            c_vrs = (ctypes.c_uint * widths[i])(*f.vr(self.read[i]))
+            plan.append((i, s.fmi2GetReal, (s.component, c_vrs, widths[i], self.outputs[i]), ()))
+        for i in range(len(self.fmus)):
+            add_set(i, late[i])
+        self._plan = plan
+        self._steps = [(i, f.slave.fmi2DoStep, f.slave.component) for i, f in enumerate(self.fmus)]
 
-def initialize(plant: Fmu, ctrl: Fmu, stop: float, overrides: dict):
-    """setupExperiment, parameter overrides, and initialisation mode with the pose and voltages
-    exchanged once (the controller takes its initial observer state from that pose)."""
-    for f in (plant, ctrl):
-        f.slave.setupExperiment(startTime=0.0, stopTime=float(stop))
-    for (fmu, name), value in overrides.items():
-        (plant if fmu == "plant" else ctrl).set(name, value)
-    for f in (plant, ctrl):
-        f.slave.enterInitializationMode()
-    exchange(plant, ctrl)
-    for f in (plant, ctrl):
-        f.slave.exitInitializationMode()
+    def _call(self, i, f, *args):
+        try:
+            f(*args)
+        except FMICallException as e:
+            raise self.fmus[i].refusal(str(e)) from None
 
+    def _initialize(self, bindings, stop):
+        t0 = float(self.system.experiment["start"])
+        for i, f in enumerate(self.fmus):
+            self._call(i, f.slave.setupExperiment, None, t0, None if stop is None else float(stop))
+        for b in bindings:
+            fmu, name, value = resolve(self.system, self.fmus, b)
+            self._call(self.fmus.index(fmu), fmu.set, name, value)
+        for i, f in enumerate(self.fmus):
+            self._call(i, f.slave.enterInitializationMode)
+        self.exchange()
+        for i, f in enumerate(self.fmus):
+            self._call(i, f.slave.exitInitializationMode)
+            f.running = True
 
-def exchange(plant: Fmu, ctrl: Fmu):
-    """Plant pose -> controller; controller voltages (direct feedthrough) -> plant."""
-    ctrl.slave.setReal(ctrl.vr(["x", "y", "phi"]), plant.slave.getReal(plant.vr(["x", "y", "phi"])))
-    plant.slave.setReal(plant.vr(["u1", "u2"]), ctrl.slave.getReal(ctrl.vr(["u1", "u2"])))
+    def exchange(self):
+        """Sets and reads every connected variable at the present communication point."""
+        i = 0
+        try:
+            for i, fn, args, copies in self._plan:
+                for dst, j, src, k in copies:
+                    dst[j] = src[k]
+                fn(*args)
+        except FMICallException as e:
+            raise self.fmus[i].refusal(str(e)) from None
 
+    def step(self, t, h):
+        i = 0
+        try:
+            for i, fn, comp in self._steps:
+                fn(comp, t, h, 1)
+        except FMICallException as e:
+            raise self.fmus[i].refusal(str(e)) from None
 
-def advance(plant: Fmu, ctrl: Fmu, t: float, h: float):
-    """One communication step from t (inputs already exchanged), then the exchange at t + h."""
-    ctrl.slave.doStep(t, h)
-    plant.slave.doStep(t, h)
-    exchange(plant, ctrl)
+    def advance(self, t, h):
+        """One communication step from t, then the exchange at t + h."""
+        self.step(t, h)
+        self.exchange()
+
+    def signal_names(self):
+        return [f"{c.signal_prefix}{o}" for c, outs in zip(self.system.components, self.read) for o in outs]
+
+    def close(self):
+        if self.owned:
+            for f in self.fmus:
+                f.close()
+            self.fmus = []
 
 
 @dataclass
 class Result:
-    """All signals of both FMUs at every communication point."""
+    """All signals of every component at every communication point."""
 
     t: np.ndarray
     signals: dict = field(default_factory=dict)
@@ -130,86 +290,52 @@ class Result:
         return self.signals[name]
 
 
-def run(plant_fmu: str, controller_fmu: str, stop: float = 20.0, step: float = 1e-3,
-        sets=(), steps=None, progress: bool = False, fmus=None) -> Result:
-    """Runs the closed loop from 0 to `stop`.
-
-    `step` is the uniform communication step; `steps` (a sequence of step sizes, repeated) makes
-    it variable. `sets` are `plant.NAME=VALUE` strings applied before initialisation.
-    """
+def communication_points(stop, step, steps=None):
+    """Times and step sizes: uniform points are k*h and every step is exactly h (no accumulated
+    rounding); a variable pattern `steps` is repeated and accumulated."""
     if not (np.isfinite(step) and step > 0):
         raise MasterError(f"--step {step}: the communication step must be a positive number")
     if not (np.isfinite(stop) and stop > 0):
         raise MasterError(f"--stop {stop}: the stop time must be a positive number")
-    plant, ctrl = fmus if fmus else (Fmu(plant_fmu, "plant"), Fmu(controller_fmu, "controller"))
-    try:
-        overrides = parse_sets(sets, plant.md, ctrl.md)
-        # Communication points and step sizes: uniform points are k*h and every step is exactly
-        # h (no accumulated rounding); a variable pattern is repeated and accumulated.
-        if steps is None:
-            n = int(round(stop / step))
-            times = (np.arange(n + 1) * step).tolist()
-            hs = [float(step)] * n
-        else:
-            pattern = np.asarray(steps, dtype=float)
-            reps = int(np.ceil(stop / pattern.sum())) + 1
-            hs = np.tile(pattern, reps)
-            times = np.concatenate([[0.0], np.cumsum(hs)])
-            times = times[times <= stop + 1e-12]
-            hs = hs[: len(times) - 1].tolist()
-            times = times.tolist()
-        ctrl_out = ctrl.outputs()
-        vr_plant_out = plant.vr(PLANT_OUTPUTS)
-        vr_u_p = plant.vr(["u1", "u2"])
-        vr_pose_c = ctrl.vr(["x", "y", "phi"])
-        vr_ctrl_out = ctrl.vr(ctrl_out)
-        i_u1, i_u2 = ctrl_out.index("u1"), ctrl_out.index("u2")
-        initialize(plant, ctrl, times[-1], overrides)
+    if steps is None:
+        n = int(round(stop / step))
+        return (np.arange(n + 1) * step).tolist(), [float(step)] * n
+    pattern = np.asarray(steps, dtype=float)
+    reps = int(np.ceil(stop / pattern.sum())) + 1
+    hs = np.tile(pattern, reps)
+    times = np.concatenate([[0.0], np.cumsum(hs)])
+    times = times[times <= stop + 1e-12]
+    return times.tolist(), hs[: len(times) - 1].tolist()
 
+
+def run(fmu_dir=None, stop: float = 20.0, step: float = 1e-3, parameter_set: str = "proposed",
+        sets=(), steps=None, progress: bool = False, fmus=None, system: System | None = None) -> Result:
+    """Runs `system` (the closed loop of section V by default) from 0 to `stop` with parameter set
+    `parameter_set` and the `component.NAME=VALUE` overrides `sets`."""
+    system = system or System.load()
+    times, hs = communication_points(stop, step, steps)
+    bindings = system.bindings(parameter_set, sets)
+    session = Session(system, bindings, stop=times[-1], fmu_dir=fmu_dir, fmus=fmus)
+    try:
         n = len(times)
-        plant_rec = np.empty((n, len(vr_plant_out)))
-        ctrl_rec = np.empty((n, len(vr_ctrl_out)))
-        # The loop calls the C functions with value-reference and value arrays made once: the
-        # plant's pose is the first three of its outputs and the voltages are views into the
-        # controller's outputs, so nothing is converted or copied per step but the recording.
-        # (fmpy's getReal/setReal build new ctypes arrays from lists on every call.)
-        c_vr = lambda vrs: (ctypes.c_uint * len(vrs))(*vrs)
-        p_vr_out, c_vr_pose, c_vr_out, p_vr_u = c_vr(vr_plant_out), c_vr(vr_pose_c), c_vr(vr_ctrl_out), c_vr(vr_u_p)
-        p_out = (ctypes.c_double * len(vr_plant_out))()
-        c_out = (ctypes.c_double * len(vr_ctrl_out))()
-        pose = (ctypes.c_double * 3).from_buffer(p_out)
-        assert (i_u1, i_u2) == (0, 1), "u1, u2 are the controller's first outputs"
-        u = (ctypes.c_double * 2).from_buffer(c_out)
-        p_view, c_view = np.ctypeslib.as_array(p_out), np.ctypeslib.as_array(c_out)
-        ps, cs = plant.slave, ctrl.slave
-        p_get, p_set, p_step = ps.fmi2GetReal, ps.fmi2SetReal, ps.fmi2DoStep
-        c_get, c_set, c_step = cs.fmi2GetReal, cs.fmi2SetReal, cs.fmi2DoStep
-        pc, cc = ps.component, cs.component
-        n_p, n_c = len(vr_plant_out), len(vr_ctrl_out)
+        width = sum(len(r) for r in session.read)
+        rec = np.empty((n, width))
         bar = None
         if progress and n > 5000:
             from tqdm import tqdm
             bar = tqdm(total=n, unit="step", mininterval=0.5, leave=False)
+        row, exchange, step_all = session.row, session.exchange, session.step
         for k in range(n):
-            p_get(pc, p_vr_out, n_p, p_out)
-            c_set(cc, c_vr_pose, 3, pose)
-            c_get(cc, c_vr_out, n_c, c_out)
-            plant_rec[k] = p_view
-            ctrl_rec[k] = c_view
+            exchange()
+            rec[k] = row
             if k == n - 1:
                 break
-            t, h = times[k], hs[k]
-            p_set(pc, p_vr_u, 2, u)
-            c_step(cc, t, h, 1)
-            p_step(pc, t, h, 1)
+            step_all(times[k], hs[k])
             if bar is not None and k % 1000 == 0:
                 bar.update(1000)
         if bar is not None:
             bar.close()
-        signals = {name: plant_rec[:, i] for i, name in enumerate(PLANT_OUTPUTS)}
-        signals.update({f"controller.{name}": ctrl_rec[:, i] for i, name in enumerate(ctrl_out)})
-        return Result(t=np.asarray(times), signals=signals)
+        names = session.signal_names()
+        return Result(t=np.asarray(times), signals={name: rec[:, j] for j, name in enumerate(names)})
     finally:
-        if not fmus:
-            plant.close()
-            ctrl.close()
+        session.close()

@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import json
 import os
+from string import Template
 
 from . import master, metrics, plots
+from .output import Staged, write_run
+
+TEMPLATE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "templates", "REPRODUCTION.md")
 
 # What the paper reports in section V (time from which the bound holds, and the bound).
 PAPER = {
@@ -32,13 +36,11 @@ def _t(x):
     return "never" if x is None else f"{x:.3f} s"
 
 
-def reproduce(plant, ctrl, out="results", step=1e-3):
-    from .__main__ import Staged, write_run
-
+def reproduce(fmu_dir, out="results", step=1e-3):
     results, rows = {}, []
     with Staged(out) as tmp:
-        for name in master.CONFIGURATIONS:
-            res = master.run(plant, ctrl, stop=20.0, step=step, sets=master.configuration_sets(name), progress=True)
+        for name in PAPER:
+            res = master.run(fmu_dir, stop=20.0, step=step, parameter_set=name, progress=True)
             d = os.path.join(tmp, name)
             os.makedirs(d)
             m = write_run(res, name, d)
@@ -65,29 +67,39 @@ def _maxabs(res, names):
     return np.max(np.abs(np.vstack([res[f"controller.{n}"] for n in names])), axis=0)
 
 
+def cell(text) -> str:
+    """A Markdown table cell: a `|` in it would end the cell."""
+    return str(text).replace("|", "\\|")
+
+
+def table(header, rows) -> str:
+    lines = ["| " + " | ".join(cell(h) for h in header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(cell(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
 def report(rows, step):
-    lines = [
-        "# Reproduction of section V (Peng & Shi)",
-        "",
-        f"Written by `./scripts/demo` (`python -m wmrharness reproduce`): wmr_plant.fmu and wmr_controller.fmu in a",
-        f"Gauss-Seidel loop on fmpy, 20 s, communication step {step * 1e3:g} ms, section V parameters.",
-        "Times are the first instant after which the bound holds to the end of the run.",
-        "",
-        "| configuration | paper: |e_i| bound, from | measured: |e_i| into that bound from | measured max |e_i| after the paper's time | paper: |e_theta| bound, from | measured: |e_theta| into that bound from | measured max |e_theta| after the paper's time | u1 range [V] | u2 range [V] | largest u jump after 1 s [V] | observer bias v_hat - v, omega_hat - omega (last 5 s) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+    header = [
+        "configuration", "paper: |e_i| bound, from", "measured: |e_i| into that bound from",
+        "measured max |e_i| after the paper's time", "paper: |e_theta| bound, from",
+        "measured: |e_theta| into that bound from", "measured max |e_theta| after the paper's time",
+        "u1 range [V]", "u2 range [V]", "largest u jump after 1 s [V]",
+        "observer bias v_hat - v, omega_hat - omega (last 5 s)",
     ]
+    cells = []
     for name, m in rows:
         p = PAPER[name]
-        lines.append(
-            f"| {LABEL[name]} | {p['e_bound']:.4g}, {p['e_time']} s | {_t(m['settle_e_into_paper_bound_of_this_config'])} | "
-            f"{m['max_e_after_paper_time']:.3e} | {p['eth_bound']:.4g}, {p['eth_time']} s | "
-            f"{_t(m['settle_e_theta_into_paper_bound_of_this_config'])} | {m['max_e_theta_after_paper_time']:.3e} | "
-            f"{m['u1_range'][0]:.2f} .. {m['u1_range'][1]:.2f} | {m['u2_range'][0]:.2f} .. {m['u2_range'][1]:.2f} | "
-            f"{m['max_u_jump_after_1s']:.2e} | {m['bias_v_hat_minus_v_last_5s']:+.4f}, {m['bias_omega_hat_minus_omega_last_5s']:+.4f} |"
-        )
+        cells.append([
+            LABEL[name], f"{p['e_bound']:.4g}, {p['e_time']} s", _t(m['settle_e_into_paper_bound_of_this_config']),
+            f"{m['max_e_after_paper_time']:.3e}", f"{p['eth_bound']:.4g}, {p['eth_time']} s",
+            _t(m['settle_e_theta_into_paper_bound_of_this_config']), f"{m['max_e_theta_after_paper_time']:.3e}",
+            f"{m['u1_range'][0]:.2f} .. {m['u1_range'][1]:.2f}", f"{m['u2_range'][0]:.2f} .. {m['u2_range'][1]:.2f}",
+            f"{m['max_u_jump_after_1s']:.2e}",
+            f"{m['bias_v_hat_minus_v_last_5s']:+.4f}, {m['bias_omega_hat_minus_omega_last_5s']:+.4f}",
+        ])
     by = dict(rows)
-    lines += ["", "## Differences, one sentence each", ""]
     pr, ism, hgo = by["proposed"], by["ism"], by["hgo"]
+    lines = []
     lines.append(
         f"- Proposed: the position errors enter the paper's 2.402e-2 bound at "
         f"{_t(pr['settle_e_into_paper_bound_of_this_config'])} (paper 3.124 s), but |e_theta| stays at "
@@ -105,5 +117,6 @@ def report(rows, step):
         f"tighter than the proposed scheme's {pr['max_e_last_5s']:.3f} over the last 5 s, at the price of voltage peaks of "
         f"{hgo['u1_range'][0]:.1f} / {hgo['u2_range'][0]:.1f} V and jumps of {hgo['max_u_jump_after_1s']:.2f} V, so the paper's claim "
         f"that its observer beats a high-gain observer is not reproduced here.")
-    lines += ["", "Figures: `proposed/fig02..fig07`, `ism/fig08..fig10`, `hgo/fig11..fig13`, and `comparison.png`.", ""]
-    return "\n".join(lines)
+    with open(TEMPLATE) as f:
+        template = Template(f.read())
+    return template.substitute(step_ms=f"{step * 1e3:g}", table=table(header, cells), differences="\n".join(lines))

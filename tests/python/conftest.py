@@ -23,5 +23,5 @@ def section_v(config: str, step: float = 1e-3):
     """The 20 s run of one configuration, computed once per session."""
     key = (config, step)
     if key not in _cache:
-        _cache[key] = master.run(PLANT, CONTROLLER, stop=20.0, step=step, sets=master.configuration_sets(config))
+        _cache[key] = master.run(FMU_DIR, stop=20.0, step=step, parameter_set=config)
     return _cache[key]

@@ -32,9 +32,11 @@ def test_run_writes_csv_metrics_and_figures(tmp_path):
         (["--set", "plant.mass=3"], "'mass'"),
         (["--set", "controller.k1=abc"], "'abc' is not a number"),
         (["--set", "controller.observer=1.5"], "not an integer"),
-        (["--set", "robot.m=3"], "plant.NAME=VALUE"),
+        (["--set", "robot.m=3"], "no component 'robot'"),
+        (["--set", "plant.m=-40"], "`m` = -40 is outside its range (0, inf)"),
+        (["--set", "controller.gamma1=1.5"], "parameter `gamma1` = 1.5: must satisfy 0 < value < 1"),
         (["--step", "-0.001"], "positive"),
-        (["--config", "fast"], "unknown configuration"),
+        (["--config", "fast"], "unknown parameter set 'fast' (one of proposed, ism, hgo)"),
     ],
 )
 def test_bad_input_is_named_exit_2_and_nothing_written(tmp_path, args, needle):

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from conftest import CONTROLLER, PLANT, section_v
+from conftest import CONTROLLER, FMU_DIR, PLANT, section_v
 from wmrharness import master, metrics
 
 
@@ -38,7 +38,7 @@ def test_matches_the_pure_rust_loop_numbers():
 
 def test_variable_communication_steps_stay_close_to_uniform():
     uniform = metrics.compute(section_v("proposed"))
-    res = master.run(PLANT, CONTROLLER, stop=20.0, steps=[0.5e-3, 1.5e-3])
+    res = master.run(FMU_DIR, stop=20.0, steps=[0.5e-3, 1.5e-3])
     assert np.isclose(res.t[-1], 20.0)
     m = metrics.compute(res)
     assert m["all_finite"]
@@ -47,7 +47,7 @@ def test_variable_communication_steps_stay_close_to_uniform():
 
 
 def test_parameter_override_changes_the_run_and_still_converges():
-    res = master.run(PLANT, CONTROLLER, stop=20.0, sets=["plant.m=40"])
+    res = master.run(FMU_DIR, stop=20.0, sets=["plant.m=40"])
     m = metrics.compute(res)
     base = section_v("proposed")
     assert not np.array_equal(res["x"], base["x"])
@@ -55,26 +55,30 @@ def test_parameter_override_changes_the_run_and_still_converges():
 
 
 def test_two_runs_are_bit_identical():
-    a = master.run(PLANT, CONTROLLER, stop=2.0)
-    b = master.run(PLANT, CONTROLLER, stop=2.0)
+    a = master.run(FMU_DIR, stop=2.0)
+    b = master.run(FMU_DIR, stop=2.0)
     for name in a.signals:
         assert np.array_equal(a[name], b[name]), name
 
 
 def _pair(tag):
-    return master.Fmu(PLANT, f"plant{tag}"), master.Fmu(CONTROLLER, f"controller{tag}")
+    return [master.Fmu(PLANT, f"plant{tag}"), master.Fmu(CONTROLLER, f"controller{tag}")]
+
+
+def _session(pair, stop):
+    system = master.System.load()
+    return master.Session(system, system.bindings("proposed"), stop=stop, fmus=pair)
 
 
 def test_two_instances_alive_in_one_process_match_a_solo_run():
-    solo = master.run(PLANT, CONTROLLER, stop=2.0)
+    solo = master.run(FMU_DIR, stop=2.0)
     a, b = _pair("A"), _pair("B")
     try:
         # Interleave two loops step by step.
-        for p in (a, b):
-            master.initialize(*p, 2.0, {})
+        sa, sb = _session(a, 2.0), _session(b, 2.0)
         for k in range(2000):
-            for p in (a, b):
-                master.advance(*p, k * 1e-3, 1e-3)
+            for s in (sa, sb):
+                s.advance(k * 1e-3, 1e-3)
         for p in (a, b):
             x = p[0].slave.getReal(p[0].vr(["x", "y", "phi"]))
             assert x == [solo["x"][-1], solo["y"][-1], solo["phi"][-1]]
@@ -84,34 +88,35 @@ def test_two_instances_alive_in_one_process_match_a_solo_run():
                 f.close()
 
 
-def _run_to(pair, t0, t1, h=1e-3):
+def _run_to(session, pair, t0, t1, h=1e-3):
     for k in range(int(round((t1 - t0) / h))):
-        master.advance(*pair, t0 + k * h, h)
+        session.advance(t0 + k * h, h)
     return pair[0].slave.getReal(pair[0].vr(["x", "y", "phi", "v", "omega"])) + pair[1].slave.getReal(pair[1].vr(["u1", "u2", "v_hat", "s1"]))
 
 
 def test_fmu_state_restore_and_serialization_are_bit_identical():
     pair = _pair("S")
     try:
-        master.initialize(*pair, 20.0, {})
-        _run_to(pair, 0.0, 5.0)
+        s = _session(pair, 20.0)
+        _run_to(s, pair, 0.0, 5.0)
         states = [f.slave.getFMUstate() for f in pair]
-        first = _run_to(pair, 5.0, 6.0)
-        for f, s in zip(pair, states):
-            f.slave.setFMUstate(s)
-        master.exchange(*pair)
-        again = _run_to(pair, 5.0, 6.0)
+        first = _run_to(s, pair, 5.0, 6.0)
+        for f, st in zip(pair, states):
+            f.slave.setFMUstate(st)
+        s.exchange()
+        again = _run_to(s, pair, 5.0, 6.0)
         assert first == again
         # Serialize at 6 s, go on, come back from the bytes.
         blobs = [f.slave.serializeFMUstate(f.slave.getFMUstate()) for f in pair]
-        ahead = _run_to(pair, 6.0, 6.5)
+        ahead = _run_to(s, pair, 6.0, 6.5)
         for f, blob in zip(pair, blobs):
             f.slave.setFMUstate(f.slave.deSerializeFMUstate(blob))
-        master.exchange(*pair)
-        assert _run_to(pair, 6.0, 6.5) == ahead
-        # A buffer from the other model is refused.
-        with pytest.raises(Exception):
+        s.exchange()
+        assert _run_to(s, pair, 6.0, 6.5) == ahead
+        # A buffer from the other model is refused, naming why.
+        with pytest.raises(master.FMICallException):
             pair[1].slave.deSerializeFMUstate(blobs[0])
+        assert "belongs to the model with GUID" in pair[1].messages[-1][1]
     finally:
         for f in pair:
             f.close()
@@ -120,10 +125,10 @@ def test_fmu_state_restore_and_serialization_are_bit_identical():
 def test_reset_then_rerun_is_bit_identical():
     pair = _pair("R")
     try:
-        a = master.run(PLANT, CONTROLLER, stop=1.0, fmus=pair)
+        a = master.run(stop=1.0, fmus=pair)
         for f in pair:
             f.slave.reset()
-        b = master.run(PLANT, CONTROLLER, stop=1.0, fmus=pair)
+        b = master.run(stop=1.0, fmus=pair)
         for name in a.signals:
             assert np.array_equal(a[name], b[name]), name
     finally:

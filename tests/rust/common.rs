@@ -276,45 +276,93 @@ pub mod raw {
         }
     }
 
-    /// A closed loop of plant and controller instances over the raw ABI, for `secs` seconds at
-    /// 1 ms; returns the final plant pose and velocities and the controller's voltages.
+    /// One instance behind the raw ABI, for the exchange of the system description.
+    pub struct RawSlave<'a> {
+        pub api: &'a Api,
+        pub c: Comp,
+    }
+
+    impl wmr_system::Slave for RawSlave<'_> {
+        type Error = c_int;
+        fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), c_int> {
+            match unsafe { (self.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
+            {
+                OK => Ok(()),
+                s => Err(s),
+            }
+        }
+        fn set_real(&mut self, vrs: &[u32], v: &[f64]) -> Result<(), c_int> {
+            match self.api.set(self.c, vrs, v) {
+                OK => Ok(()),
+                s => Err(s),
+            }
+        }
+        fn do_step(&mut self, t: f64, h: f64) -> Result<(), c_int> {
+            match self.api.step(self.c, t, h) {
+                OK => Ok(()),
+                s => Err(s),
+            }
+        }
+    }
+
+    /// The closed loop of `systems/wmr_closed_loop.toml` (its wiring, default parameters) over
+    /// the raw ABI, for `secs` seconds at 1 ms; returns every output of every component at the
+    /// end, in the system's component order.
     pub fn closed_loop(plant: &Api, ctrl: &Api, secs: f64, log: &Log) -> Vec<f64> {
-        let pmd = super::description("wmr_plant");
-        let cmd = super::description("wmr_controller");
-        let vr = |md, names: &[&str]| names.iter().map(|n| super::vr(md, n)).collect::<Vec<_>>();
-        let (pose_p, pose_c) = (vr(&pmd, &["x", "y", "phi"]), vr(&cmd, &["x", "y", "phi"]));
-        let (u_p, u_c) = (vr(&pmd, &["u1", "u2"]), vr(&cmd, &["u1", "u2"]));
+        let system = wmr_system::System::closed_loop();
+        let apis = [plant, ctrl];
+        let mds: Vec<_> = system
+            .components
+            .iter()
+            .map(|c| super::description(&c.fmu))
+            .collect();
+        let outputs = mds
+            .iter()
+            .map(|md| {
+                md.model_variables
+                    .variables
+                    .iter()
+                    .filter(|v| v.causality == "output")
+                    .map(|v| (v.name.clone(), v.value_reference))
+                    .collect()
+            })
+            .collect();
+        let mut wiring = wmr_system::Wiring::new(system, outputs, |i, n| {
+            mds[i]
+                .variable(n)
+                .map(|v| v.1.value_reference)
+                .ok_or(n.to_string())
+        })
+        .unwrap();
         let cb = log.callbacks();
-        let p = plant.new_instance(c"plant", &cb, false);
-        let c = ctrl.new_instance(c"controller", &cb, false);
-        assert!(!p.is_null() && !c.is_null());
-        let exchange = || {
-            let (s, pose) = plant.get(p, &pose_p);
-            assert_eq!(s, OK);
-            assert_eq!(ctrl.set(c, &pose_c, &pose), OK);
-            let (s, u) = ctrl.get(c, &u_c);
-            assert_eq!(s, OK);
-            assert_eq!(plant.set(p, &u_p, &u), OK);
-        };
-        plant.enter_init(p);
-        ctrl.enter_init(c);
-        exchange();
-        unsafe {
-            assert_eq!((plant.exit_initialization_mode)(p), OK);
-            assert_eq!((ctrl.exit_initialization_mode)(c), OK);
+        let mut slaves: Vec<RawSlave> = system
+            .components
+            .iter()
+            .zip(apis)
+            .map(|(c, api)| {
+                let name = std::ffi::CString::new(c.name.as_str()).unwrap();
+                let c = api.new_instance(&name, &cb, false);
+                assert!(!c.is_null());
+                RawSlave { api, c }
+            })
+            .collect();
+        for s in &slaves {
+            s.api.enter_init(s.c);
+        }
+        wiring.exchange(&mut slaves).unwrap();
+        for s in &slaves {
+            assert_eq!(unsafe { (s.api.exit_initialization_mode)(s.c) }, OK);
         }
         let n = (secs / 1e-3).round() as usize;
         for k in 0..n {
-            let t = k as f64 * 1e-3;
-            assert_eq!(ctrl.step(c, t, 1e-3), OK);
-            assert_eq!(plant.step(p, t, 1e-3), OK);
-            exchange();
+            wmr_system::Wiring::step(&mut slaves, k as f64 * 1e-3, 1e-3).unwrap();
+            wiring.exchange(&mut slaves).unwrap();
         }
-        let mut out = plant.get(p, &vr(&pmd, &["x", "y", "phi", "v", "omega"])).1;
-        out.extend(ctrl.get(c, &u_c).1);
-        unsafe {
-            (plant.free_instance)(p);
-            (ctrl.free_instance)(c);
+        let out = (0..slaves.len())
+            .flat_map(|i| wiring.outputs(i).to_vec())
+            .collect();
+        for s in &slaves {
+            unsafe { (s.api.free_instance)(s.c) };
         }
         out
     }

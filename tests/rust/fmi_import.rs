@@ -38,41 +38,32 @@ fn each_fmu_imports_initialises_and_steps() {
 
 #[test]
 fn closed_loop_through_the_fmi_crate_converges() {
-    let (pmd, cmd) = (description("wmr_plant"), description("wmr_controller"));
-    let pi: Fmi2Import = fmi::import::from_path(fmu_path("wmr_plant")).unwrap();
-    let ci: Fmi2Import = fmi::import::from_path(fmu_path("wmr_controller")).unwrap();
-    let (mut p, mut c) = (instance(&pi, "plant"), instance(&ci, "controller"));
-    let pose_p = ["x", "y", "phi"].map(|n| vr(&pmd, n));
-    let pose_c = ["x", "y", "phi"].map(|n| vr(&cmd, n));
-    let u_p = ["u1", "u2"].map(|n| vr(&pmd, n));
-    let u_c = ["u1", "u2"].map(|n| vr(&cmd, n));
-    let e = ["e1", "e2", "e3"].map(|n| vr(&cmd, n));
-    let (mut pose, mut u) = ([0.0; 3], [0.0; 2]);
-    let mut exchange = |p: &mut InstanceCS, c: &mut InstanceCS| {
-        p.get_real(&pose_p, &mut pose).unwrap();
-        c.set_real(&pose_c, &pose).unwrap();
-        c.get_real(&u_c, &mut u).unwrap();
-        p.set_real(&u_p, &u).unwrap();
-    };
-    for f in [&mut p, &mut c] {
-        f.setup_experiment(None, 0.0, None).unwrap();
-        f.enter_initialization_mode().unwrap();
-    }
-    exchange(&mut p, &mut c);
-    p.exit_initialization_mode().unwrap();
-    c.exit_initialization_mode().unwrap();
+    // The project's Rust master over the fmi crate, wired by systems/wmr_closed_loop.toml.
+    let system = wmr_system::System::closed_loop();
+    let fmus: Vec<wmr_cosim::Fmu> = system
+        .components
+        .iter()
+        .map(|c| wmr_cosim::Fmu::open(&fmu_path(&c.fmu)).unwrap())
+        .collect();
+    let bindings = system.bindings("proposed", &[]).unwrap();
+    let mut s =
+        wmr_cosim::Session::start(system, &fmus, &bindings, None, wmr_cosim::Read::All).unwrap();
+    let ctrl = system.component_index("controller").unwrap();
+    let names = &s.read[ctrl];
+    let e: Vec<usize> = ["e1", "e2", "e3"]
+        .iter()
+        .map(|n| names.iter().position(|m| m == n).unwrap())
+        .collect();
     let h = 1e-3;
     let mut worst_after_3_5 = 0.0_f64;
     for k in 0..6000 {
         let t = k as f64 * h;
-        c.do_step(t, h, true).unwrap();
-        p.do_step(t, h, true).unwrap();
-        exchange(&mut p, &mut c);
-        let mut ev = [0.0; 3];
-        c.get_real(&e, &mut ev).unwrap();
-        assert!(ev.iter().all(|v| v.is_finite()));
+        s.step(t, h).unwrap();
+        s.exchange().unwrap();
+        let out = s.wiring.outputs(ctrl);
+        assert!(out.iter().all(|v| v.is_finite()));
         if t + h >= 3.5 {
-            worst_after_3_5 = ev.iter().fold(worst_after_3_5, |m, v| m.max(v.abs()));
+            worst_after_3_5 = e.iter().fold(worst_after_3_5, |m, &i| m.max(out[i].abs()));
         }
     }
     assert!(

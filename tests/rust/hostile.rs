@@ -4,6 +4,7 @@
 use std::collections::BTreeSet;
 use std::ffi::{CStr, c_char, c_int};
 
+use fmi2_cs::{FmiState, Function};
 use proptest::prelude::*;
 use wmr_fmu_tests::raw::{
     Api, Comp, DISCARD, ERROR, FATAL, Log, OK, State, Vr, WARNING, closed_loop,
@@ -41,80 +42,80 @@ fn instance_in(api: &Api, log: &Log, st: St) -> Comp {
 
 type Call = fn(&Api, Comp, Vr) -> c_int;
 
-/// (function, the states in which the standard allows it, a call with valid arguments).
-/// `input` is the value reference of a Real input of the model.
-fn calls() -> Vec<(&'static str, &'static [St], Call)> {
+/// The states in which fmi2-cs's table (the one its guard reads) allows `name`.
+fn allowed(name: &str) -> Vec<St> {
+    let f = Function::by_name(name).unwrap_or_else(|| panic!("{name} is not in the table"));
+    f.allowed()
+        .iter()
+        .map(|s| match s {
+            FmiState::Instantiated => St::Instantiated,
+            FmiState::InitializationMode => St::InitializationMode,
+            FmiState::StepComplete => St::StepComplete,
+            FmiState::Terminated => St::Terminated,
+            FmiState::Fatal => unreachable!("no function is allowed in Fatal"),
+        })
+        .collect()
+}
+
+/// Spot checks of the table against the FMI 2.0 text (section 4.2.4), so that the table and
+/// the guard cannot be wrong together unnoticed.
+#[test]
+fn the_state_table_says_what_the_standard_says() {
     use St::*;
+    assert_eq!(allowed("fmi2SetupExperiment"), [Instantiated]);
+    assert_eq!(allowed("fmi2DoStep"), [StepComplete]);
+    assert_eq!(
+        allowed("fmi2GetReal"),
+        [InitializationMode, StepComplete, Terminated]
+    );
+    assert_eq!(
+        allowed("fmi2SetReal"),
+        [Instantiated, InitializationMode, StepComplete]
+    );
+    assert_eq!(allowed("fmi2GetRealStatus"), [StepComplete, Terminated]);
+    assert_eq!(
+        allowed("fmi2Reset"),
+        [Instantiated, InitializationMode, StepComplete, Terminated]
+    );
+}
+
+/// (function, a call with valid arguments). `input` is the value reference of a Real input of
+/// the model. Where each may be called comes from the layer's one table, [`allowed`].
+fn calls() -> Vec<(&'static str, Call)> {
     vec![
-        ("fmi2SetupExperiment", &[Instantiated], |a, c, _| unsafe {
+        ("fmi2SetupExperiment", |a, c, _| unsafe {
             (a.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0)
         }),
-        (
-            "fmi2EnterInitializationMode",
-            &[Instantiated],
-            |a, c, _| unsafe { (a.enter_initialization_mode)(c) },
-        ),
-        (
-            "fmi2ExitInitializationMode",
-            &[InitializationMode],
-            |a, c, _| unsafe { (a.exit_initialization_mode)(c) },
-        ),
-        ("fmi2DoStep", &[StepComplete], |a, c, _| {
-            a.step(c, 0.0, 1e-3)
+        ("fmi2EnterInitializationMode", |a, c, _| unsafe {
+            (a.enter_initialization_mode)(c)
         }),
-        ("fmi2Terminate", &[StepComplete], |a, c, _| unsafe {
-            (a.terminate)(c)
+        ("fmi2ExitInitializationMode", |a, c, _| unsafe {
+            (a.exit_initialization_mode)(c)
         }),
-        (
-            "fmi2GetReal",
-            &[InitializationMode, StepComplete, Terminated],
-            |a, c, vr| a.get(c, &[vr]).0,
-        ),
-        (
-            "fmi2GetInteger",
-            &[InitializationMode, StepComplete, Terminated],
-            |a, c, _| {
-                let mut v = 0;
-                unsafe { (a.get_integer)(c, std::ptr::null(), 0, &mut v) }
-            },
-        ),
-        (
-            "fmi2GetBoolean",
-            &[InitializationMode, StepComplete, Terminated],
-            |a, c, _| {
-                let mut v = 0;
-                unsafe { (a.get_boolean)(c, std::ptr::null(), 0, &mut v) }
-            },
-        ),
-        (
-            "fmi2GetString",
-            &[InitializationMode, StepComplete, Terminated],
-            |a, c, _| {
-                let mut v: *const c_char = std::ptr::null();
-                unsafe { (a.get_string)(c, std::ptr::null(), 0, &mut v) }
-            },
-        ),
-        (
-            "fmi2SetReal",
-            &[Instantiated, InitializationMode, StepComplete],
-            |a, c, vr| a.set(c, &[vr], &[0.0]),
-        ),
-        (
-            "fmi2SetInteger",
-            &[Instantiated, InitializationMode, StepComplete],
-            |a, c, _| a.set_int(c, &[], &[]),
-        ),
-        (
-            "fmi2SetBoolean",
-            &[Instantiated, InitializationMode, StepComplete],
-            |a, c, _| unsafe { (a.set_boolean)(c, std::ptr::null(), 0, std::ptr::null()) },
-        ),
-        (
-            "fmi2SetString",
-            &[Instantiated, InitializationMode, StepComplete],
-            |a, c, _| unsafe { (a.set_string)(c, std::ptr::null(), 0, std::ptr::null()) },
-        ),
-        ("fmi2GetStatus", &[StepComplete, Terminated], |a, c, _| {
+        ("fmi2DoStep", |a, c, _| a.step(c, 0.0, 1e-3)),
+        ("fmi2Terminate", |a, c, _| unsafe { (a.terminate)(c) }),
+        ("fmi2GetReal", |a, c, vr| a.get(c, &[vr]).0),
+        ("fmi2GetInteger", |a, c, _| {
+            let mut v = 0;
+            unsafe { (a.get_integer)(c, std::ptr::null(), 0, &mut v) }
+        }),
+        ("fmi2GetBoolean", |a, c, _| {
+            let mut v = 0;
+            unsafe { (a.get_boolean)(c, std::ptr::null(), 0, &mut v) }
+        }),
+        ("fmi2GetString", |a, c, _| {
+            let mut v: *const c_char = std::ptr::null();
+            unsafe { (a.get_string)(c, std::ptr::null(), 0, &mut v) }
+        }),
+        ("fmi2SetReal", |a, c, vr| a.set(c, &[vr], &[0.0])),
+        ("fmi2SetInteger", |a, c, _| a.set_int(c, &[], &[])),
+        ("fmi2SetBoolean", |a, c, _| unsafe {
+            (a.set_boolean)(c, std::ptr::null(), 0, std::ptr::null())
+        }),
+        ("fmi2SetString", |a, c, _| unsafe {
+            (a.set_string)(c, std::ptr::null(), 0, std::ptr::null())
+        }),
+        ("fmi2GetStatus", |a, c, _| {
             let mut v = 0;
             // Allowed but no kind is provided: fmi2Discard.
             match unsafe { (a.get_status)(c, 0, &mut v) } {
@@ -122,44 +123,28 @@ fn calls() -> Vec<(&'static str, &'static [St], Call)> {
                 s => s,
             }
         }),
-        (
-            "fmi2GetRealStatus",
-            &[StepComplete, Terminated],
-            |a, c, _| {
-                let mut v = 0.0;
-                unsafe { (a.get_real_status)(c, 2, &mut v) }
-            },
-        ),
-        (
-            "fmi2GetIntegerStatus",
-            &[StepComplete, Terminated],
-            |a, c, _| {
-                let mut v = 0;
-                match unsafe { (a.get_integer_status)(c, 0, &mut v) } {
-                    DISCARD => OK,
-                    s => s,
-                }
-            },
-        ),
-        (
-            "fmi2GetBooleanStatus",
-            &[StepComplete, Terminated],
-            |a, c, _| {
-                let mut v = 0;
-                unsafe { (a.get_boolean_status)(c, 3, &mut v) }
-            },
-        ),
-        (
-            "fmi2GetStringStatus",
-            &[StepComplete, Terminated],
-            |a, c, _| {
-                let mut v: *const c_char = std::ptr::null();
-                match unsafe { (a.get_string_status)(c, 1, &mut v) } {
-                    DISCARD => OK,
-                    s => s,
-                }
-            },
-        ),
+        ("fmi2GetRealStatus", |a, c, _| {
+            let mut v = 0.0;
+            unsafe { (a.get_real_status)(c, 2, &mut v) }
+        }),
+        ("fmi2GetIntegerStatus", |a, c, _| {
+            let mut v = 0;
+            match unsafe { (a.get_integer_status)(c, 0, &mut v) } {
+                DISCARD => OK,
+                s => s,
+            }
+        }),
+        ("fmi2GetBooleanStatus", |a, c, _| {
+            let mut v = 0;
+            unsafe { (a.get_boolean_status)(c, 3, &mut v) }
+        }),
+        ("fmi2GetStringStatus", |a, c, _| {
+            let mut v: *const c_char = std::ptr::null();
+            match unsafe { (a.get_string_status)(c, 1, &mut v) } {
+                DISCARD => OK,
+                s => s,
+            }
+        }),
     ]
 }
 
@@ -184,8 +169,8 @@ fn forbidden_calls_are_refused_in_every_state() {
             St::Terminated,
         ] {
             let c = instance_in(&api, &log, st);
-            for (name, allowed, call) in calls() {
-                if allowed.contains(&st) {
+            for (name, call) in calls() {
+                if allowed(name).contains(&st) {
                     continue;
                 }
                 let before = api

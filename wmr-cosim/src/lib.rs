@@ -1,17 +1,22 @@
-//! A Gauss-Seidel co-simulation master for the two FMUs on the `fmi` crate, with the call order
-//! of the fmpy master (`scripts/wmrharness/master.py`), so both give bit-identical signals.
+//! A Gauss-Seidel co-simulation master on the `fmi` crate for any system of `systems/` (the
+//! closed loop of section V by default), with the call order of the fmpy master
+//! (`scripts/wmrharness/master.py`), so both give bit-identical signals.
 //!
-//! Per communication point t_k = k h: read the plant's outputs, set its pose on the controller,
-//! read every controller output (the voltages are direct feedthrough of that pose), set the
-//! voltages on the plant, then doStep the controller and the plant from t_k by h.
+//! The wiring is the system description's ([`wmr_system::Wiring`]): per communication point
+//! t_k = k h, each component in order gets the inputs fed by components before it and is read;
+//! the inputs fed by later components are set; then every component steps from t_k by h.
+//! An FMU's refusal becomes a [`UsageError`] carrying the FMU's own logged reason.
 
-use std::io::Read;
+use std::collections::BTreeMap;
+use std::io::Read as _;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use model_description::{ModelDescription, VariableKind};
 use wmr_model::closed_loop::{Columns, Metrics};
+use wmr_system::{Binding, Literal, Slave, System, Wiring};
 
 /// A one-line error for the user (exit code 2).
 #[derive(Debug)]
@@ -23,23 +28,63 @@ impl std::fmt::Display for UsageError {
     }
 }
 
-/// The section V configurations as parameter overrides (as in the fmpy master).
-pub fn configuration(name: &str) -> Result<Vec<String>, UsageError> {
-    match name {
-        "proposed" => Ok(vec![]),
-        "ism" => Ok(vec!["controller.sliding_surface=2".into()]),
-        "hgo" => Ok(vec!["controller.observer=2".into()]),
-        _ => Err(UsageError(format!(
-            "unknown configuration {name:?} (one of proposed, ism, hgo)"
-        ))),
+/// The FMUs' log messages: the `fmi` crate hands each to the `log` crate with the instance
+/// name as target. Warnings go to stderr at once; errors and discards are kept, per instance,
+/// for the error that follows them.
+struct FmuLog {
+    last: Mutex<BTreeMap<String, String>>,
+}
+
+static FMU_LOG: FmuLog = FmuLog {
+    last: Mutex::new(BTreeMap::new()),
+};
+
+impl log::Log for FmuLog {
+    fn enabled(&self, m: &log::Metadata) -> bool {
+        m.level() != log::Level::Info && m.level() != log::Level::Debug
+    }
+    fn log(&self, r: &log::Record) {
+        if r.module_path() != Some("logger") || !self.enabled(r.metadata()) {
+            return;
+        }
+        let msg = r.args().to_string();
+        if r.level() == log::Level::Warn {
+            eprintln!("warning: {}: {msg}", r.target());
+        } else if let Ok(mut m) = self.last.lock() {
+            m.insert(r.target().to_string(), msg);
+        }
+    }
+    fn flush(&self) {}
+}
+
+/// Routes the FMUs' log messages into the errors of this master (call once; later calls and
+/// a logger installed by the host are left alone).
+pub fn capture_fmu_log() {
+    if log::set_logger(&FMU_LOG).is_ok() {
+        // The fmi crate hands FMU messages to `log::logger()` directly, whatever the level;
+        // the level only filters its own trace lines, which cost time in the loop.
+        log::set_max_level(log::LevelFilter::Warn);
     }
 }
 
-/// A parameter value to set before initialisation.
+fn fmu_message(instance: &str) -> Option<String> {
+    FMU_LOG.last.lock().ok()?.remove(instance)
+}
+
+/// The error of `call` on `instance`: the FMU's logged reason if it gave one.
+fn fmi_error(instance: &str, call: &str, e: impl std::fmt::Display) -> UsageError {
+    match fmu_message(instance) {
+        Some(m) => UsageError(format!("{instance}: {m}")),
+        None => UsageError(format!("{instance}: {call} returned {e}")),
+    }
+}
+
+/// A value to set before initialisation, of the variable's declared type.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Value {
     Real(f64),
     Integer(i32),
+    Boolean(bool),
 }
 
 /// One FMU: its description (read with this project's reader) and its import.
@@ -64,82 +109,231 @@ impl Fmu {
         Ok(Self { md, import })
     }
 
-    pub fn vr(&self, name: &str) -> u32 {
-        self.md
-            .variable(name)
-            .unwrap_or_else(|| panic!("{} has no variable {name}", self.md.model_name))
-            .1
-            .value_reference
+    /// The FMUs of `system`'s components, `<fmu>.fmu` in `dir`.
+    pub fn open_all(system: &System, dir: &Path) -> Result<Vec<Fmu>, UsageError> {
+        system
+            .components
+            .iter()
+            .map(|c| Fmu::open(&dir.join(format!("{}.fmu", c.fmu))))
+            .collect()
     }
 
+    pub fn try_vr(&self, name: &str) -> Result<u32, String> {
+        self.md
+            .variable(name)
+            .map(|(_, v)| v.value_reference)
+            .ok_or_else(|| format!("{} has no variable {name:?}", self.md.model_name))
+    }
+
+    pub fn vr(&self, name: &str) -> u32 {
+        self.try_vr(name).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// The names of the Real outputs, in model-variable order.
     pub fn outputs(&self) -> Vec<String> {
         self.md
             .model_variables
             .variables
             .iter()
-            .filter(|v| v.causality == "output")
+            .filter(|v| v.causality == "output" && matches!(v.kind, VariableKind::Real(_)))
             .map(|v| v.name.clone())
             .collect()
     }
 }
 
-/// Parses `plant.NAME=VALUE` / `controller.NAME=VALUE` against the two descriptions, keeping the
-/// first position of a name that is set twice (the last value wins), as the fmpy master does.
-pub fn parse_sets(
-    items: &[String],
-    plant: &ModelDescription,
-    controller: &ModelDescription,
-) -> Result<Vec<(bool, String, Value)>, UsageError> {
-    let mut out: Vec<(bool, String, Value)> = Vec::new();
-    for item in items {
-        let bad = |m: String| UsageError(format!("--set {item:?}: {m}"));
-        let (key, text) = item
-            .split_once('=')
-            .ok_or_else(|| bad("expected plant.NAME=VALUE or controller.NAME=VALUE".into()))?;
-        let (fmu, name) = key
-            .split_once('.')
-            .ok_or_else(|| bad("expected plant.NAME=VALUE or controller.NAME=VALUE".into()))?;
-        let (is_plant, md) = match fmu {
-            "plant" => (true, plant),
-            "controller" => (false, controller),
-            _ => {
-                return Err(bad(
-                    "expected plant.NAME=VALUE or controller.NAME=VALUE".into()
-                ));
-            }
-        };
-        let var = md
-            .variable(name)
-            .map(|(_, v)| v)
-            .filter(|v| v.causality == "parameter")
-            .ok_or_else(|| bad(format!("{fmu} has no parameter named {name:?}")))?;
-        let value = match var.kind {
-            VariableKind::Integer(_) => Value::Integer(
-                text.trim()
-                    .parse()
-                    .map_err(|_| bad(format!("{text:?} is not an integer")))?,
-            ),
-            _ => {
-                let v: f64 = text
-                    .trim()
-                    .parse()
-                    .map_err(|_| bad(format!("{text:?} is not a number")))?;
-                if !v.is_finite() {
-                    return Err(bad(format!("{text:?} is not a finite number")));
-                }
-                Value::Real(v)
-            }
-        };
-        match out.iter_mut().find(|(p, n, _)| *p == is_plant && n == name) {
-            Some(slot) => slot.2 = value,
-            None => out.push((is_plant, name.to_string(), value)),
+/// A binding checked against the component's description: the value reference and a value of
+/// the declared type, or an error naming what was wrong.
+pub fn resolve(
+    system: &System,
+    fmus: &[Fmu],
+    b: &Binding,
+) -> Result<(usize, u32, Value), UsageError> {
+    let comp = &system.components[b.component].name;
+    let text = match &b.value {
+        Literal::String(s) => s.clone(),
+        other => other.to_string(),
+    };
+    let key = format!("{comp}.{}={text}", b.name);
+    let bad = |m: String| UsageError(format!("--set {key:?}: {m}"));
+    let md = &fmus[b.component].md;
+    let (_, var) = md
+        .variable(&b.name)
+        .filter(|(_, v)| v.causality == "parameter")
+        .ok_or_else(|| bad(format!("{comp} has no parameter named {:?}", b.name)))?;
+    let value = match (&var.kind, &b.value) {
+        (VariableKind::Integer(_), Literal::Integer(i)) => Value::Integer(
+            i32::try_from(*i).map_err(|_| bad(format!("{i} does not fit an Integer")))?,
+        ),
+        (VariableKind::Integer(_), _) => return Err(bad(format!("{text:?} is not an integer"))),
+        (VariableKind::Real(_), Literal::Integer(i)) => Value::Real(*i as f64),
+        (VariableKind::Real(_), Literal::Real(x)) if x.is_finite() => Value::Real(*x),
+        (VariableKind::Real(_), Literal::Real(_)) => {
+            return Err(bad(format!("{text:?} is not a finite number")));
         }
-    }
-    Ok(out)
+        (VariableKind::Real(_), _) => return Err(bad(format!("{text:?} is not a number"))),
+        (VariableKind::Boolean(_), Literal::Boolean(v)) => Value::Boolean(*v),
+        (VariableKind::Boolean(_), _) => return Err(bad(format!("{text:?} is not true or false"))),
+        (VariableKind::String(_), _) => {
+            return Err(bad("String parameters are not set by this master".into()));
+        }
+    };
+    Ok((b.component, var.value_reference, value))
 }
 
-/// Every signal of both FMUs at every communication point: columns "x", "y", "phi", "v",
-/// "omega", then "controller.<output>" in model-variable order.
+/// One instance in a session.
+pub struct Member {
+    pub name: String,
+    pub inst: InstanceCS,
+}
+
+impl Slave for Member {
+    type Error = UsageError;
+    fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), UsageError> {
+        let name = &self.name;
+        self.inst
+            .get_real(vrs, out)
+            .map(|_| ())
+            .map_err(|e| fmi_error(name, "fmi2GetReal", e))
+    }
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), UsageError> {
+        let name = &self.name;
+        self.inst
+            .set_real(vrs, values)
+            .map(|_| ())
+            .map_err(|e| fmi_error(name, "fmi2SetReal", e))
+    }
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), UsageError> {
+        let name = &self.name;
+        self.inst
+            .do_step(t, h, true)
+            .map(|_| ())
+            .map_err(|e| fmi_error(name, "fmi2DoStep", e))
+    }
+}
+
+/// Which outputs a session reads at every point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Read {
+    /// Every Real output (to record them).
+    All,
+    /// Only those that feed a connection (the least a loop needs).
+    Connected,
+}
+
+/// A system instantiated and initialised: its members, wiring and the names it reads.
+pub struct Session {
+    pub members: Vec<Member>,
+    pub wiring: Wiring,
+    /// Per component, the outputs read at each exchange.
+    pub read: Vec<Vec<String>>,
+}
+
+fn err_of((_, e): (usize, UsageError)) -> UsageError {
+    e
+}
+
+impl Session {
+    /// Instantiates every component, sets up the experiment (stop time `stop`), applies the
+    /// bindings, and initialises with one exchange in initialisation mode.
+    pub fn start(
+        system: &System,
+        fmus: &[Fmu],
+        bindings: &[Binding],
+        stop: Option<f64>,
+        read: Read,
+    ) -> Result<Session, UsageError> {
+        capture_fmu_log();
+        let values = bindings
+            .iter()
+            .map(|b| resolve(system, fmus, b))
+            .collect::<Result<Vec<_>, _>>()?;
+        let read: Vec<Vec<String>> = fmus
+            .iter()
+            .enumerate()
+            .map(|(i, f)| match read {
+                Read::All => f.outputs(),
+                Read::Connected => f
+                    .outputs()
+                    .into_iter()
+                    .filter(|o| {
+                        let key = format!("{}.{o}", system.components[i].name);
+                        system.connections.iter().any(|c| c.from == key)
+                    })
+                    .collect(),
+            })
+            .collect();
+        let outputs = read
+            .iter()
+            .zip(fmus)
+            .map(|(names, f)| names.iter().map(|n| (n.clone(), f.vr(n))).collect())
+            .collect();
+        let wiring =
+            Wiring::new(system, outputs, |i, name| fmus[i].try_vr(name)).map_err(UsageError)?;
+        let mut members = Vec::with_capacity(fmus.len());
+        for (c, f) in system.components.iter().zip(fmus) {
+            let inst = f
+                .import
+                .instantiate_cs(&c.name, false, true)
+                .map_err(|e| fmi_error(&c.name, "fmi2Instantiate", e))?;
+            members.push(Member {
+                name: c.name.clone(),
+                inst,
+            });
+        }
+        for m in &mut members {
+            let name = m.name.clone();
+            m.inst
+                .setup_experiment(None, system.experiment.start, stop)
+                .map_err(|e| fmi_error(&name, "fmi2SetupExperiment", e))?;
+        }
+        for (i, vr, value) in values {
+            let m = &mut members[i];
+            let r = match value {
+                Value::Real(v) => m.inst.set_real(&[vr], &[v]),
+                Value::Integer(v) => m.inst.set_integer(&[vr], &[v]),
+                Value::Boolean(v) => m.inst.set_boolean(&[vr], &[v as i32]),
+            };
+            r.map_err(|e| fmi_error(&m.name, "fmi2Set", e))?;
+        }
+        for m in &mut members {
+            let name = m.name.clone();
+            m.inst
+                .enter_initialization_mode()
+                .map_err(|e| fmi_error(&name, "fmi2EnterInitializationMode", e))?;
+        }
+        let mut s = Session {
+            members,
+            wiring,
+            read,
+        };
+        s.exchange()?;
+        for m in &mut s.members {
+            let name = m.name.clone();
+            m.inst
+                .exit_initialization_mode()
+                .map_err(|e| fmi_error(&name, "fmi2ExitInitializationMode", e))?;
+        }
+        Ok(s)
+    }
+
+    pub fn exchange(&mut self) -> Result<(), UsageError> {
+        self.wiring.exchange(&mut self.members).map_err(err_of)
+    }
+
+    pub fn step(&mut self, t: f64, h: f64) -> Result<(), UsageError> {
+        Wiring::step(&mut self.members, t, h).map_err(err_of)
+    }
+
+    /// fmi2Terminate of every member (they are freed when the session is dropped).
+    pub fn terminate(&mut self) {
+        for m in &mut self.members {
+            let _ = m.inst.terminate();
+        }
+    }
+}
+
+/// Every signal of every component at every communication point: columns
+/// "<signal_prefix><output>" per component in order, outputs in model-variable order.
 pub struct Trace {
     pub t: Vec<f64>,
     pub names: Vec<String>,
@@ -163,31 +357,14 @@ impl Trace {
     }
 }
 
-pub const PLANT_OUTPUTS: [&str; 5] = ["x", "y", "phi", "v", "omega"];
-
-fn fmi_err(what: &str) -> impl Fn(fmi::fmi2::Fmi2Error) -> UsageError + '_ {
-    move |e| UsageError(format!("{what}: {e}"))
-}
-
-fn set(inst: &mut InstanceCS, vr: u32, value: Value) -> Result<(), UsageError> {
-    match value {
-        Value::Real(v) => inst
-            .set_real(&[vr], &[v])
-            .map(|_| ())
-            .map_err(fmi_err("fmi2SetReal")),
-        Value::Integer(v) => inst
-            .set_integer(&[vr], &[v])
-            .map(|_| ())
-            .map_err(fmi_err("fmi2SetInteger")),
-    }
-}
-
-/// Runs the loop from 0 to `stop` with communication step `step`.
+/// Runs `system` from its start to `stop` with communication step `step` and the bindings of
+/// parameter set `set` followed by the `COMPONENT.NAME=VALUE` items `sets`.
 pub fn run(
-    plant: &Fmu,
-    ctrl: &Fmu,
+    system: &System,
+    fmus: &[Fmu],
     stop: f64,
     step: f64,
+    set: &str,
     sets: &[String],
 ) -> Result<Trace, UsageError> {
     if !(step.is_finite() && step > 0.0) {
@@ -200,86 +377,30 @@ pub fn run(
             "--stop {stop}: the stop time must be a positive number"
         )));
     }
-    let overrides = parse_sets(sets, &plant.md, &ctrl.md)?;
-    let n = (stop / step).round_ties_even() as usize;
-    let times: Vec<f64> = (0..=n).map(|k| k as f64 * step).collect();
-    let mut p = plant
-        .import
-        .instantiate_cs("plant", false, true)
-        .map_err(|e| UsageError(format!("plant: {e}")))?;
-    let mut c = ctrl
-        .import
-        .instantiate_cs("controller", false, true)
-        .map_err(|e| UsageError(format!("controller: {e}")))?;
-    let ctrl_out = ctrl.outputs();
-    let vr_plant_out: Vec<u32> = PLANT_OUTPUTS.iter().map(|n| plant.vr(n)).collect();
-    let vr_pose_p: Vec<u32> = vr_plant_out[..3].to_vec();
-    let vr_u_p = [plant.vr("u1"), plant.vr("u2")];
-    let vr_pose_c = [ctrl.vr("x"), ctrl.vr("y"), ctrl.vr("phi")];
-    let vr_u_c = [ctrl.vr("u1"), ctrl.vr("u2")];
-    let vr_ctrl_out: Vec<u32> = ctrl_out.iter().map(|n| ctrl.vr(n)).collect();
-    let (i_u1, i_u2) = (
-        ctrl_out.iter().position(|n| n == "u1").unwrap(),
-        ctrl_out.iter().position(|n| n == "u2").unwrap(),
-    );
-
-    let stop_time = *times.last().unwrap();
-    for f in [&mut p, &mut c] {
-        f.setup_experiment(None, 0.0, Some(stop_time))
-            .map_err(fmi_err("fmi2SetupExperiment"))?;
-    }
-    for (is_plant, name, value) in &overrides {
-        let (inst, fmu) = if *is_plant {
-            (&mut p, plant)
-        } else {
-            (&mut c, ctrl)
-        };
-        set(inst, fmu.vr(name), *value)?;
-    }
-    for f in [&mut p, &mut c] {
-        f.enter_initialization_mode()
-            .map_err(fmi_err("fmi2EnterInitializationMode"))?;
-    }
-    let mut pose = [0.0; 3];
-    let mut u = [0.0; 2];
-    p.get_real(&vr_pose_p, &mut pose)
-        .map_err(fmi_err("plant fmi2GetReal"))?;
-    c.set_real(&vr_pose_c, &pose)
-        .map_err(fmi_err("controller fmi2SetReal"))?;
-    c.get_real(&vr_u_c, &mut u)
-        .map_err(fmi_err("controller fmi2GetReal"))?;
-    p.set_real(&vr_u_p, &u)
-        .map_err(fmi_err("plant fmi2SetReal"))?;
-    for f in [&mut p, &mut c] {
-        f.exit_initialization_mode()
-            .map_err(fmi_err("fmi2ExitInitializationMode"))?;
-    }
-
-    let width = PLANT_OUTPUTS.len() + ctrl_out.len();
-    let mut rows = vec![0.0; times.len() * width];
+    let bindings = system.bindings(set, sets).map_err(UsageError)?;
+    let t0 = system.experiment.start;
+    let n = ((stop - t0) / step).round_ties_even() as usize;
+    let times: Vec<f64> = (0..=n).map(|k| t0 + k as f64 * step).collect();
+    let mut s = Session::start(system, fmus, &bindings, times.last().copied(), Read::All)?;
+    let width: usize = s.read.iter().map(Vec::len).sum();
+    let mut rows = Vec::with_capacity(times.len() * width);
     for (k, &t) in times.iter().enumerate() {
-        let row = &mut rows[k * width..(k + 1) * width];
-        let (prow, crow) = row.split_at_mut(PLANT_OUTPUTS.len());
-        p.get_real(&vr_plant_out, prow)
-            .map_err(fmi_err("plant fmi2GetReal"))?;
-        c.set_real(&vr_pose_c, &prow[..3])
-            .map_err(fmi_err("controller fmi2SetReal"))?;
-        c.get_real(&vr_ctrl_out, crow)
-            .map_err(fmi_err("controller fmi2GetReal"))?;
+        s.exchange()?;
+        for i in 0..s.members.len() {
+            rows.extend_from_slice(s.wiring.outputs(i));
+        }
         if k + 1 == times.len() {
             break;
         }
-        p.set_real(&vr_u_p, &[crow[i_u1], crow[i_u2]])
-            .map_err(fmi_err("plant fmi2SetReal"))?;
-        c.do_step(t, step, true)
-            .map_err(fmi_err("controller fmi2DoStep"))?;
-        p.do_step(t, step, true)
-            .map_err(fmi_err("plant fmi2DoStep"))?;
+        s.step(t, step)?;
     }
-    let _ = p.terminate();
-    let _ = c.terminate();
-    let mut names: Vec<String> = PLANT_OUTPUTS.iter().map(|s| s.to_string()).collect();
-    names.extend(ctrl_out.iter().map(|n| format!("controller.{n}")));
+    s.terminate();
+    let names = system
+        .components
+        .iter()
+        .zip(&s.read)
+        .flat_map(|(c, outs)| outs.iter().map(move |o| format!("{}{o}", c.signal_prefix)))
+        .collect();
     Ok(Trace {
         t: times,
         names,

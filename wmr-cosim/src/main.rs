@@ -1,8 +1,11 @@
-//! `wmr-cosim`: the closed loop of section V on the two real `.fmu` files through the `fmi`
-//! crate, with the options of the fmpy master.
+//! `wmr-cosim`: a system of `systems/` (by default the closed loop of section V) on the real
+//! `.fmu` files through the `fmi` crate, with the options of the fmpy master.
 //!
 //!     cargo run --release --bin wmr-cosim -- [--stop 20] [--step 1e-3] [--config proposed|ism|hgo]
 //!                                            [--set plant.NAME=VALUE ...] [--out DIR] [--fmu-dir target/fmu]
+//!                                            [--system systems/wmr_closed_loop.toml]
+//!
+//! `--config` names a parameter set of the system.
 //!
 //! Writes DIR/signals.csv (the same text as the fmpy master's) and DIR/metrics.json, and prints
 //! the metrics and the wall time. Bad input: a one-line error, exit code 2, nothing written.
@@ -10,7 +13,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use wmr_cosim::{Fmu, UsageError, configuration, run, write_run};
+use wmr_cosim::{Fmu, UsageError, run, write_run};
+use wmr_system::System;
 
 struct Args {
     stop: f64,
@@ -19,6 +23,7 @@ struct Args {
     sets: Vec<String>,
     out: PathBuf,
     fmu_dir: PathBuf,
+    system: Option<PathBuf>,
 }
 
 fn parse() -> Result<Args, UsageError> {
@@ -29,12 +34,13 @@ fn parse() -> Result<Args, UsageError> {
         sets: vec![],
         out: PathBuf::from("results/rust-run"),
         fmu_dir: PathBuf::from("target/fmu"),
+        system: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         if flag == "-h" || flag == "--help" {
             println!(
-                "usage: wmr-cosim [--stop S] [--step H] [--config proposed|ism|hgo] [--set FMU.NAME=VALUE]... [--out DIR] [--fmu-dir DIR]"
+                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml]"
             );
             std::process::exit(0);
         }
@@ -53,6 +59,7 @@ fn parse() -> Result<Args, UsageError> {
             "--set" => a.sets.push(value()?),
             "--out" => a.out = value()?.into(),
             "--fmu-dir" => a.fmu_dir = value()?.into(),
+            "--system" => a.system = Some(value()?.into()),
             _ => return Err(UsageError(format!("unknown option {flag:?} (see --help)"))),
         }
     }
@@ -61,12 +68,20 @@ fn parse() -> Result<Args, UsageError> {
 
 fn main_() -> Result<(), UsageError> {
     let a = parse()?;
-    let mut sets = configuration(&a.config)?;
-    sets.extend(a.sets.iter().cloned());
-    let plant = Fmu::open(&a.fmu_dir.join("wmr_plant.fmu"))?;
-    let ctrl = Fmu::open(&a.fmu_dir.join("wmr_controller.fmu"))?;
+    let loaded;
+    let system = match &a.system {
+        None => System::closed_loop(),
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| UsageError(format!("{}: {e}", path.display())))?;
+            loaded = System::from_toml(&text)
+                .map_err(|e| UsageError(format!("{}: {e}", path.display())))?;
+            &loaded
+        }
+    };
+    let fmus = Fmu::open_all(system, &a.fmu_dir)?;
     let started = Instant::now();
-    let trace = run(&plant, &ctrl, a.stop, a.step, &sets)?;
+    let trace = run(system, &fmus, a.stop, a.step, &a.config, &a.sets)?;
     let wall = started.elapsed().as_secs_f64();
     let m = write_run(&trace, &a.out)?;
     println!("{}", serde_json::to_string_pretty(&m).unwrap());

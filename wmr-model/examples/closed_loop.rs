@@ -1,7 +1,7 @@
 //! The closed loop of section V in pure Rust (no FMI): the three configurations, 20 s at
 //! h = 1 ms, and the metrics table. `cargo run --release -p wmr-model --example closed_loop [h]`
-use wmr_model::closed_loop::{Configuration, Metrics, run};
-use wmr_model::plant::PlantParams;
+use wmr_model::closed_loop::{Metrics, parameter_set, run};
+use wmr_system::System;
 
 fn fmt(t: Option<f64>) -> String {
     t.map_or("never".into(), |t| format!("{t:.3} s"))
@@ -15,14 +15,14 @@ fn main() {
         "| configuration | |e_i|<2.402e-2 from | |e_i|<1e-2 from | |e_theta|<5.909e-4 from | max|e_theta| t>=4.96 | max|e_i| last 5 s | u1 range [V] | u2 range [V] | max u jump t>=1 s | bias v_hat-v | bias w_hat-w |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
-    for c in Configuration::ALL {
-        let trace = run(PlantParams::default(), c.controller(), h, 20.0)
-            .expect("default parameters are valid");
+    for set in &System::closed_loop().parameter_sets {
+        let (plant, controller) = parameter_set(&set.name).expect("the system file is valid");
+        let trace = run(plant, controller, h, 20.0).expect("default parameters are valid");
         let m = Metrics::of(&trace);
-        assert!(m.all_finite, "{} produced a non-finite signal", c.name());
+        assert!(m.all_finite, "{} produced a non-finite signal", set.name);
         println!(
             "| {} | {} | {} | {} | {:.3e} | {:.3e} | {:.3}..{:.3} | {:.3}..{:.3} | {:.2e} | {:+.4} | {:+.4} |",
-            c.name(),
+            set.name,
             fmt(m.settle_e_paper),
             fmt(m.settle_e_1e2),
             fmt(m.settle_e_theta_paper),

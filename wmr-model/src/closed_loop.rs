@@ -2,42 +2,46 @@
 //! communication step h. At each communication point the controller's voltages are computed
 //! from the plant's pose at that same point (direct feedthrough), then both advance by h.
 
-use crate::controller::{Controller, ControllerParams, Evaluation, ObserverKind, SlidingSurface};
+use fmu_decl::{Declared, Kind, Value};
+use wmr_system::{Literal, System};
+
+use crate::controller::{Controller, ControllerParams, Evaluation};
 use crate::params::ParamError;
 use crate::plant::{Plant, PlantParams};
 
-/// The three configurations of section V.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Configuration {
-    /// ITSMC (29) with the adaptive fuzzy observer (10).
-    Proposed,
-    /// Comparison 1: the conventional integral sliding surface.
-    Ism,
-    /// Comparison 2: the high-gain observer.
-    Hgo,
+/// The plant and controller parameters under parameter set `name` of the closed loop's system
+/// description (`systems/wmr_closed_loop.toml`: `proposed`, `ism`, `hgo`), applied by variable
+/// name through the parameters' declarations, as an FMI master applies them to the FMUs.
+pub fn parameter_set(name: &str) -> Result<(PlantParams, ControllerParams), String> {
+    let system = System::closed_loop();
+    let mut plant = PlantParams::default();
+    let mut controller = ControllerParams::default();
+    for b in system.bindings(name, &[])? {
+        match system.components[b.component].name.as_str() {
+            "plant" => apply(&mut plant, &b.name, &b.value)?,
+            "controller" => apply(&mut controller, &b.name, &b.value)?,
+            other => return Err(format!("the pure-Rust loop has no component {other:?}")),
+        }
+    }
+    Ok((plant, controller))
 }
 
-impl Configuration {
-    pub const ALL: [Configuration; 3] = [Self::Proposed, Self::Ism, Self::Hgo];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Proposed => "proposed",
-            Self::Ism => "ism",
-            Self::Hgo => "hgo",
+/// Sets the declared variable `name` of `block` from a system file's literal.
+fn apply<T: Declared>(block: &mut T, name: &str, value: &Literal) -> Result<(), String> {
+    let kind = T::index_of(name)
+        .map(|i| T::table()[i].kind)
+        .ok_or_else(|| format!("no parameter named `{name}`"))?;
+    let v = match (kind, value) {
+        (Kind::Real, Literal::Real(x)) => Value::Real(*x),
+        (Kind::Real, Literal::Integer(i)) => Value::Real(*i as f64),
+        (Kind::Integer, Literal::Integer(i)) => {
+            Value::Integer(i32::try_from(*i).map_err(|e| format!("`{name}`: {e}"))?)
         }
-    }
-
-    /// The controller parameters of this configuration (section V defaults otherwise).
-    pub fn controller(self) -> ControllerParams {
-        let mut p = ControllerParams::default();
-        match self {
-            Self::Proposed => {}
-            Self::Ism => p.sliding_surface = SlidingSurface::ConventionalIntegral,
-            Self::Hgo => p.observer = ObserverKind::HighGain,
-        }
-        p
-    }
+        (Kind::Boolean, Literal::Boolean(b)) => Value::Boolean(*b),
+        (Kind::String, Literal::String(s)) => Value::String(s),
+        _ => return Err(format!("`{name}` = {value}: not a {} value", kind.name())),
+    };
+    block.set_named(name, v)
 }
 
 /// One communication point of the loop.

@@ -1,17 +1,17 @@
 //! The simulation study of section V through the pure-Rust loop (zero-order hold both ways, as an
 //! FMI master wires the FMUs): what the experiment shows, asserted.
-use wmr_model::closed_loop::{Configuration, Metrics, run};
-use wmr_model::plant::PlantParams;
+use wmr_model::closed_loop::{Metrics, parameter_set, run};
 
-fn metrics(c: Configuration, h: f64) -> Metrics {
-    let trace = run(PlantParams::default(), c.controller(), h, 20.0).unwrap();
+fn metrics(set: &str, h: f64) -> Metrics {
+    let (plant, controller) = parameter_set(set).unwrap();
+    let trace = run(plant, controller, h, 20.0).unwrap();
     assert_eq!(trace.len(), (20.0 / h).round() as usize + 1);
     Metrics::of(&trace)
 }
 
 #[test]
 fn proposed_scheme_meets_the_papers_bounds() {
-    let m = metrics(Configuration::Proposed, 1e-3);
+    let m = metrics("proposed", 1e-3);
     assert!(m.all_finite);
     let settle = m.settle_e_paper.expect("|e_i| never stays below 2.402e-2");
     assert!(settle <= 3.5, "|e_i| < 2.402e-2 only from {settle} s");
@@ -26,8 +26,8 @@ fn proposed_scheme_meets_the_papers_bounds() {
 
 #[test]
 fn itsm_converges_faster_than_conventional_ism() {
-    let itsm = metrics(Configuration::Proposed, 1e-3);
-    let ism = metrics(Configuration::Ism, 1e-3);
+    let itsm = metrics("proposed", 1e-3);
+    let ism = metrics("ism", 1e-3);
     assert!(ism.all_finite);
     let (a, b) = (itsm.settle_e_paper.unwrap(), ism.settle_e_paper.unwrap());
     assert!(a < b, "ITSM settles at {a} s, ISM at {b} s");
@@ -36,7 +36,7 @@ fn itsm_converges_faster_than_conventional_ism() {
 
 #[test]
 fn high_gain_observer_comparison_runs_finite_and_converges() {
-    let m = metrics(Configuration::Hgo, 1e-3);
+    let m = metrics("hgo", 1e-3);
     assert!(m.all_finite);
     assert!(m.settle_e_paper.is_some_and(|t| t < 10.0), "{m:?}");
     // The high-gain observer peaks: voltages well beyond the proposed scheme's.
@@ -45,9 +45,9 @@ fn high_gain_observer_comparison_runs_finite_and_converges() {
 
 #[test]
 fn results_do_not_depend_on_the_communication_step() {
-    let reference = metrics(Configuration::Proposed, 1e-3).max_e_last5.unwrap();
+    let reference = metrics("proposed", 1e-3).max_e_last5.unwrap();
     for h in [5e-4, 2e-3] {
-        let m = metrics(Configuration::Proposed, h);
+        let m = metrics("proposed", h);
         assert!(m.all_finite);
         let rel = (m.max_e_last5.unwrap() - reference).abs() / reference;
         assert!(

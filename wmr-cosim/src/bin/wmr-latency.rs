@@ -1,7 +1,7 @@
 //! `wmr-latency`: the controller's fmi2DoStep at h = 1 ms, 100,000 times in the closed loop with
 //! the plant FMU (through the C ABI, via the `fmi` crate), each call timed on its own; prints
 //! p50, p99, p99.9 and max in microseconds, and the same for the plant's fmi2DoStep and the
-//! controller's exchange (fmi2SetReal of the pose + fmi2GetReal of the voltages).
+//! exchange of the system description (pose to the controller, voltages to the plant).
 //!
 //!     cargo run --release --bin wmr-latency -- [--steps 100000] [--fmu-dir target/fmu] [--windows]
 //!
@@ -10,8 +10,8 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use fmi::fmi2::instance::{CoSimulation, Common};
-use wmr_cosim::Fmu;
+use wmr_cosim::{Fmu, Read, Session};
+use wmr_system::{Slave, System};
 
 fn report(name: &str, mut ns: Vec<u64>) {
     ns.sort_unstable();
@@ -46,32 +46,17 @@ fn main() {
             }
         }
     }
-    let plant = Fmu::open(&dir.join("wmr_plant.fmu")).unwrap_or_else(|e| panic!("{e}"));
-    let ctrl = Fmu::open(&dir.join("wmr_controller.fmu")).unwrap_or_else(|e| panic!("{e}"));
-    let mut p = plant.import.instantiate_cs("plant", false, true).unwrap();
-    let mut c = ctrl
-        .import
-        .instantiate_cs("controller", false, true)
-        .unwrap();
-    let (pose_p, u_p) = (
-        [plant.vr("x"), plant.vr("y"), plant.vr("phi")],
-        [plant.vr("u1"), plant.vr("u2")],
+    let system = System::closed_loop();
+    let fmus = Fmu::open_all(system, &dir).unwrap_or_else(|e| panic!("{e}"));
+    let bindings = system.bindings("proposed", &[]).unwrap();
+    // Only the connected outputs are read: the exchange is SetReal(pose) + GetReal(voltages)
+    // for the controller and GetReal(pose) + SetReal(voltages) for the plant.
+    let mut s = Session::start(system, &fmus, &bindings, None, Read::Connected)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let (plant, ctrl) = (
+        system.component_index("plant").unwrap(),
+        system.component_index("controller").unwrap(),
     );
-    let (pose_c, u_c) = (
-        [ctrl.vr("x"), ctrl.vr("y"), ctrl.vr("phi")],
-        [ctrl.vr("u1"), ctrl.vr("u2")],
-    );
-    let (mut pose, mut u) = ([0.0; 3], [0.0; 2]);
-    for f in [&mut p, &mut c] {
-        f.setup_experiment(None, 0.0, None).unwrap();
-        f.enter_initialization_mode().unwrap();
-    }
-    p.get_real(&pose_p, &mut pose).unwrap();
-    c.set_real(&pose_c, &pose).unwrap();
-    c.get_real(&u_c, &mut u).unwrap();
-    p.set_real(&u_p, &u).unwrap();
-    p.exit_initialization_mode().unwrap();
-    c.exit_initialization_mode().unwrap();
     let h = 1e-3;
     let (mut t_ctrl, mut t_plant, mut t_xchg) = (
         Vec::with_capacity(steps),
@@ -81,26 +66,22 @@ fn main() {
     for k in 0..steps {
         let t = k as f64 * h;
         let a = Instant::now();
-        c.do_step(t, h, true).unwrap();
+        s.members[ctrl].do_step(t, h).unwrap();
         let b = Instant::now();
-        p.do_step(t, h, true).unwrap();
+        s.members[plant].do_step(t, h).unwrap();
         let d = Instant::now();
-        p.get_real(&pose_p, &mut pose).unwrap();
+        s.exchange().unwrap();
         let e = Instant::now();
-        c.set_real(&pose_c, &pose).unwrap();
-        c.get_real(&u_c, &mut u).unwrap();
-        let f = Instant::now();
-        p.set_real(&u_p, &u).unwrap();
         t_ctrl.push((b - a).as_nanos() as u64);
         t_plant.push((d - b).as_nanos() as u64);
-        t_xchg.push((f - e).as_nanos() as u64);
+        t_xchg.push((e - d).as_nanos() as u64);
     }
     println!(
         "{steps} communication steps of 1 ms ({} s simulated), closed loop, proposed configuration",
         steps as f64 * h
     );
     report("controller fmi2DoStep", t_ctrl.clone());
-    report("controller fmi2SetReal(pose) + fmi2GetReal(u1, u2)", t_xchg);
+    report("exchange (pose and voltages, both directions)", t_xchg);
     report("plant fmi2DoStep", t_plant);
     if windows {
         for (w, chunk) in t_ctrl.chunks(10_000).enumerate() {

@@ -1,0 +1,445 @@
+//! The co-simulated systems of the project, described once (`systems/*.toml`: components,
+//! connections, parameter sets, default experiment), and the exchange every Rust master runs
+//! over such a description. The fmpy harness reads the same files with `tomllib`.
+//!
+//! Nothing here knows an FMI version or an importer: a master hands [`Wiring::new`] the value
+//! references of its components' variables, and [`Wiring::exchange`] drives any [`Slave`].
+
+use std::collections::BTreeMap;
+use std::sync::LazyLock;
+
+use serde::Deserialize;
+
+/// A system: components (FMUs by model identifier), connections, parameter sets.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct System {
+    pub name: String,
+    pub description: String,
+    pub experiment: Experiment,
+    #[serde(rename = "component")]
+    pub components: Vec<Component>,
+    #[serde(rename = "connection", default)]
+    pub connections: Vec<Connection>,
+    #[serde(rename = "parameter_set", default)]
+    pub parameter_sets: Vec<ParameterSet>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    pub start: f64,
+    pub stop: f64,
+    pub step: f64,
+}
+
+/// One FMU instance of a system, in evaluation order.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Component {
+    pub name: String,
+    /// The model identifier: the FMU is `<fmu>.fmu`.
+    pub fmu: String,
+    /// Prefix of the component's outputs in recorded signals.
+    #[serde(default)]
+    pub signal_prefix: String,
+}
+
+/// `from = "plant.x"`, `to = "controller.x"`: an output feeds an input.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Connection {
+    pub from: String,
+    pub to: String,
+}
+
+/// A value as a system file or a command line writes it; the master converts it to the
+/// variable's declared type.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum Literal {
+    Boolean(bool),
+    Integer(i64),
+    Real(f64),
+    String(String),
+}
+
+impl std::fmt::Display for Literal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Literal::Boolean(b) => write!(f, "{b}"),
+            Literal::Integer(i) => write!(f, "{i}"),
+            Literal::Real(x) => write!(f, "{x:?}"),
+            Literal::String(s) => write!(f, "{s:?}"),
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParameterSet {
+    pub name: String,
+    pub description: String,
+    /// "component.variable" -> value.
+    pub values: BTreeMap<String, Literal>,
+}
+
+/// One value to set on one component's variable before initialisation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Binding {
+    pub component: usize,
+    pub name: String,
+    pub value: Literal,
+}
+
+static CLOSED_LOOP: LazyLock<System> = LazyLock::new(|| {
+    System::from_toml(include_str!("../../systems/wmr_closed_loop.toml"))
+        .expect("systems/wmr_closed_loop.toml is valid (tested)")
+});
+
+impl System {
+    /// The closed loop of section V: plant and controller.
+    pub fn closed_loop() -> &'static System {
+        &CLOSED_LOOP
+    }
+
+    /// Parses and checks a system file: every connection and binding names a component and a
+    /// variable, every input is fed at most once, the experiment is sane.
+    pub fn from_toml(text: &str) -> Result<System, String> {
+        let s: System = toml::from_str(text).map_err(|e| e.to_string())?;
+        let e = s.experiment;
+        if !(e.start.is_finite() && e.step > 0.0 && e.stop > e.start) {
+            return Err(format!(
+                "experiment {e:?}: need finite start < stop and step > 0"
+            ));
+        }
+        for c in &s.connections {
+            s.endpoint(&c.from)?;
+            s.endpoint(&c.to)?;
+            if s.connections.iter().filter(|d| d.to == c.to).count() > 1 {
+                return Err(format!("input {} is fed by more than one connection", c.to));
+            }
+        }
+        for p in &s.parameter_sets {
+            for key in p.values.keys() {
+                s.endpoint(key)
+                    .map_err(|e| format!("parameter set {}: {e}", p.name))?;
+            }
+        }
+        Ok(s)
+    }
+
+    pub fn component_index(&self, name: &str) -> Option<usize> {
+        self.components.iter().position(|c| c.name == name)
+    }
+
+    /// "component.variable" -> (component index, variable name).
+    pub fn endpoint<'a>(&self, key: &'a str) -> Result<(usize, &'a str), String> {
+        let (comp, var) = key
+            .split_once('.')
+            .filter(|(_, v)| !v.is_empty())
+            .ok_or_else(|| format!("{key:?}: expected COMPONENT.VARIABLE"))?;
+        let i = self.component_index(comp).ok_or_else(|| {
+            format!(
+                "{key:?}: no component {comp:?} (components: {})",
+                self.component_names()
+            )
+        })?;
+        Ok((i, var))
+    }
+
+    fn component_names(&self) -> String {
+        let names: Vec<_> = self.components.iter().map(|c| c.name.as_str()).collect();
+        names.join(", ")
+    }
+
+    /// The parameter set called `name`, or an error listing the sets.
+    pub fn parameter_set(&self, name: &str) -> Result<&ParameterSet, String> {
+        self.parameter_sets
+            .iter()
+            .find(|p| p.name == name)
+            .ok_or_else(|| {
+                let names: Vec<_> = self
+                    .parameter_sets
+                    .iter()
+                    .map(|p| p.name.as_str())
+                    .collect();
+                format!(
+                    "unknown parameter set {name:?} (one of {})",
+                    names.join(", ")
+                )
+            })
+    }
+
+    /// The bindings of parameter set `set`, then of the `component.NAME=VALUE` items (a later
+    /// value of the same variable replaces an earlier one in place).
+    pub fn bindings(&self, set: &str, items: &[String]) -> Result<Vec<Binding>, String> {
+        let mut out: Vec<Binding> = Vec::new();
+        let mut put = |b: Binding| match out
+            .iter_mut()
+            .find(|x| x.component == b.component && x.name == b.name)
+        {
+            Some(slot) => slot.value = b.value,
+            None => out.push(b),
+        };
+        for (key, value) in &self.parameter_set(set)?.values {
+            let (component, name) = self.endpoint(key)?;
+            put(Binding {
+                component,
+                name: name.to_string(),
+                value: value.clone(),
+            });
+        }
+        for item in items {
+            let bad = |m: String| format!("--set {item:?}: {m}");
+            let (key, text) = item
+                .split_once('=')
+                .ok_or_else(|| bad(format!("expected {}.NAME=VALUE", self.component_names())))?;
+            let (component, name) = self.endpoint(key).map_err(bad)?;
+            put(Binding {
+                component,
+                name: name.to_string(),
+                value: parse_literal(text.trim()),
+            });
+        }
+        Ok(out)
+    }
+}
+
+/// A command-line value: an integer, a number, true/false, or else a string.
+pub fn parse_literal(text: &str) -> Literal {
+    if let Ok(i) = text.parse::<i64>() {
+        Literal::Integer(i)
+    } else if let Ok(x) = text.parse::<f64>() {
+        Literal::Real(x)
+    } else if let Ok(b) = text.parse::<bool>() {
+        Literal::Boolean(b)
+    } else {
+        Literal::String(text.to_string())
+    }
+}
+
+/// What a master can do with one FMU instance for the exchange: Real values and steps.
+pub trait Slave {
+    type Error;
+    fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Self::Error>;
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Self::Error>;
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), Self::Error>;
+}
+
+/// The inputs of one component set in one phase: their value references and, per input, the
+/// (component, index among that component's outputs) it comes from.
+#[derive(Debug, Clone, Default)]
+struct Group {
+    vrs: Vec<u32>,
+    sources: Vec<(usize, usize)>,
+    values: Vec<f64>,
+}
+
+/// A system's connections resolved to value references: the Gauss-Seidel exchange.
+///
+/// At a communication point, components are visited in order; each first gets the inputs whose
+/// source was visited before it (so a direct-feedthrough output reflects them), then its
+/// outputs are read. Inputs fed by a later component are set after every component was read
+/// (their values are held over the coming step). Then each component steps.
+#[derive(Debug, Clone)]
+pub struct Wiring {
+    /// Per component: the value references of the outputs read at every point.
+    outputs: Vec<Vec<u32>>,
+    /// Per component: the outputs' values at the last exchange.
+    values: Vec<Vec<f64>>,
+    early: Vec<Group>,
+    late: Vec<Group>,
+}
+
+impl Wiring {
+    /// `outputs[i]`: (name, value reference) of every Real output of component i that a
+    /// master reads at every point (at least those connections start from);
+    /// `vr(i, name)`: the value reference of component i's variable `name`.
+    pub fn new(
+        system: &System,
+        outputs: Vec<Vec<(String, u32)>>,
+        mut vr: impl FnMut(usize, &str) -> Result<u32, String>,
+    ) -> Result<Wiring, String> {
+        let n = system.components.len();
+        if outputs.len() != n {
+            return Err(format!("{} output lists for {n} components", outputs.len()));
+        }
+        let mut early = vec![Group::default(); n];
+        let mut late = vec![Group::default(); n];
+        for c in &system.connections {
+            let (src, out_name) = system.endpoint(&c.from)?;
+            let (dst, in_name) = system.endpoint(&c.to)?;
+            let k = outputs[src]
+                .iter()
+                .position(|(name, _)| name == out_name)
+                .ok_or_else(|| {
+                    format!("connection {} -> {}: no output {out_name:?}", c.from, c.to)
+                })?;
+            let group = if src < dst {
+                &mut early[dst]
+            } else {
+                &mut late[dst]
+            };
+            group.vrs.push(vr(dst, in_name)?);
+            group.sources.push((src, k));
+            group.values.push(0.0);
+        }
+        let values = outputs.iter().map(|o| vec![0.0; o.len()]).collect();
+        Ok(Wiring {
+            outputs: outputs
+                .into_iter()
+                .map(|o| o.into_iter().map(|(_, vr)| vr).collect())
+                .collect(),
+            values,
+            early,
+            late,
+        })
+    }
+
+    /// One exchange at a communication point (also in initialisation mode); afterwards
+    /// [`Wiring::outputs`] holds every component's outputs at this point.
+    pub fn exchange<S: Slave>(&mut self, slaves: &mut [S]) -> Result<(), (usize, S::Error)> {
+        for (i, slave) in slaves.iter_mut().enumerate() {
+            Self::set_group(&mut self.early[i], &self.values, slave).map_err(|e| (i, e))?;
+            slave
+                .get_real(&self.outputs[i], &mut self.values[i])
+                .map_err(|e| (i, e))?;
+        }
+        for (i, slave) in slaves.iter_mut().enumerate() {
+            Self::set_group(&mut self.late[i], &self.values, slave).map_err(|e| (i, e))?;
+        }
+        Ok(())
+    }
+
+    fn set_group<S: Slave>(
+        g: &mut Group,
+        values: &[Vec<f64>],
+        slave: &mut S,
+    ) -> Result<(), S::Error> {
+        if g.vrs.is_empty() {
+            return Ok(());
+        }
+        for (v, &(c, k)) in g.values.iter_mut().zip(&g.sources) {
+            *v = values[c][k];
+        }
+        slave.set_real(&g.vrs, &g.values)
+    }
+
+    /// Every component steps from `t` by `h`, in order.
+    pub fn step<S: Slave>(slaves: &mut [S], t: f64, h: f64) -> Result<(), (usize, S::Error)> {
+        for (i, slave) in slaves.iter_mut().enumerate() {
+            slave.do_step(t, h).map_err(|e| (i, e))?;
+        }
+        Ok(())
+    }
+
+    /// Component i's outputs at the last exchange, in the order given to [`Wiring::new`].
+    pub fn outputs(&self, i: usize) -> &[f64] {
+        &self.values[i]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_closed_loop_file_is_valid() {
+        let s = System::closed_loop();
+        assert_eq!(s.components.len(), 2);
+        assert_eq!(s.connections.len(), 5);
+        let names: Vec<_> = s.parameter_sets.iter().map(|p| p.name.as_str()).collect();
+        assert_eq!(names, ["proposed", "ism", "hgo"]);
+        let b = s.bindings("ism", &["controller.l2=40".into()]).unwrap();
+        assert_eq!(b[0].name, "sliding_surface");
+        assert_eq!(b[0].value, Literal::Integer(2));
+        assert_eq!(b[1].value, Literal::Integer(40));
+    }
+
+    #[test]
+    fn bad_files_and_items_are_named() {
+        let base = include_str!("../../systems/wmr_closed_loop.toml");
+        let broken = base.replace("to = \"controller.x\"", "to = \"ctrl.x\"");
+        assert!(
+            System::from_toml(&broken)
+                .unwrap_err()
+                .contains("no component \"ctrl\"")
+        );
+        let twice = base.replace("to = \"controller.y\"", "to = \"controller.x\"");
+        assert!(
+            System::from_toml(&twice)
+                .unwrap_err()
+                .contains("more than one")
+        );
+        let s = System::closed_loop();
+        assert!(
+            s.bindings("nope", &[])
+                .unwrap_err()
+                .contains("one of proposed, ism, hgo")
+        );
+        assert!(
+            s.bindings("proposed", &["plant.m".into()])
+                .unwrap_err()
+                .contains("NAME=VALUE")
+        );
+        assert_eq!(parse_literal("1.5"), Literal::Real(1.5));
+        assert_eq!(parse_literal("true"), Literal::Boolean(true));
+        assert_eq!(parse_literal("abc"), Literal::String("abc".into()));
+    }
+
+    /// Two toy slaves: a source whose output is its input + 1 after each step, and a gain
+    /// with direct feedthrough; the exchange sets early inputs before reading.
+    #[test]
+    fn exchange_follows_gauss_seidel_order() {
+        struct Toy {
+            input: f64,
+            state: f64,
+            feedthrough: bool,
+            log: Vec<String>,
+        }
+        impl Slave for Toy {
+            type Error = String;
+            fn get_real(&mut self, _: &[u32], out: &mut [f64]) -> Result<(), String> {
+                out[0] = if self.feedthrough {
+                    2.0 * self.input
+                } else {
+                    self.state
+                };
+                self.log.push(format!("get {}", out[0]));
+                Ok(())
+            }
+            fn set_real(&mut self, _: &[u32], v: &[f64]) -> Result<(), String> {
+                self.input = v[0];
+                self.log.push(format!("set {}", v[0]));
+                Ok(())
+            }
+            fn do_step(&mut self, _: f64, _: f64) -> Result<(), String> {
+                self.state = self.input + 1.0;
+                Ok(())
+            }
+        }
+        let s = System::from_toml(
+            "name='t'\ndescription='d'\n[experiment]\nstart=0.0\nstop=1.0\nstep=0.5\n\
+             [[component]]\nname='a'\nfmu='a'\n[[component]]\nname='b'\nfmu='b'\n\
+             [[connection]]\nfrom='a.y'\nto='b.u'\n[[connection]]\nfrom='b.y'\nto='a.u'\n",
+        )
+        .unwrap();
+        let outs = vec![vec![("y".to_string(), 0)], vec![("y".to_string(), 0)]];
+        let mut w = Wiring::new(&s, outs, |_, _| Ok(0)).unwrap();
+        let toy = |f| Toy {
+            input: 0.0,
+            state: 0.0,
+            feedthrough: f,
+            log: vec![],
+        };
+        let mut slaves = [toy(false), toy(true)];
+        w.exchange(&mut slaves).unwrap();
+        Wiring::step(&mut slaves, 0.0, 0.5).unwrap();
+        w.exchange(&mut slaves).unwrap();
+        // b reads a's output at the same point; a gets b's output after both were read.
+        assert_eq!(slaves[1].log, ["set 0", "get 0", "set 1", "get 2"]);
+        assert_eq!(slaves[0].log, ["get 0", "set 0", "get 1", "set 2"]);
+        assert_eq!(w.outputs(1), [2.0]);
+    }
+}
