@@ -1,7 +1,7 @@
 //! The `modelDescription.xml` of a model, generated from its [`ModelInfo`] and its declared
 //! variables ([`Model::Vars`]).
 
-use fmu_decl::{Causality, Declared, Kind, OwnedValue, Variable};
+use fmu_decl::{Causality, Kind, OwnedValue, Variable};
 use model_description as md;
 
 use crate::logger::LogCategory;
@@ -58,7 +58,10 @@ fn scalar(v: &Variable, vr: u32) -> md::ScalarVariable {
 
 /// Checks the model's declaration: the table's invariants and that every unit is declared.
 pub fn check<M: Model>() -> Result<(), String> {
-    let table = M::Vars::table();
+    check_table::<M>(&fmu_decl::build_table::<M::Vars>())
+}
+
+fn check_table<M: Model>(table: &[Variable]) -> Result<(), String> {
     fmu_decl::check_table(table)?;
     let info = M::info();
     for v in table {
@@ -76,9 +79,11 @@ pub fn check<M: Model>() -> Result<(), String> {
 
 /// The full model description with its content-derived GUID.
 pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
-    check::<M>()?;
+    // Built here, not taken from `Declared::table`'s process-wide cache: a cache inside the
+    // FMU's library would outlive every fmi2FreeInstance and be lost at dlclose.
+    let table = &fmu_decl::build_table::<M::Vars>();
+    check_table::<M>(table)?;
     let info: &ModelInfo = M::info();
-    let table = M::Vars::table();
     let index_of = |name: &str| {
         table
             .iter()

@@ -19,9 +19,10 @@ use crate::access::{CValue, Fmi2Bool};
 use crate::instance::Instance;
 use crate::logger::{LogSink, Logger};
 use crate::model::Model;
-use crate::snapshot::Snapshot;
 use crate::states::Function;
 use crate::types::*;
+
+pub use crate::ffi_state::*;
 
 /// The instance behind an fmi2Component, with a tag that tells our instances from foreign
 /// pointers (another model's instance, a freed one).
@@ -32,7 +33,7 @@ pub struct Handle<M: Model> {
 }
 
 /// The tag of `M`'s instances and states: a hash of its model identifier.
-fn tag_of<M: Model>(salt: u64) -> u64 {
+pub(crate) fn tag_of<M: Model>(salt: u64) -> u64 {
     M::info()
         .model_identifier
         .bytes()
@@ -41,13 +42,7 @@ fn tag_of<M: Model>(salt: u64) -> u64 {
         })
 }
 
-const FREED: u64 = 0xdead_dead_dead_dead;
-
-#[repr(C)]
-struct StateHandle<M: Model> {
-    tag: u64,
-    snapshot: Snapshot<M>,
-}
+pub(crate) const FREED: u64 = 0xdead_dead_dead_dead;
 
 fn panic_message(p: &(dyn Any + Send)) -> String {
     p.downcast_ref::<&str>()
@@ -56,7 +51,7 @@ fn panic_message(p: &(dyn Any + Send)) -> String {
         .unwrap_or_else(|| "unknown panic payload".into())
 }
 
-unsafe fn cstr<'a>(p: *const c_char) -> Option<&'a str> {
+pub(crate) unsafe fn cstr<'a>(p: *const c_char) -> Option<&'a str> {
     if p.is_null() {
         None
     } else {
@@ -91,7 +86,7 @@ pub unsafe fn with<M: Model>(
 
 /// A slice from a C array, empty when `n` is 0 (the pointer may then be NULL); `None` when the
 /// pointer is NULL for a non-empty array.
-unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     if n == 0 {
         Some(&[])
     } else if p.is_null() || !(p as usize).is_multiple_of(std::mem::align_of::<T>()) {
@@ -101,7 +96,7 @@ unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     }
 }
 
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     if n == 0 {
         Some(&mut [])
     } else if p.is_null() || !(p as usize).is_multiple_of(std::mem::align_of::<T>()) {
@@ -111,7 +106,7 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     }
 }
 
-fn null_arg<M: Model>(inst: &mut Instance<M>, func: Function, what: &str) -> Status {
+pub(crate) fn null_arg<M: Model>(inst: &mut Instance<M>, func: Function, what: &str) -> Status {
     inst.fail(Status::Error, func.name(), &format!("{what} is NULL"))
 }
 
@@ -350,183 +345,6 @@ pub unsafe fn set_string<M: Model>(
                 inst.set_strings(vr, &texts)
             }
             _ => null_arg(inst, F, "vr or value"),
-        })
-    }
-}
-
-pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> c_int {
-    const F: Function = Function::GetFMUstate;
-    unsafe {
-        with::<M>(c, F, |inst| {
-            if state.is_null() {
-                return null_arg(inst, F, "FMUstate");
-            }
-            if let Some(existing) = state_handle::<M>(*state) {
-                return inst.snapshot_into(&mut existing.snapshot);
-            }
-            if !(*state).is_null() {
-                return inst.fail(
-                    Status::Error,
-                    F.name(),
-                    "*FMUstate is neither NULL nor a state of this model",
-                );
-            }
-            match inst.snapshot() {
-                Ok(snapshot) => {
-                    *state = Box::into_raw(Box::new(StateHandle {
-                        tag: tag_of::<M>(1),
-                        snapshot,
-                    })) as Fmi2FmuState;
-                    Status::Ok
-                }
-                Err(s) => s,
-            }
-        })
-    }
-}
-
-unsafe fn state_handle<'a, M: Model>(s: Fmi2FmuState) -> Option<&'a mut StateHandle<M>> {
-    if s.is_null() || !(s as usize).is_multiple_of(std::mem::align_of::<StateHandle<M>>()) {
-        return None;
-    }
-    let h = unsafe { &mut *(s as *mut StateHandle<M>) };
-    (h.tag == tag_of::<M>(1)).then_some(h)
-}
-
-pub unsafe fn set_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuState) -> c_int {
-    const F: Function = Function::SetFMUstate;
-    unsafe {
-        with::<M>(c, F, |inst| match state_handle::<M>(state) {
-            Some(h) => inst.restore(&h.snapshot),
-            None => inst.fail(
-                Status::Error,
-                F.name(),
-                "FMUstate is NULL or not a state of this model",
-            ),
-        })
-    }
-}
-
-pub unsafe fn free_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> c_int {
-    const F: Function = Function::FreeFMUstate;
-    unsafe {
-        with::<M>(c, F, |inst| {
-            if let Err(s) = inst.require(F) {
-                return s;
-            }
-            if state.is_null() {
-                return null_arg(inst, F, "FMUstate");
-            }
-            if (*state).is_null() {
-                return Status::Ok;
-            }
-            match state_handle::<M>(*state) {
-                Some(h) => {
-                    h.tag = FREED;
-                    drop(Box::from_raw(*state as *mut StateHandle<M>));
-                    *state = std::ptr::null_mut();
-                    Status::Ok
-                }
-                None => inst.fail(
-                    Status::Error,
-                    F.name(),
-                    "*FMUstate is not a state of this model",
-                ),
-            }
-        })
-    }
-}
-
-pub unsafe fn serialized_fmu_state_size<M: Model>(
-    c: Fmi2Component,
-    state: Fmi2FmuState,
-    size: *mut usize,
-) -> c_int {
-    const F: Function = Function::SerializedFMUstateSize;
-    unsafe {
-        with::<M>(c, F, |inst| {
-            match (state_handle::<M>(state), size.is_null()) {
-                (Some(h), false) => match inst.serialize(F, &h.snapshot) {
-                    Ok(bytes) => {
-                        *size = bytes.len();
-                        Status::Ok
-                    }
-                    Err(s) => s,
-                },
-                _ => inst.fail(
-                    Status::Error,
-                    F.name(),
-                    "FMUstate is not a state of this model, or size is NULL",
-                ),
-            }
-        })
-    }
-}
-
-pub unsafe fn serialize_fmu_state<M: Model>(
-    c: Fmi2Component,
-    state: Fmi2FmuState,
-    out: *mut Fmi2Byte,
-    size: usize,
-) -> c_int {
-    const F: Function = Function::SerializeFMUstate;
-    unsafe {
-        with::<M>(c, F, |inst| {
-            let Some(h) = state_handle::<M>(state) else {
-                return inst.fail(
-                    Status::Error,
-                    F.name(),
-                    "FMUstate is not a state of this model",
-                );
-            };
-            let bytes = match inst.serialize(F, &h.snapshot) {
-                Ok(b) => b,
-                Err(s) => return s,
-            };
-            if bytes.len() > size {
-                let msg = format!(
-                    "buffer of {size} bytes is too small; fmi2SerializedFMUstateSize says {}",
-                    bytes.len()
-                );
-                return inst.fail(Status::Error, F.name(), &msg);
-            }
-            match slice_mut(out as *mut u8, bytes.len()) {
-                Some(dst) => {
-                    dst.copy_from_slice(&bytes);
-                    Status::Ok
-                }
-                None => null_arg(inst, F, "serializedState"),
-            }
-        })
-    }
-}
-
-pub unsafe fn deserialize_fmu_state<M: Model>(
-    c: Fmi2Component,
-    data: *const Fmi2Byte,
-    size: usize,
-    state: *mut Fmi2FmuState,
-) -> c_int {
-    const F: Function = Function::DeSerializeFMUstate;
-    unsafe {
-        with::<M>(c, F, |inst| {
-            let (Some(bytes), false) = (slice(data as *const u8, size), state.is_null()) else {
-                return null_arg(inst, F, "serializedState or FMUstate");
-            };
-            match inst.deserialize(bytes) {
-                Ok(snapshot) => {
-                    if let Some(existing) = state_handle::<M>(*state) {
-                        existing.snapshot = snapshot;
-                    } else {
-                        *state = Box::into_raw(Box::new(StateHandle {
-                            tag: tag_of::<M>(1),
-                            snapshot,
-                        })) as Fmi2FmuState;
-                    }
-                    Status::Ok
-                }
-                Err(s) => s,
-            }
         })
     }
 }

@@ -9,6 +9,9 @@
 //! healthy range, returns fmi2Discard and is rolled back. Only a panic makes the instance fatal.
 
 use std::ffi::CString;
+use std::sync::Arc;
+
+use fmu_decl::Variable;
 
 use crate::logger::Logger;
 use crate::model::{Model, StepError};
@@ -29,6 +32,9 @@ pub struct Instance<M: Model> {
     pub(crate) start_time: f64,
     pub(crate) stop_time: Option<f64>,
     pub(crate) time: f64,
+    /// The model's variable table, indexed by value reference. Owned by the instance (not a
+    /// static cache), so nothing of it outlives fmi2FreeInstance.
+    pub(crate) table: Arc<[Variable]>,
     /// Every variable's value (parameters and inputs as set, outputs as last calculated).
     pub(crate) vars: M::Vars,
     /// Pre-allocated copy of `vars`, to undo a calculation whose outputs are not finite.
@@ -58,6 +64,7 @@ impl<M: Model> Instance<M> {
             start_time: 0.0,
             stop_time: None,
             time: 0.0,
+            table: fmu_decl::build_table::<M::Vars>().into(),
             vars: M::Vars::default(),
             saved_vars: M::Vars::default(),
             model: None,
@@ -291,7 +298,7 @@ impl<M: Model> Instance<M> {
         };
         self.saved_vars.clone_from(&self.vars);
         model.calculate(&mut self.vars);
-        if let Some(msg) = crate::io::non_finite_output::<M>(&self.vars) {
+        if let Some(msg) = crate::io::non_finite_output::<M>(&self.table, &self.vars) {
             self.vars.clone_from(&self.saved_vars);
             if let Some(previous) = previous {
                 self.model = previous;

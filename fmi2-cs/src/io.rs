@@ -13,8 +13,8 @@ use crate::states::{FmiState, Function};
 use crate::types::Status;
 
 /// The message for the first output of `vars` that is a non-finite Real, if any.
-pub(crate) fn non_finite_output<M: Model>(vars: &M::Vars) -> Option<String> {
-    M::Vars::table().iter().enumerate().find_map(|(i, v)| {
+pub(crate) fn non_finite_output<M: Model>(table: &[Variable], vars: &M::Vars) -> Option<String> {
+    table.iter().enumerate().find_map(|(i, v)| {
         let bad = v.causality == Causality::Output
             && matches!(vars.get(i), Some(Value::Real(x)) if !x.is_finite());
         bad.then(|| {
@@ -28,7 +28,7 @@ pub(crate) fn non_finite_output<M: Model>(vars: &M::Vars) -> Option<String> {
 }
 
 /// The row of value reference `vr` if it is a variable of type `kind`, else the message.
-fn row_of(vr: u32, kind: Kind, table: &'static [Variable]) -> Result<&'static Variable, String> {
+fn row_of(vr: u32, kind: Kind, table: &[Variable]) -> Result<&Variable, String> {
     match table.get(vr as usize) {
         Some(v) if v.kind == kind => Ok(v),
         Some(v) => Err(format!(
@@ -45,10 +45,10 @@ impl<M: Model> Instance<M> {
     /// Checks every reference of a get; refreshes outputs if one is asked for.
     fn prepare_get(&mut self, f: Function, kind: Kind, vrs: &[u32]) -> Result<(), Status> {
         self.require(f)?;
-        let table = M::Vars::table();
+        let table = self.table.clone();
         let mut needs_outputs = false;
         for &vr in vrs {
-            match row_of(vr, kind, table) {
+            match row_of(vr, kind, &table) {
                 Ok(v) => needs_outputs |= v.causality == Causality::Output,
                 Err(msg) => return Err(self.fail(Status::Error, f.name(), &msg)),
             }
@@ -122,10 +122,10 @@ impl<M: Model> Instance<M> {
         pairs: impl Iterator<Item = (u32, Result<Value<'v>, String>)>,
     ) -> Result<bool, Status> {
         self.require(f)?;
-        let table = M::Vars::table();
+        let table = self.table.clone();
         let mut parameter = false;
         for (vr, value) in pairs {
-            let why = match (row_of(vr, kind, table), value) {
+            let why = match (row_of(vr, kind, &table), value) {
                 (Err(msg), _) => Some(msg),
                 (Ok(var), Err(bad)) => Some(format!("`{}` = {bad}", var.name)),
                 (Ok(var), Ok(v)) => {

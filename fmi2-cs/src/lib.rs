@@ -13,13 +13,14 @@
 //! Modules, each with one concern: [`model`] (the trait a model implements), [`states`] (which
 //! function may run in which state), [`logger`], [`access`] (C value types), [`instance`] (the
 //! life cycle and the step), [`io`] (get and set), [`snapshot`] and [`record`] (FMU states and
-//! their bytes), [`description`] (modelDescription.xml), [`ffi`] and [`export`] (the C
-//! boundary), [`pack`] (the .fmu archive), [`testing`] (allocation counting for model crates).
+//! their bytes), [`description`] (modelDescription.xml), [`ffi`], [`ffi_state`] and [`export`]
+//! (the C boundary), [`pack`] (the .fmu archive), [`testing`] (allocation counting for model crates).
 
 pub mod access;
 pub mod description;
 pub mod export;
 pub mod ffi;
+pub mod ffi_state;
 pub mod instance;
 pub mod io;
 pub mod logger;

@@ -4,8 +4,6 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use fmu_decl::Declared;
-
 use crate::description::model_description_xml;
 use crate::model::Model;
 
@@ -20,7 +18,7 @@ fn escape(s: &str) -> String {
 pub fn documentation_html<M: Model>(guid: &str) -> String {
     let info = M::info();
     let mut rows = String::new();
-    for (vr, v) in M::Vars::table().iter().enumerate() {
+    for (vr, v) in fmu_decl::build_table::<M::Vars>().iter().enumerate() {
         let start = v.start.as_ref().map(|s| s.to_string()).unwrap_or_default();
         let ty = v.kind.name();
         rows.push_str(&format!(

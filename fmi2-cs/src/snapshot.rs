@@ -10,7 +10,7 @@
 //! A buffer from another model or version, a truncated or altered one, or one whose contents
 //! break the model's declared ranges is refused with the reason.
 
-use fmu_decl::{Causality, Declared, Kind, Value};
+use fmu_decl::{Causality, Declared, Kind, Value, Variable};
 
 use crate::instance::Instance;
 use crate::model::{Model, ModelError};
@@ -104,7 +104,7 @@ impl<M: Model> Snapshot<M> {
     }
 
     /// Parses a buffer written by [`Snapshot::serialize`] for the model with `guid`.
-    pub fn deserialize(bytes: &[u8], guid: &str) -> Result<Self, ModelError> {
+    pub fn deserialize(bytes: &[u8], guid: &str, table: &[Variable]) -> Result<Self, ModelError> {
         let err = |m: &str| ModelError::new(format!("serialized FMU state refused: {m}"));
         if bytes.len() < MAGIC.len() + 12 || &bytes[..8] != MAGIC {
             return Err(err(
@@ -122,10 +122,10 @@ impl<M: Model> Snapshot<M> {
         if u64::from_le_bytes(sum.try_into().unwrap()) != fnv1a(body) {
             return Err(err("checksum mismatch (truncated or altered buffer)"));
         }
-        Self::read_body(&mut r, guid).map_err(|e| err(&e.0))
+        Self::read_body(&mut r, guid, table).map_err(|e| err(&e.0))
     }
 
-    fn read_body(r: &mut StateReader, guid: &str) -> Result<Self, ModelError> {
+    fn read_body(r: &mut StateReader, guid: &str, table: &[Variable]) -> Result<Self, ModelError> {
         let g = r.bytes("GUID")?;
         if g != guid.as_bytes() {
             return Err(ModelError::new(format!(
@@ -152,7 +152,7 @@ impl<M: Model> Snapshot<M> {
             )));
         }
         let mut vars = M::Vars::default();
-        for (i, var) in M::Vars::table().iter().enumerate() {
+        for (i, var) in table.iter().enumerate() {
             if r.u8("type tag")? != tag(var.kind) {
                 return Err(ModelError::new(format!(
                     "variable `{}` is stored with another type",
@@ -242,19 +242,21 @@ impl<M: Model> Instance<M> {
 
     /// fmi2GetFMUstate into a new snapshot.
     pub fn snapshot(&mut self) -> Result<Snapshot<M>, Status> {
-        self.require_state_capability(Function::GetFMUstate)?;
-        self.maybe_panic(Function::GetFMUstate);
-        Ok(Snapshot {
+        let mut snap = Snapshot {
             state: self.state,
-            start_time: self.start_time,
-            stop_time: self.stop_time,
-            time: self.time,
-            last_successful_time: self.last_successful_time,
-            fixed_step: self.fixed_step,
-            terminated: self.terminated,
+            start_time: 0.0,
+            stop_time: None,
+            time: 0.0,
+            last_successful_time: 0.0,
+            fixed_step: None,
+            terminated: false,
             vars: self.vars.clone(),
-            model: self.model.as_deref().cloned(),
-        })
+            model: None,
+        };
+        match self.snapshot_into(&mut snap) {
+            Status::Ok => Ok(snap),
+            s => Err(s),
+        }
     }
 
     /// Overwrites `snap` in place (fmi2GetFMUstate with a non-NULL state): no new allocation
@@ -316,7 +318,7 @@ impl<M: Model> Instance<M> {
     pub fn deserialize(&mut self, bytes: &[u8]) -> Result<Snapshot<M>, Status> {
         const F: Function = Function::DeSerializeFMUstate;
         self.require_state_capability(F)?;
-        Snapshot::deserialize(bytes, &self.guid)
+        Snapshot::deserialize(bytes, &self.guid, &self.table)
             .map_err(|e| self.fail(Status::Error, F.name(), &e.0))
     }
 }

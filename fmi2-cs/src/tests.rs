@@ -155,6 +155,20 @@ fn running() -> (Instance<Toy>, Lines) {
     (i, l)
 }
 
+/// fmi2GetRealStatus(fmi2LastSuccessfulTime) and fmi2GetBooleanStatus(fmi2Terminated).
+fn last_successful_time_and_terminated(i: &mut Instance<Toy>) -> (f64, bool) {
+    let (mut t, mut term) = (f64::NAN, false);
+    assert_eq!(
+        i.real_status(crate::types::FMI2_LAST_SUCCESSFUL_TIME, &mut t),
+        Status::Ok
+    );
+    assert_eq!(
+        i.boolean_status(crate::types::FMI2_TERMINATED, &mut term),
+        Status::Ok
+    );
+    (t, term)
+}
+
 fn last(l: &Lines) -> String {
     l.lock()
         .unwrap()
@@ -281,7 +295,7 @@ fn booleans_and_strings_are_variables_like_the_others() {
     assert_eq!(y, [0.0]);
     // Snapshots keep both.
     let bytes = i.snapshot().unwrap().serialize("{guid}");
-    let back = Snapshot::<Toy>::deserialize(&bytes, "{guid}").unwrap();
+    let back = Snapshot::<Toy>::deserialize(&bytes, "{guid}", ToyVars::table()).unwrap();
     assert_eq!(back.vars, *i.vars());
     assert_eq!(back.vars.label, "bench");
     assert!(!back.vars.enabled);
@@ -305,16 +319,7 @@ fn a_step_the_model_cannot_take_is_discarded_and_the_instance_goes_on() {
     assert_eq!(i.set(&[U], &[1.0]), Status::Ok);
     assert_eq!(i.do_step(0.0, 3.0), Status::Discard);
     assert!(last(&l).contains("not taken: h = 3 > 2"), "{}", last(&l));
-    let (mut t, mut term) = (-1.0, true);
-    assert_eq!(
-        i.real_status(crate::types::FMI2_LAST_SUCCESSFUL_TIME, &mut t),
-        Status::Ok
-    );
-    assert_eq!(
-        i.boolean_status(crate::types::FMI2_TERMINATED, &mut term),
-        Status::Ok
-    );
-    assert_eq!((t, term), (0.0, false));
+    assert_eq!(last_successful_time_and_terminated(&mut i), (0.0, false));
     assert_eq!(i.do_step(0.0, 1.0), Status::Ok, "a shorter retry works");
     assert_eq!(i.time(), 1.0);
 }
@@ -359,16 +364,7 @@ fn diverged_step_is_rolled_back_with_discard() {
     let mut y = [0.0];
     assert_eq!(i.get(&[Y], &mut y), Status::Ok);
     assert_eq!(y, [1.0]);
-    let (mut t, mut term) = (0.0, false);
-    assert_eq!(
-        i.real_status(crate::types::FMI2_LAST_SUCCESSFUL_TIME, &mut t),
-        Status::Ok
-    );
-    assert_eq!(
-        i.boolean_status(crate::types::FMI2_TERMINATED, &mut term),
-        Status::Ok
-    );
-    assert_eq!((t, term), (1.0, true));
+    assert_eq!(last_successful_time_and_terminated(&mut i), (1.0, true));
 }
 
 #[test]
@@ -379,16 +375,19 @@ fn snapshots_round_trip_and_refuse_foreign_buffers() {
     let snap = i.snapshot().unwrap();
     let bytes = snap.serialize("{guid}");
     assert_eq!(i.do_step(0.25, 0.25), Status::Ok);
-    let back = Snapshot::<Toy>::deserialize(&bytes, "{guid}").unwrap();
+    let back = Snapshot::<Toy>::deserialize(&bytes, "{guid}", ToyVars::table()).unwrap();
     assert_eq!(i.restore(&back), Status::Ok);
     let mut y = [0.0];
     assert_eq!(i.get(&[Y], &mut y), Status::Ok);
     assert_eq!((y[0], i.time()), (0.25, 0.25));
-    assert!(Snapshot::<Toy>::deserialize(&bytes, "{other}").is_err());
-    assert!(Snapshot::<Toy>::deserialize(&bytes[..bytes.len() - 1], "{guid}").is_err());
+    assert!(Snapshot::<Toy>::deserialize(&bytes, "{other}", ToyVars::table()).is_err());
+    assert!(
+        Snapshot::<Toy>::deserialize(&bytes[..bytes.len() - 1], "{guid}", ToyVars::table())
+            .is_err()
+    );
     let mut flipped = bytes.clone();
     flipped[40] ^= 1;
-    assert!(Snapshot::<Toy>::deserialize(&flipped, "{guid}").is_err());
+    assert!(Snapshot::<Toy>::deserialize(&flipped, "{guid}", ToyVars::table()).is_err());
 }
 
 #[test]

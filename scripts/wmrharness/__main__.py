@@ -4,6 +4,7 @@
                              [--set COMPONENT.NAME=VALUE ...] [--out DIR] [--no-figures]
                              [--system systems/wmr_closed_loop.toml]
     python -m wmrharness reproduce [--out results]
+    python -m wmrharness interface        (the README's interface tables, from the built FMUs)
 
 `--config` names a parameter set of the system. Bad input (an option, a system file, a value
 an FMU refuses) gets a one-line error naming it and exit code 2; nothing is written then. The
@@ -39,6 +40,12 @@ def cmd_reproduce(args):
     reproduce(args.fmu_dir, out=args.out, step=args.step)
 
 
+def cmd_interface(args):
+    from .interface import tables
+
+    print(tables(args.fmu_dir), end="")
+
+
 def main(argv=None):
     from .system import CLOSED_LOOP, MasterError
 
@@ -56,9 +63,10 @@ def main(argv=None):
     rp = sub.add_parser("reproduce", help="the three configurations of section V and results/REPRODUCTION.md")
     rp.add_argument("--out", default="results")
     rp.add_argument("--step", type=float, default=1e-3)
+    sub.add_parser("interface", help="print the interface tables of the README")
     args = p.parse_args(argv)
     try:
-        {"run": cmd_run, "reproduce": cmd_reproduce}[args.cmd](args)
+        {"run": cmd_run, "reproduce": cmd_reproduce, "interface": cmd_interface}[args.cmd](args)
     except MasterError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

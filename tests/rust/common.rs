@@ -6,6 +6,9 @@ use std::path::PathBuf;
 
 use model_description::ModelDescription;
 
+/// The model identifiers of the built FMUs.
+pub const IDS: [&str; 2] = ["wmr_plant", "wmr_controller"];
+
 pub fn fmu_path(id: &str) -> PathBuf {
     let dir = std::env::var_os("WMR_FMU_DIR")
         .map(PathBuf::from)
@@ -274,6 +277,34 @@ pub mod raw {
                 out
             }
         }
+    }
+
+    /// The states of the FMI 2.0 Co-Simulation state machine a test drives an instance into.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+    pub enum St {
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        Terminated,
+    }
+
+    /// A fresh instance driven legally into `st`.
+    pub fn instance_in(api: &Api, log: &Log, st: St) -> Comp {
+        let cb = log.callbacks();
+        let c = api.new_instance(c"inst", &cb, false);
+        assert!(!c.is_null());
+        if st >= St::InitializationMode {
+            api.enter_init(c);
+        }
+        if st >= St::StepComplete {
+            assert_eq!(unsafe { (api.exit_initialization_mode)(c) }, OK);
+        }
+        if st >= St::Terminated {
+            assert_eq!(api.step(c, 0.0, 1e-3), OK);
+            assert_eq!(unsafe { (api.terminate)(c) }, OK);
+        }
+        log.take();
+        c
     }
 
     /// One instance behind the raw ABI, for the exchange of the system description.

@@ -2,7 +2,7 @@
 //! at each sample instant it takes the measured pose q = [x, y, phi] (the only measurement),
 //! computes the voltages from its state and that measurement (direct feedthrough), and holds them
 //! until the next sample; its own states advance by one explicit Euler update per sample, using
-//! the measurement of that instant (PAPER-NOTES, "Discretisation of the controller").
+//! the measurement of that instant (docs/paper-notes.md, "Discretisation of the controller").
 //!
 //! Pieces, with the paper's equations:
 //! * observer: the adaptive fuzzy observer (10) with phi_1, phi_2 of (18) and the adaptation law
@@ -14,228 +14,11 @@
 //!   1), control law (31), robust term (32) with adaptation (33) (or the boundary layer of
 //!   Remark 4), voltages (34).
 
-use crate::fuzzy::{Basis, FuzzySets, RULES5, RULES6};
-use crate::params::{POSITIVE, ParamError, RobotParams, check};
-use crate::reference::Reference;
+use crate::fuzzy::{Basis, RULES5, RULES6};
+use crate::params::{ParamError, check};
 use crate::{sig_pow, sign};
-use fmu_decl::Declared;
 
-/// Which sliding surface the ITSMC uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SlidingSurface {
-    /// s = e - e(0) + beta int |e|^gamma sign(e), eq. (29).
-    IntegralTerminal = 1,
-    /// s = e - e(0) + beta int e: the conventional integral sliding mode of comparison 1
-    /// (gamma = 1, PAPER-NOTES item 8).
-    ConventionalIntegral = 2,
-}
-
-/// Which observer estimates the unmeasured velocities.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ObserverKind {
-    /// The adaptive fuzzy observer (10), (18), (19).
-    AdaptiveFuzzy = 1,
-    /// Comparison 2 of section V. The paper only cites "[27]'s method"; this is a standard
-    /// second-order high-gain observer on each measured coordinate c in {x, y, phi}:
-    /// p' = q + (2/eps)(c - p), q' = (c - p)/eps^2, with v_hat = q_x cos(phi) + q_y sin(phi),
-    /// omega_hat = q_phi, feeding the same ITSMC (including the fuzzy approximation g_hat, whose
-    /// adaptation (19) is then driven by the high-gain estimates). x_tilde, y_tilde, phi_tilde in
-    /// (31) are the high-gain innovations, rotated as in (10).
-    HighGain = 2,
-}
-
-/// Which robust term u_ri the ITSMC uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum RobustTerm {
-    /// u_ri = (d2hat_i + eta_i) sign(s_i), eq. (32), with d2hat_i' = varsigma_i |s_i|, eq. (33).
-    Sign = 1,
-    /// Remark 4: a boundary layer of width epsilon_i on sign(s_i), and
-    /// d2hat_i' = varsigma_i |s_i| sign(s_i s_i') while d2hat_i > delta_i, varsigma_i delta_i
-    /// otherwise (the paper omits the dot on d2hat). s_i' is estimated by the backward difference
-    /// of s_i between the last two samples.
-    BoundaryLayer = 2,
-}
-
-fmu_decl::integer_enum!(SlidingSurface {
-    IntegralTerminal = 1,
-    ConventionalIntegral = 2
-});
-fmu_decl::integer_enum!(ObserverKind {
-    AdaptiveFuzzy = 1,
-    HighGain = 2
-});
-fmu_decl::integer_enum!(RobustTerm {
-    Sign = 1,
-    BoundaryLayer = 2
-});
-
-/// All controller parameters, declared once: defaults are those of section V. Pairs `[a, b]`
-/// hold the parameters indexed i = 1, 2 in the paper.
-#[derive(Debug, Clone, Copy, PartialEq, Declared)]
-pub struct ControllerParams {
-    #[var(flatten)]
-    pub reference: Reference,
-    /// The controller's nominal model (a11, a21 of eq. 4 are derived from it).
-    #[var(flatten)]
-    pub robot: RobotParams,
-    /// Observer gain l1 (eq. 10)
-    #[var(start = 30.0, min = POSITIVE)]
-    pub l1: f64,
-    /// Observer gain l2 (eq. 10), > 1/2 (Theorem 1)
-    #[var(start = 50.0, min = 0.5)]
-    pub l2: f64,
-    #[var(name = "mu1", start = 0.5, min = POSITIVE, description = "Adaptation gain mu1 (eq. 19)")]
-    #[var(name = "mu2", start = 0.5, min = POSITIVE, description = "Adaptation gain mu2 (eq. 19)")]
-    pub mu: [f64; 2],
-    #[var(name = "sigma1", start = 0.1, min = POSITIVE, description = "Leakage sigma1 (eq. 19)")]
-    #[var(name = "sigma2", start = 0.1, min = POSITIVE, description = "Leakage sigma2 (eq. 19)")]
-    pub sigma: [f64; 2],
-    /// Kinematic gain k1 (eq. 16)
-    #[var(start = 1.0, min = POSITIVE)]
-    pub k1: f64,
-    /// Kinematic gain k2 (eq. 16)
-    #[var(start = 3.0, min = POSITIVE)]
-    pub k2: f64,
-    /// Kinematic gain k3 (eq. 16)
-    #[var(start = 10.0, min = POSITIVE)]
-    pub k3: f64,
-    #[var(name = "alpha1", unit = "s", start = 0.01, min = POSITIVE, description = "Filter time constant alpha1 (eq. 57)")]
-    #[var(name = "alpha2", unit = "s", start = 0.01, min = POSITIVE, description = "Filter time constant alpha2 (eq. 57)")]
-    pub alpha: [f64; 2],
-    #[var(name = "beta1", start = 1.0, min = POSITIVE, description = "Sliding surface gain beta1 (eq. 29)")]
-    #[var(name = "beta2", start = 1.0, min = POSITIVE, description = "Sliding surface gain beta2 (eq. 29)")]
-    pub beta: [f64; 2],
-    #[var(name = "gamma1", start = 0.8, min = POSITIVE, description = "Terminal exponent gamma1, 0 < gamma1 < 1 (eq. 29)")]
-    #[var(name = "gamma2", start = 0.8, min = POSITIVE, description = "Terminal exponent gamma2, 0 < gamma2 < 1 (eq. 29)")]
-    pub gamma: [f64; 2],
-    /// k_i1, the linear reaching gains of (31): [k11, k21].
-    #[var(name = "k11", start = 5.0, min = POSITIVE, description = "Linear reaching gain k11 (eq. 31)")]
-    #[var(name = "k21", start = 5.0, min = POSITIVE, description = "Linear reaching gain k21 (eq. 31)")]
-    pub k_lin: [f64; 2],
-    /// k_i2, the power reaching gains of (31): [k12, k22].
-    #[var(name = "k12", start = 5.0, min = POSITIVE, description = "Power reaching gain k12 (eq. 31)")]
-    #[var(name = "k22", start = 5.0, min = POSITIVE, description = "Power reaching gain k22 (eq. 31)")]
-    pub k_pow: [f64; 2],
-    /// Reaching exponent rho, 0 < rho < 1 (eq. 31)
-    #[var(start = 0.3, min = POSITIVE)]
-    pub rho: f64,
-    #[var(name = "eta1", start = 0.1, min = POSITIVE, description = "Robust margin eta1 (eq. 32)")]
-    #[var(name = "eta2", start = 0.1, min = POSITIVE, description = "Robust margin eta2 (eq. 32)")]
-    pub eta: [f64; 2],
-    #[var(name = "varsigma1", start = 0.001, min = POSITIVE, description = "Adaptation gain varsigma1 (eq. 33)")]
-    #[var(name = "varsigma2", start = 0.001, min = POSITIVE, description = "Adaptation gain varsigma2 (eq. 33)")]
-    pub varsigma: [f64; 2],
-    #[var(name = "epsilon1", start = 0.01, min = POSITIVE, description = "Boundary-layer width epsilon1 (Remark 4; robust_term = 2)")]
-    #[var(name = "epsilon2", start = 0.01, min = POSITIVE, description = "Boundary-layer width epsilon2 (Remark 4; robust_term = 2)")]
-    pub epsilon: [f64; 2],
-    #[var(name = "delta1", start = 0.001, min = POSITIVE, description = "Lower bound delta1 of d2hat_1 (Remark 4; robust_term = 2)")]
-    #[var(name = "delta2", start = 0.001, min = POSITIVE, description = "Lower bound delta2 of d2hat_2 (Remark 4; robust_term = 2)")]
-    pub delta: [f64; 2],
-    #[var(flatten)]
-    pub sets: FuzzySets,
-    /// Initial value of every fuzzy parameter theta_i (section V)
-    #[var(start = 0.01)]
-    pub theta0: f64,
-    /// Initial robust gains d2hat_i(0) (section V)
-    #[var(start = 0.01)]
-    pub d2_hat0: f64,
-    /// Initial observer pose; v_hat(0) = omega_hat(0) = 0.
-    #[var(
-        name = "x_hat0",
-        unit = "m",
-        description = "Initial observer x_hat (section V: 0)"
-    )]
-    #[var(
-        name = "y_hat0",
-        unit = "m",
-        description = "Initial observer y_hat (section V: 0)"
-    )]
-    #[var(
-        name = "phi_hat0",
-        unit = "rad",
-        description = "Initial observer phi_hat (section V: 0)"
-    )]
-    pub observer_pose0: [f64; 3],
-    /// High-gain observer parameter eps (observer = 2)
-    #[var(unit = "s", start = 0.01, min = POSITIVE)]
-    pub hgo_eps: f64,
-    /// Half-width of a linear zone replacing |s|^rho near 0 (not in the paper; 0 = off)
-    ///
-    /// Inside |s| < s0 the power law k_i2 |s|^rho sign(s) is replaced by its chord
-    /// k_i2 s0^rho s / s0, removing the infinite slope at 0 that makes the sampled loop chatter
-    /// (docs/paper-notes.md, "Chattering from |s|^rho").
-    #[var(
-        start = 0.0,
-        min = 0.0,
-        description = "Half-width of a linear zone replacing |s|^rho near 0 (not in the paper; 0 = off)"
-    )]
-    pub s0: f64,
-    #[var(start = SlidingSurface::IntegralTerminal, min = 1, max = 2, description = "1 = integral terminal sliding surface (eq. 29), 2 = conventional integral sliding surface (section V, comparison 1)")]
-    pub sliding_surface: SlidingSurface,
-    #[var(start = ObserverKind::AdaptiveFuzzy, min = 1, max = 2, description = "1 = adaptive fuzzy observer (eq. 10), 2 = high-gain observer (section V, comparison 2)")]
-    pub observer: ObserverKind,
-    #[var(start = RobustTerm::Sign, min = 1, max = 2, description = "1 = sign law (eq. 32-33), 2 = boundary layer with the adaptation of Remark 4")]
-    pub robust_term: RobustTerm,
-}
-
-impl ControllerParams {
-    /// The paper's stability conditions and physical sense, each failure naming the FMI variable.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        use check::*;
-        let n = Self::NAMES;
-        self.robot.validate()?;
-        let r = &self.reference;
-        finite(n.reference.v_r, r.v_r)?;
-        finite(n.reference.omega_r, r.omega_r)?;
-        for (name, v) in n.reference.pose0.into_iter().zip(r.pose0) {
-            finite(name, v)?;
-        }
-        positive(n.l1, self.l1)?;
-        // V1-bar of Theorem 1 is positive definite only for l2 > 1/2.
-        greater_than(n.l2, self.l2, 0.5, "must be > 1/2 (Theorem 1)")?;
-        type Rule = fn(&'static str, f64) -> Result<(), ParamError>;
-        let pairs: [([&'static str; 2], &[f64; 2], Rule); 11] = [
-            (n.mu, &self.mu, positive),
-            (n.sigma, &self.sigma, positive),
-            (n.alpha, &self.alpha, positive),
-            (n.beta, &self.beta, positive),
-            (n.gamma, &self.gamma, open_unit),
-            (n.k_lin, &self.k_lin, positive),
-            (n.k_pow, &self.k_pow, positive),
-            (n.eta, &self.eta, positive),
-            (n.varsigma, &self.varsigma, positive),
-            (n.epsilon, &self.epsilon, positive),
-            (n.delta, &self.delta, positive),
-        ];
-        for (names, values, rule) in pairs {
-            rule(names[0], values[0])?;
-            rule(names[1], values[1])?;
-        }
-        positive(n.k1, self.k1)?;
-        positive(n.k2, self.k2)?;
-        positive(n.k3, self.k3)?;
-        open_unit(n.rho, self.rho)?;
-        let c = self.sets.centres;
-        for (name, v) in n.sets.centres.into_iter().zip(c) {
-            finite(name, v)?;
-        }
-        if !(c[0] < c[1] && c[1] < c[2]) {
-            return Err(ParamError::new(
-                n.sets.centres[1],
-                c[1],
-                "centres must satisfy fuzzy_c1 < fuzzy_c2 < fuzzy_c3",
-            ));
-        }
-        positive(n.sets.width, self.sets.width)?;
-        finite(n.theta0, self.theta0)?;
-        finite(n.d2_hat0, self.d2_hat0)?;
-        for (name, v) in n.observer_pose0.into_iter().zip(self.observer_pose0) {
-            finite(name, v)?;
-        }
-        positive(n.hgo_eps, self.hgo_eps)?;
-        non_negative(n.s0, self.s0)
-    }
-}
+pub use crate::controller_params::{ControllerParams, ObserverKind, RobustTerm, SlidingSurface};
 
 /// Everything the controller computes at one sample instant. Public fields are the FMU's
 /// outputs; the rest feeds the Euler update.
@@ -420,7 +203,7 @@ struct Kinematic {
 impl Controller {
     /// A controller whose first sample is at `t0` with the measurement `pose` (the master sets it
     /// in initialisation mode). Observer: x_hat etc. from `observer_pose0`, and v_hat(0) =
-    /// omega_hat(0) = 0, i.e. z1(0) = -l2 x_tilde(0), z2(0) = -l2 phi_tilde(0) (PAPER-NOTES
+    /// omega_hat(0) = 0, i.e. z1(0) = -l2 x_tilde(0), z2(0) = -l2 phi_tilde(0) (docs/paper-notes.md,
     /// item 4); filter (57) v_f(0) = v_c(0); e_theta(0) taken at t0 so s(0) = 0 (29).
     pub fn new(p: ControllerParams, t0: f64, pose: [f64; 3]) -> Result<Self, ParamError> {
         p.validate()?;
@@ -743,11 +526,12 @@ impl Controller {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fmu_decl::Declared;
 
     #[test]
     fn observer_starts_with_zero_velocity_estimate() {
         let c = Controller::new(ControllerParams::default(), 0.0, [0.1, 0.2, 0.0]).unwrap();
-        // PAPER-NOTES item 4: z1(0) = -l2 x_tilde(0) = -5, z2(0) = 0.
+        // docs/paper-notes.md, item 4: z1(0) = -l2 x_tilde(0) = -5, z2(0) = 0.
         assert!((c.state().z[0] + 5.0).abs() < 1e-12);
         assert_eq!(c.state().z[1], 0.0);
         let mut c = c;

@@ -3,7 +3,7 @@
 //!
 //! Eq. (8) divides a product of memberships by the sum of all such products. With an unbounded
 //! input (phi_hat grows with time) every membership underflows and (8) becomes 0/0
-//! (PAPER-NOTES item 6). On a full grid the denominator factorises,
+//! (docs/paper-notes.md, item 6). On a full grid the denominator factorises,
 //! sum_l prod_i mu_{i,l_i}(x_i) = prod_i sum_j mu_{i,j}(x_i), so each basis function is a product
 //! of per-input normalised memberships. Those are computed as a softmax of the exponents, which
 //! is exact and never underflows to 0/0.

@@ -14,6 +14,7 @@
 
 pub mod closed_loop;
 pub mod controller;
+pub mod controller_params;
 pub mod fuzzy;
 pub mod params;
 pub mod plant;

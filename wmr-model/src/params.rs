@@ -170,7 +170,7 @@ impl RobotParams {
 mod tests {
     use super::*;
 
-    /// PAPER-NOTES: a11 = 0.687240, a12 = 3.482014, a21 = 0.995098, a22 = 3.781373.
+    /// docs/paper-notes.md: a11 = 0.687240, a12 = 3.482014, a21 = 0.995098, a22 = 3.781373.
     #[test]
     fn section_v_coefficients() {
         let p = RobotParams::default();

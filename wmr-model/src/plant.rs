@@ -1,5 +1,5 @@
 //! The Type (2,0) robot driven by two DC motors: kinematics (1) and dynamics (4), with the
-//! lumped uncertainty f of section V added as written in eq. (4) (PAPER-NOTES item 1).
+//! lumped uncertainty f of section V added as written in eq. (4) (docs/paper-notes.md, item 1).
 
 use fmu_decl::Declared;
 use nalgebra::Vector5;
