@@ -199,8 +199,16 @@ impl Model for WmrController {
         Ok(())
     }
 
+    /// Test feature: `eta1` = 0.123456 panics in fmi2DoStep, 0.234567 in the fmi2SetReal that
+    /// sets it, 0.345678 in fmi2SetFMUstate.
     fn injected_panic(v: &ControllerVars, function: &str) -> bool {
-        cfg!(feature = "panic-injection") && function == "fmi2DoStep" && v.params.eta[0] == 0.123456
+        let at = match v.params.eta[0] {
+            0.123456 => "fmi2DoStep",
+            0.234567 => "fmi2SetReal",
+            0.345678 => "fmi2SetFMUstate",
+            _ => return false,
+        };
+        cfg!(feature = "panic-injection") && function == at
     }
 }
 

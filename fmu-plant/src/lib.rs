@@ -116,10 +116,16 @@ impl Model for WmrPlant {
         Ok(())
     }
 
+    /// Test feature: `internal_step` = 0.123456 panics in fmi2DoStep, 0.234567 in fmi2GetReal,
+    /// 0.345678 in fmi2GetFMUstate.
     fn injected_panic(vars: &PlantVars, function: &str) -> bool {
-        cfg!(feature = "panic-injection")
-            && function == "fmi2DoStep"
-            && vars.params.internal_step == 0.123456
+        let at = match vars.params.internal_step {
+            0.123456 => "fmi2DoStep",
+            0.234567 => "fmi2GetReal",
+            0.345678 => "fmi2GetFMUstate",
+            _ => return false,
+        };
+        cfg!(feature = "panic-injection") && function == at
     }
 }
 

@@ -304,7 +304,7 @@ def communication_points(stop, step, steps=None):
     reps = int(np.ceil(stop / pattern.sum())) + 1
     hs = np.tile(pattern, reps)
     times = np.concatenate([[0.0], np.cumsum(hs)])
-    times = times[times <= stop + 1e-12]
+    times = times[times <= stop + 1e-9 * max(1.0, stop)]  # the FMUs' own time tolerance
     return times.tolist(), hs[: len(times) - 1].tolist()
 
 

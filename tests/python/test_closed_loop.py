@@ -6,12 +6,29 @@ from conftest import CONTROLLER, FMU_DIR, PLANT, section_v
 from wmrharness import master, metrics
 
 
-def test_proposed_scheme_meets_the_papers_bounds():
+# The measured reproduction of section V (docs/paper-notes.md, "Measured against the paper"):
+# |e_i| into 2.402e-2 from 3.117 s, max |e_theta| after 4.96 s 1.894e-3. Tolerances: 10 ms on
+# the settling time (ten samples) and 2 % on the maximum, far above the last-bit differences a
+# compiler change could make and far below what a changed law or wiring makes.
+MEASURED_SETTLE_E = 3.117
+MEASURED_MAX_E_THETA = 1.894e-3
+
+
+def test_proposed_scheme_reproduces_the_measured_section_v_result():
     m = metrics.compute(section_v("proposed"))
     assert m["all_finite"]
-    assert m["settle_e_paper_bound"] is not None and m["settle_e_paper_bound"] <= 3.5, m
-    assert m["max_e_theta_after_4.96s"] < 3e-3, m
+    assert m["settle_e_paper_bound"] == pytest.approx(MEASURED_SETTLE_E, abs=0.01), m
+    assert m["max_e_theta_after_4.96s"] == pytest.approx(MEASURED_MAX_E_THETA, rel=0.02), m
     assert m["u1_range"][1] < 5 and m["u2_range"][0] > -5, m
+
+
+def test_the_papers_velocity_error_bound_is_not_met_as_documented():
+    # The paper claims max |e_theta| <= 5.909e-4 after 4.96 s; with its adaptation law (19) the
+    # observer keeps a bias and the error stays about 3 times above (docs/paper-notes.md, item
+    # 5). If this starts failing, the README's reproduction table is stale.
+    m = metrics.compute(section_v("proposed"))
+    assert m["max_e_theta_after_4.96s"] > 2 * metrics.PAPER_E_THETA_BOUND, m
+    assert m["bias_v_hat_minus_v_last_5s"] > 5e-3 and m["bias_omega_hat_minus_omega_last_5s"] > 0.03, m
 
 
 def test_itsm_converges_faster_than_conventional_ism():
@@ -29,21 +46,45 @@ def test_high_gain_observer_comparison_converges_with_larger_voltages():
     assert m["u1_range"][0] < -5, m
 
 
-def test_matches_the_pure_rust_loop_numbers():
-    # The same numbers as wmr-model's closed_loop example at h = 1 ms.
-    m = metrics.compute(section_v("proposed"))
-    assert m["settle_e_paper_bound"] == pytest.approx(3.117, abs=2e-3)
-    assert m["max_e_theta_after_4.96s"] == pytest.approx(1.894e-3, rel=1e-2)
+def _plant_alone(steps, stop):
+    """The plant FMU under held voltages, stepped by the repeated pattern `steps`: {time: pose}."""
+    f = master.Fmu(PLANT, "plant-steps")
+    try:
+        f.slave.setupExperiment(startTime=0.0)
+        f.slave.setReal(f.vr(["u1", "u2"]), [1.0, 0.5])
+        f.slave.enterInitializationMode()
+        f.slave.exitInitializationMode()
+        times, hs = master.communication_points(stop, 1e-3, steps)
+        out = {}
+        for t, h in zip(times, hs):
+            f.slave.doStep(t, h)
+            out[round(t + h, 9)] = f.slave.getReal(f.vr(["x", "y", "phi", "v", "omega"]))
+        return out
+    finally:
+        f.close()
 
 
-def test_variable_communication_steps_stay_close_to_uniform():
-    uniform = metrics.compute(section_v("proposed"))
-    res = master.run(FMU_DIR, stop=20.0, steps=[0.5e-3, 1.5e-3])
+@pytest.mark.parametrize("pattern", [[0.25e-3, 1.75e-3], [1e-3] * 9 + [41e-3]])
+def test_the_plant_gives_the_same_trajectory_whatever_the_step_pattern(pattern):
+    # The plant subdivides any step into RK4 sub-steps of at most internal_step (0.25 ms), so
+    # at common points a step pattern must agree with uniform 1 ms steps to the integrator's
+    # rounding, not to a loose tolerance: a plant that assumed 1 ms steps is off by the
+    # fraction of the step it ignores (about 75 % of the motion over a 1.75 ms step).
+    uniform = _plant_alone(None, 0.2)
+    varied = _plant_alone(pattern, 0.2)
+    common = sorted(set(uniform) & set(varied))
+    assert len(common) >= 4
+    for t in common:
+        assert varied[t] == pytest.approx(uniform[t], rel=1e-11, abs=1e-13), t
+
+
+def test_variable_communication_steps_give_a_converging_loop():
+    # The closed loop under an alternating pattern: the controller's own numbers under such
+    # patterns are checked bit for bit against the pure-Rust loop in tests/rust/pure_loop.rs.
+    res = master.run(FMU_DIR, stop=20.0, steps=[0.25e-3, 1.75e-3])
     assert np.isclose(res.t[-1], 20.0)
     m = metrics.compute(res)
-    assert m["all_finite"]
-    assert abs(m["max_e_last_5s"] - uniform["max_e_last_5s"]) < 0.2 * uniform["max_e_last_5s"], (m, uniform)
-    assert abs(m["settle_e_paper_bound"] - uniform["settle_e_paper_bound"]) < 0.3
+    assert m["all_finite"] and m["settle_e_paper_bound"] is not None and m["settle_e_paper_bound"] < 5, m
 
 
 def test_parameter_override_changes_the_run_and_still_converges():

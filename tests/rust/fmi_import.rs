@@ -10,30 +10,87 @@ fn instance(import: &Fmi2Import, name: &str) -> InstanceCS {
         .expect("instantiate")
 }
 
-#[test]
-fn each_fmu_imports_initialises_and_steps() {
+/// The plant for 1 s under u1 = u2 = 1 V with mass `m`, the disturbance and Coulomb friction
+/// off (c_c = A_d = 0, viscous c_v kept): (x, v) at the end.
+fn plant_after_one_second(m: f64) -> [f64; 2] {
     let md = description("wmr_plant");
     let import: Fmi2Import = fmi::import::from_path(fmu_path("wmr_plant")).unwrap();
     let mut p = instance(&import, "plant");
     p.setup_experiment(None, 0.0, Some(1.0)).unwrap();
-    p.set_real(
-        &[vr(&md, "m"), vr(&md, "u1"), vr(&md, "u2")],
-        &[40.0, 1.0, 1.0],
-    )
-    .unwrap();
+    let names = ["m", "c_c", "A_d", "u1", "u2"];
+    let vrs: Vec<u32> = names.iter().map(|n| vr(&md, n)).collect();
+    p.set_real(&vrs, &[m, 0.0, 0.0, 1.0, 1.0]).unwrap();
     p.enter_initialization_mode().unwrap();
     p.exit_initialization_mode().unwrap();
     let mut x0 = [0.0; 2];
     p.get_real(&[vr(&md, "x"), vr(&md, "y")], &mut x0).unwrap();
-    assert_eq!(x0, [0.1, 0.2]);
+    assert_eq!(x0, [0.1, 0.2], "the initial pose of section V");
     for k in 0..1000 {
         p.do_step(k as f64 * 1e-3, 1e-3, true).unwrap();
     }
-    let mut v = [0.0; 2];
-    p.get_real(&[vr(&md, "x"), vr(&md, "v")], &mut v).unwrap();
-    assert!(v[0] > 0.1 && v[1] > 0.1, "{v:?}");
+    let mut out = [0.0; 2];
+    p.get_real(&[vr(&md, "x"), vr(&md, "v")], &mut out).unwrap();
     // A step beyond stopTime is refused.
     assert!(p.do_step(1.0, 1e-3, true).is_err());
+    out
+}
+
+/// Eq. (4) with omega = 0, phi = 0: v' = c_v v + a11 (u1 + u2) - a12 v, x' = v, from v = 0,
+/// x = 0.1; in closed form after 1 s.
+fn eq_4_after_one_second(m: f64) -> [f64; 2] {
+    let (n, k_t, k_b, r_a, r, c_v) = (20.0, 0.2639, 0.019, 1.6, 0.15, 0.8);
+    let a11 = n * k_t / (r_a * m * r);
+    let a12 = 2.0 * n * n * k_t * k_b / (r_a * m * r * r);
+    let (a, b) = (a12 - c_v, 2.0 * a11);
+    let t: f64 = 1.0;
+    let v = b / a * (1.0 - (-a * t).exp());
+    let x = 0.1 + b / a * (t - (1.0 - (-a * t).exp()) / a);
+    [x, v]
+}
+
+#[test]
+fn the_plant_imports_steps_and_its_mass_acts_as_eq_4_says() {
+    for m in [32.0, 40.0] {
+        let (got, want) = (plant_after_one_second(m), eq_4_after_one_second(m));
+        for (g, w) in got.iter().zip(want) {
+            // RK4 in sub-steps of 0.25 ms: error far below 1e-9 on this linear system.
+            assert!(
+                (g - w).abs() < 1e-9,
+                "m = {m}: {got:?} against eq. (4) {want:?}"
+            );
+        }
+    }
+    // And the mass matters: the heavier robot accelerates less (x after 1 s: 0.434 against
+    // 0.413), though, less damped (the uncertainty is not scaled by m in eq. 4 as written), it
+    // reaches nearly the same speed by then.
+    let (light, heavy) = (plant_after_one_second(32.0), plant_after_one_second(40.0));
+    assert!(light[0] > heavy[0] + 0.01, "{light:?} {heavy:?}");
+}
+
+#[test]
+fn the_controller_imports_steps_and_its_nominal_mass_changes_its_voltages() {
+    let md = description("wmr_controller");
+    let import: Fmi2Import = fmi::import::from_path(fmu_path("wmr_controller")).unwrap();
+    let voltages = |m: f64| {
+        let mut c = instance(&import, "controller");
+        c.setup_experiment(None, 0.0, None).unwrap();
+        c.set_real(&[vr(&md, "m")], &[m]).unwrap();
+        c.enter_initialization_mode().unwrap();
+        c.set_real(&[vr(&md, "x"), vr(&md, "y")], &[0.1, 0.2])
+            .unwrap();
+        c.exit_initialization_mode().unwrap();
+        for k in 0..100 {
+            c.do_step(k as f64 * 1e-3, 1e-3, true).unwrap();
+        }
+        let mut u = [0.0; 2];
+        c.get_real(&[vr(&md, "u1"), vr(&md, "u2")], &mut u).unwrap();
+        assert!(u.iter().all(|x| x.is_finite()), "{u:?}");
+        u
+    };
+    let (a, b) = (voltages(32.0), voltages(40.0));
+    // U = [...] / a11 with a11 ~ 1/m: the nominal mass scales the control effort.
+    assert!(a != b, "the nominal mass changed nothing: {a:?}");
+    assert!((b[0] + b[1]).abs() > (a[0] + a[1]).abs(), "{a:?} {b:?}");
 }
 
 #[test]

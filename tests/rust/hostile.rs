@@ -2,7 +2,6 @@
 //! (proptest), odd instantiation arguments, diverging parameters, concurrency, and memory over
 //! 10,000 instance lifetimes. Every call in every state the standard forbids is in
 //! `state_machine.rs`.
-use std::collections::BTreeSet;
 use std::ffi::{CStr, c_char, c_int};
 
 use proptest::prelude::*;
@@ -69,9 +68,15 @@ fn hostile_h() -> impl Strategy<Value = f64> {
     ]
 }
 
-fn op(n_real: u32, n_int: u32) -> impl Strategy<Value = Op> {
-    let vr_r = 0..n_real + 3;
-    let vr_i = 0..n_int + 2;
+/// `n` variables, the Integers at `ints` (value references are positions in the declaration,
+/// so the Integers are drawn from their own range half of the time).
+fn op(n: u32, ints: std::ops::Range<u32>) -> impl Strategy<Value = Op> {
+    let vr_r = 0..n + 3;
+    let vr_i = if ints.is_empty() {
+        (0..n + 3).boxed()
+    } else {
+        prop_oneof![0..n + 3, ints].boxed()
+    };
     prop_oneof![
         (hostile_f64(), proptest::option::of(hostile_f64())).prop_map(|(a, b)| Op::Setup(a, b)),
         Just(Op::EnterInit),
@@ -114,59 +119,190 @@ fn op(n_real: u32, n_int: u32) -> impl Strategy<Value = Op> {
     ]
 }
 
-fn n_vars(id: &str) -> (u32, u32) {
+/// What the test knows of a variable from the model description.
+#[derive(Debug, Clone)]
+struct Var {
+    integer: bool,
+    causality: String,
+    fixed: bool,
+    min: f64,
+    max: f64,
+}
+
+/// The description's variables by value reference.
+fn variables(id: &str) -> Vec<Var> {
+    use model_description::VariableKind as K;
     let md = description(id);
-    let reals = md
+    let mut out: Vec<(u32, Var)> = md
         .model_variables
         .variables
         .iter()
-        .filter(|v| matches!(v.kind, model_description::VariableKind::Real(_)))
-        .count();
-    (
-        reals as u32,
-        (md.model_variables.variables.len() - reals) as u32,
-    )
+        .map(|v| {
+            let (integer, min, max) = match &v.kind {
+                K::Real(r) => (false, r.min, r.max),
+                K::Integer(i) => (true, i.min.map(f64::from), i.max.map(f64::from)),
+                _ => panic!("{}: only Real and Integer variables here", v.name),
+            };
+            let var = Var {
+                integer,
+                causality: v.causality.clone(),
+                fixed: v.variability == "fixed",
+                min: min.unwrap_or(f64::NEG_INFINITY),
+                max: max.unwrap_or(f64::INFINITY),
+            };
+            (v.value_reference, var)
+        })
+        .collect();
+    out.sort_by_key(|(vr, _)| *vr);
+    assert!(out.iter().enumerate().all(|(i, (vr, _))| *vr as usize == i));
+    out.into_iter().map(|(_, v)| v).collect()
+}
+
+fn real_vrs(vars: &[Var]) -> Vec<Vr> {
+    (0..vars.len() as Vr)
+        .filter(|&i| !vars[i as usize].integer)
+        .collect()
 }
 
 /// All Real values of the instance, if readable now.
-fn all_reals(api: &Api, c: Comp, n: u32) -> Option<Vec<f64>> {
-    let vrs: Vec<Vr> = (0..n).collect();
-    match api.get(c, &vrs) {
+fn all_reals(api: &Api, c: Comp, vrs: &[Vr]) -> Option<Vec<f64>> {
+    match api.get(c, vrs) {
         (OK, v) => Some(v),
         _ => None,
     }
 }
 
+/// What the standard and the README say a call must return, from what the test did so far:
+/// the instance's state, the experiment, and whether a value was set that may make the model
+/// refuse to initialise or its outputs non-finite (`touched`).
+#[derive(Debug, Clone, Copy)]
+struct Oracle {
+    st: St,
+    start: f64,
+    stop: Option<f64>,
+    touched: bool,
+}
+
+const GETTABLE: [St; 3] = [St::InitializationMode, St::StepComplete, St::Terminated];
+const SETTABLE: [St; 3] = [St::Instantiated, St::InitializationMode, St::StepComplete];
+const STATUS: [St; 2] = [St::StepComplete, St::Terminated];
+
+impl Oracle {
+    fn new() -> Self {
+        Oracle {
+            st: St::Instantiated,
+            start: 0.0,
+            stop: None,
+            touched: false,
+        }
+    }
+
+    /// The status a set of value `x` on `vr` must return.
+    fn set(&self, vars: &[Var], vr: u32, x: f64, integer: bool) -> c_int {
+        let ok = SETTABLE.contains(&self.st)
+            && vars.get(vr as usize).is_some_and(|v| {
+                v.integer == integer
+                    && v.causality != "output"
+                    && !(v.fixed && self.st == St::StepComplete)
+                    && x.is_finite()
+                    && x >= v.min
+                    && x <= v.max
+            });
+        if ok { OK } else { ERROR }
+    }
+
+    /// The statuses a get of `vr` may return.
+    fn get(&self, vars: &[Var], vr: u32, integer: bool) -> Vec<c_int> {
+        match vars.get(vr as usize) {
+            Some(v) if GETTABLE.contains(&self.st) && v.integer == integer => {
+                if v.causality == "output" && (self.touched || self.st == St::InitializationMode) {
+                    vec![OK, ERROR]
+                } else {
+                    vec![OK]
+                }
+            }
+            _ => vec![ERROR],
+        }
+    }
+}
+
 fn run_sequence(api: &Api, id: &str, ops: &[Op]) -> Result<(), TestCaseError> {
-    let (n_real, _) = n_vars(id);
+    let vars = variables(id);
+    let reals = real_vrs(&vars);
     let log = Log::default();
     let cb = log.callbacks();
     let c = api.new_instance(c"prop", &cb, false);
     prop_assert!(!c.is_null());
-    let mut states: Vec<State> = Vec::new();
-    let mut blobs: Vec<Vec<u8>> = Vec::new();
+    let mut states: Vec<(State, Oracle)> = Vec::new();
+    let mut blobs: Vec<(Vec<u8>, Oracle)> = Vec::new();
+    let mut o = Oracle::new();
     for op in ops {
         // Reading the values first: a read refreshes the cached outputs that a snapshot holds.
-        let reals_before = all_reals(api, c, n_real);
+        let reals_before = all_reals(api, c, &reals);
+        if o.st == St::Instantiated {
+            prop_assert!(reals_before.is_none(), "values read before initialisation");
+        } else if !o.touched && o.st != St::InitializationMode {
+            prop_assert!(
+                reals_before.is_some(),
+                "{op:?}: the values of a clean instance are unreadable"
+            );
+        }
         let before = api.serialized(c);
-        let mut may_discard = false;
-        let mut may_warn = false;
+        // The statuses this call may return, and the oracle after it (for each status).
+        let mut expect: Vec<c_int> = vec![ERROR];
+        let mut next = o;
         let status = unsafe {
             match op {
-                Op::Setup(start, stop) => (api.setup_experiment)(
-                    c,
-                    0,
-                    0.0,
-                    *start,
-                    stop.is_some() as c_int,
-                    stop.unwrap_or(0.0),
-                ),
-                Op::EnterInit => (api.enter_initialization_mode)(c),
-                Op::ExitInit => (api.exit_initialization_mode)(c),
-                Op::Terminate => (api.terminate)(c),
-                Op::Reset => (api.reset)(c),
-                Op::SetReal(v, x) => api.set(c, &[*v], &[*x]),
+                Op::Setup(start, stop) => {
+                    let ok = o.st == St::Instantiated
+                        && start.is_finite()
+                        && stop.is_none_or(|s| s.is_finite() && s >= *start);
+                    if ok {
+                        expect = vec![OK];
+                        (next.start, next.stop) = (*start, *stop);
+                    }
+                    (api.setup_experiment)(
+                        c,
+                        0,
+                        0.0,
+                        *start,
+                        stop.is_some() as c_int,
+                        stop.unwrap_or(0.0),
+                    )
+                }
+                Op::EnterInit => {
+                    if o.st == St::Instantiated {
+                        expect = vec![OK];
+                        next.st = St::InitializationMode;
+                    }
+                    (api.enter_initialization_mode)(c)
+                }
+                Op::ExitInit => {
+                    if o.st == St::InitializationMode {
+                        expect = if o.touched { vec![OK, ERROR] } else { vec![OK] };
+                        next.st = St::StepComplete;
+                    }
+                    (api.exit_initialization_mode)(c)
+                }
+                Op::Terminate => {
+                    if o.st == St::StepComplete {
+                        expect = vec![OK];
+                        next.st = St::Terminated;
+                    }
+                    (api.terminate)(c)
+                }
+                Op::Reset => {
+                    expect = vec![OK];
+                    next = Oracle::new();
+                    (api.reset)(c)
+                }
+                Op::SetReal(v, x) => {
+                    expect = vec![o.set(&vars, *v, *x, false)];
+                    next.touched = true;
+                    api.set(c, &[*v], &[*x])
+                }
                 Op::GetReal(v) => {
+                    expect = o.get(&vars, *v, false);
                     let (s, out) = api.get(c, &[*v]);
                     if s == OK {
                         prop_assert!(
@@ -177,77 +313,101 @@ fn run_sequence(api: &Api, id: &str, ops: &[Op]) -> Result<(), TestCaseError> {
                     }
                     s
                 }
-                Op::SetInteger(v, x) => api.set_int(c, &[*v], &[*x]),
+                Op::SetInteger(v, x) => {
+                    expect = vec![o.set(&vars, *v, *x as f64, true)];
+                    next.touched = true;
+                    api.set_int(c, &[*v], &[*x])
+                }
                 Op::GetInteger(v) => {
+                    expect = o.get(&vars, *v, true);
                     let mut x = 0;
                     (api.get_integer)(c, v, 1, &mut x)
                 }
                 Op::GetBoolean(v) => {
+                    // These models have no Boolean variable.
                     let mut x = 0;
                     (api.get_boolean)(c, v, 1, &mut x)
                 }
                 Op::DoStep(offset, h) => {
-                    may_discard = true;
-                    may_warn = true;
                     let mut t = 0.0;
                     (api.get_real_status)(c, 2, &mut t);
-                    api.step(c, t + offset.unwrap_or(0.0), *h)
+                    let t_step = t + offset.unwrap_or(0.0);
+                    let tol = 1e-9 * (1.0 + t.abs());
+                    let legal = o.st == St::StepComplete
+                        && t_step.is_finite()
+                        && (t_step - t).abs() <= tol
+                        && h.is_finite()
+                        && *h > 0.0
+                        && o.stop
+                            .is_none_or(|s| t_step + h <= s + 1e-9 * (1.0 + s.abs()));
+                    if legal {
+                        // The model may warn (a long step) or not take it (fmi2Discard).
+                        expect = vec![OK, WARNING, DISCARD];
+                    }
+                    api.step(c, t_step, *h)
                 }
                 Op::GetState => {
+                    expect = vec![OK];
                     let mut s: State = std::ptr::null_mut();
                     let st = (api.get_fmu_state)(c, &mut s);
                     if st == OK {
-                        states.push(s);
+                        states.push((s, o));
                     }
                     st
                 }
                 Op::SetState(i) => match states.get(*i) {
-                    Some(s) => (api.set_fmu_state)(c, *s),
+                    Some((s, saved)) => {
+                        expect = vec![OK];
+                        next = *saved;
+                        (api.set_fmu_state)(c, *s)
+                    }
                     None => (api.set_fmu_state)(c, std::ptr::null_mut()),
                 },
                 Op::FreeState(i) => {
+                    expect = vec![OK];
                     if *i < states.len() {
-                        let mut s = states.remove(*i);
+                        let (mut s, _) = states.remove(*i);
                         (api.free_fmu_state)(c, &mut s)
                     } else {
                         let mut s: State = std::ptr::null_mut();
                         (api.free_fmu_state)(c, &mut s)
                     }
                 }
-                Op::Serialize(i) => match states.get(*i) {
-                    Some(s) => {
+                Op::Serialize(i) => match states.get(*i).copied() {
+                    Some((s, saved)) => {
+                        expect = vec![OK];
                         let mut n = 0usize;
-                        let st = (api.serialized_fmu_state_size)(c, *s, &mut n);
+                        let st = (api.serialized_fmu_state_size)(c, s, &mut n);
                         if st == OK {
                             let mut buf = vec![0u8; n];
                             // A too-small buffer first: refused.
                             prop_assert_eq!(
                                 (api.serialize_fmu_state)(
                                     c,
-                                    *s,
+                                    s,
                                     buf.as_mut_ptr() as *mut c_char,
                                     n.saturating_sub(1)
                                 ),
                                 ERROR
                             );
-                            let st = (api.serialize_fmu_state)(
-                                c,
-                                *s,
-                                buf.as_mut_ptr() as *mut c_char,
-                                n,
-                            );
+                            let st =
+                                (api.serialize_fmu_state)(c, s, buf.as_mut_ptr() as *mut c_char, n);
                             if st == OK {
-                                blobs.push(buf);
+                                blobs.push((buf, saved));
                             }
                             st
                         } else {
                             st
                         }
                     }
-                    None => OK,
+                    None => {
+                        expect = vec![OK];
+                        OK
+                    }
                 },
                 Op::Deserialize(i, trunc, flip) => match blobs.get(*i) {
-                    Some(b) => {
+                    Some((b, saved)) => {
+                        let saved = *saved;
                         let mut b = b.clone();
                         let altered = trunc.is_some_and(|t| t < b.len())
                             || flip.is_some_and(|(at, _)| at < b.len());
@@ -266,15 +426,16 @@ fn run_sequence(api: &Api, id: &str, ops: &[Op]) -> Result<(), TestCaseError> {
                             b.len(),
                             &mut s,
                         );
-                        if altered {
-                            prop_assert_eq!(st, ERROR, "an altered buffer was accepted");
-                        }
+                        expect = vec![if altered { ERROR } else { OK }];
                         if st == OK {
-                            states.push(s);
+                            states.push((s, saved));
                         }
                         st
                     }
-                    None => OK,
+                    None => {
+                        expect = vec![OK];
+                        OK
+                    }
                 },
                 Op::DeserializeGarbage(g) => {
                     let mut s: State = std::ptr::null_mut();
@@ -288,7 +449,9 @@ fn run_sequence(api: &Api, id: &str, ops: &[Op]) -> Result<(), TestCaseError> {
                     st
                 }
                 Op::RealStatus(k) => {
-                    may_discard = true;
+                    if STATUS.contains(&o.st) {
+                        expect = vec![if *k == 2 { OK } else { DISCARD }];
+                    }
                     let mut x = 0.0;
                     let st = (api.get_real_status)(c, *k, &mut x);
                     if st == OK {
@@ -297,28 +460,35 @@ fn run_sequence(api: &Api, id: &str, ops: &[Op]) -> Result<(), TestCaseError> {
                     st
                 }
                 Op::BooleanStatus(k) => {
-                    may_discard = true;
+                    if STATUS.contains(&o.st) {
+                        expect = vec![if *k == 3 { OK } else { DISCARD }];
+                    }
                     let mut x = 0;
                     (api.get_boolean_status)(c, *k, &mut x)
                 }
                 Op::DebugLogging(on) => {
+                    expect = vec![OK];
                     (api.set_debug_logging)(c, *on as c_int, 0, std::ptr::null())
                 }
             }
         };
-        let mut allowed: BTreeSet<c_int> = [OK, ERROR].into();
-        if may_discard {
-            allowed.insert(DISCARD);
-        }
-        if may_warn {
-            allowed.insert(WARNING);
-        }
         prop_assert!(
             status != FATAL,
             "{op:?} returned fmi2Fatal: {:?}",
             log.take()
         );
-        prop_assert!(allowed.contains(&status), "{op:?} returned {status}");
+        prop_assert!(
+            expect.contains(&status),
+            "{:?} in {:?} returned {} where {:?} was due: {:?}",
+            op,
+            o,
+            status,
+            expect,
+            log.take()
+        );
+        if status == OK || status == WARNING || status == DISCARD {
+            o = next;
+        }
         if status == ERROR {
             // A rejected call changes nothing.
             prop_assert_eq!(
@@ -330,7 +500,7 @@ fn run_sequence(api: &Api, id: &str, ops: &[Op]) -> Result<(), TestCaseError> {
         }
         if status == DISCARD {
             prop_assert_eq!(
-                all_reals(api, c, n_real),
+                all_reals(api, c, &reals),
                 reals_before,
                 "{:?} returned fmi2Discard but changed a value",
                 op
@@ -338,7 +508,7 @@ fn run_sequence(api: &Api, id: &str, ops: &[Op]) -> Result<(), TestCaseError> {
         }
     }
     unsafe {
-        for mut s in states {
+        for (mut s, _) in states {
             prop_assert_eq!((api.free_fmu_state)(c, &mut s), OK);
         }
         (api.free_instance)(c);
@@ -356,12 +526,14 @@ fn random_call_sequences_never_break_an_instance() {
         .unwrap_or(128);
     for id in IDS {
         let api = Api::of(id);
-        let (n_real, n_int) = n_vars(id);
+        let vars = variables(id);
+        let n = vars.len() as u32;
+        let first_int = vars.iter().position(|v| v.integer).unwrap_or(vars.len()) as u32;
         // Sequences biased towards a running instance: a legal prefix, then anything.
         let prefix = [Op::Setup(0.0, None), Op::EnterInit, Op::ExitInit];
         let strategy = (
             any::<bool>(),
-            proptest::collection::vec(op(n_real, n_int), 1..40),
+            proptest::collection::vec(op(n, first_int..n), 1..40),
         )
             .prop_map(move |(legal_start, ops)| {
                 if legal_start {
@@ -370,11 +542,22 @@ fn random_call_sequences_never_break_an_instance() {
                     ops
                 }
             });
-        let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig {
+        // Seeded, so a run is repeatable; failing cases are kept in
+        // tests/rust/hostile.proptest-regressions and replayed first on every later run.
+        use proptest::test_runner::{FileFailurePersistence, RngAlgorithm, TestRng, TestRunner};
+        let seed = std::env::var("WMR_PROPTEST_SEED")
+            .ok()
+            .and_then(|v| v.parse::<u8>().ok())
+            .unwrap_or(9);
+        let config = ProptestConfig {
             cases,
-            failure_persistence: None,
+            failure_persistence: Some(Box::new(FileFailurePersistence::Direct(
+                "rust/hostile.proptest-regressions",
+            ))),
             ..ProptestConfig::default()
-        });
+        };
+        let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &[seed; 32]);
+        let mut runner = TestRunner::new_with_rng(config, rng);
         runner
             .run(&strategy, |ops| run_sequence(&api, id, &ops))
             .unwrap_or_else(|e| panic!("{id}: {e}"));
@@ -445,8 +628,8 @@ fn divergence_is_caught_before_any_output_turns_non_finite() {
         [vr(&pmd, "u1"), vr(&pmd, "u2")],
         [vr(&cmd, "u1"), vr(&cmd, "u2")],
     );
-    let all_c: Vec<Vr> = (0..n_vars("wmr_controller").0).collect();
-    let all_p: Vec<Vr> = (0..n_vars("wmr_plant").0).collect();
+    let all_c: Vec<Vr> = real_vrs(&variables("wmr_controller"));
+    let all_p: Vec<Vr> = real_vrs(&variables("wmr_plant"));
     plant.enter_init(p);
     ctrl.enter_init(c);
     let mut refused = None;
@@ -477,9 +660,33 @@ fn divergence_is_caught_before_any_output_turns_non_finite() {
             }
         }
         let t = k as f64 * 1e-3;
-        for (name, api, inst) in [("controller", &ctrl, c), ("plant", &plant, p)] {
+        // (name, API, instance, its Real outputs and parameters, its inputs, their values)
+        type Member<'a> = (&'a str, &'a Api, Comp, &'a Vec<Vr>, &'a [Vr], Vec<f64>);
+        let inputs: [Member; 2] = [
+            ("controller", &ctrl, c, &all_c, &pose_c, pose.clone()),
+            ("plant", &plant, p, &all_p, &u_p, u.clone()),
+        ];
+        for (name, api, inst, all, input_vrs, input) in inputs {
+            let (_, before) = api.get(inst, all);
             let s = api.step(inst, t, 1e-3);
             if s != OK {
+                // Rolled back: every Real as before the call (the outputs recomputed from the
+                // model's state, by setting the same inputs again), the time not advanced, and
+                // the model marked as unable to go on.
+                assert_eq!(s, DISCARD, "{name} at step {k}");
+                assert_eq!(api.set(inst, input_vrs, &input), OK);
+                let (_, after) = api.get(inst, all);
+                let same = before
+                    .iter()
+                    .zip(&after)
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(same, "{name}: the discarded step changed a value");
+                let (mut last, mut terminated) = (-1.0, 0);
+                unsafe {
+                    assert_eq!((api.get_real_status)(inst, 2, &mut last), OK);
+                    assert_eq!((api.get_boolean_status)(inst, 3, &mut terminated), OK);
+                }
+                assert_eq!((last, terminated), (t, 1), "{name} at step {k}");
                 refused = Some((k, name, s));
                 break 'run;
             }
@@ -487,10 +694,10 @@ fn divergence_is_caught_before_any_output_turns_non_finite() {
     }
     let (k, who, status) = refused
         .expect("gains of 1e6 at 1 ms did not destabilise the loop: the test proves nothing");
-    assert!(
-        status == DISCARD || status == ERROR,
-        "{who} at step {k}: {status}"
-    );
+    if who == "controller output" {
+        // Outputs that would not be finite are refused, not handed on.
+        assert_eq!(status, ERROR, "{who} at step {k}");
+    }
     assert!(
         log.take()
             .iter()
@@ -583,5 +790,118 @@ fn ten_thousand_instance_lifetimes_do_not_grow_memory() {
             grown < 1024,
             "{id}: resident memory grew by {grown} KiB over 10,000 lifetimes"
         );
+    }
+}
+
+/// Buffers that pass the magic number and the checksum (resealed after the change), so the
+/// checks behind them are reached: each is refused with its own reason. The offsets follow the
+/// format documented in fmi2-cs/src/snapshot.rs.
+#[test]
+fn resealed_state_buffers_are_refused_for_what_is_wrong_in_them() {
+    use fmi2_cs::snapshot::fnv1a;
+    let (plant, ctrl) = (Api::of("wmr_plant"), Api::of("wmr_controller"));
+    let log = Log::default();
+    let cb = log.callbacks();
+    let p = plant.new_instance(c"plant", &cb, false);
+    let c = ctrl.new_instance(c"controller", &cb, false);
+    for (api, inst) in [(&plant, p), (&ctrl, c)] {
+        api.enter_init(inst);
+        assert_eq!(unsafe { (api.exit_initialization_mode)(inst) }, OK);
+    }
+    let good = plant.serialized(p).unwrap();
+    let body = good[..good.len() - 8].to_vec();
+    let seal = |mut b: Vec<u8>| {
+        let sum = fnv1a(&b);
+        b.extend_from_slice(&sum.to_le_bytes());
+        b
+    };
+    let guid_len = u32::from_le_bytes(body[12..16].try_into().unwrap()) as usize;
+    let g0 = 16 + guid_len; // the instance state code
+    let vars = g0 + 51; // the first variable's type tag
+    let n_vars = description("wmr_plant").model_variables.variables.len();
+    let m_index = vr(&description("wmr_plant"), "m") as usize;
+    let after_vars = vars + 9 * n_vars; // all of the plant's variables are Real: tag + f64
+    let edit = |f: &dyn Fn(&mut Vec<u8>)| {
+        let mut b = body.clone();
+        f(&mut b);
+        seal(b)
+    };
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("the unchanged buffer", seal(body.clone()), ""),
+        (
+            "another GUID",
+            edit(&|b| b[16] = if b[16] == b'{' { b'(' } else { b'{' }),
+            "belongs to the model with GUID",
+        ),
+        (
+            "the other model's state",
+            ctrl.serialized(c).unwrap(),
+            "belongs to the model with GUID",
+        ),
+        (
+            "an invalid state code",
+            edit(&|b| b[g0] = 7),
+            "invalid instance state code 7",
+        ),
+        (
+            "a non-finite time",
+            edit(&|b| b[g0 + 22..g0 + 30].copy_from_slice(&f64::NAN.to_le_bytes())),
+            "time = NaN is not finite",
+        ),
+        (
+            "another number of variables",
+            edit(&|b| b[g0 + 47] = b[g0 + 47].wrapping_add(1)),
+            "variables where this model has",
+        ),
+        (
+            "a Real stored as an Integer",
+            edit(&|b| b[vars] = 1),
+            "is stored with another type",
+        ),
+        (
+            "a mass out of its range",
+            edit(&|b| {
+                let at = vars + 9 * m_index + 1;
+                b[at..at + 8].copy_from_slice(&(-1.0f64).to_le_bytes())
+            }),
+            "`m` = -1 is outside its range (0, inf)",
+        ),
+        (
+            "another model state version",
+            edit(&|b| b[after_vars + 1] = b[after_vars + 1].wrapping_add(1)),
+            "model state version",
+        ),
+        (
+            "a missing byte",
+            edit(&|b| {
+                b.pop();
+            }),
+            "truncated",
+        ),
+        ("a byte too many", edit(&|b| b.push(0)), "left over"),
+    ];
+    for (what, buf, want) in cases {
+        let mut s: State = std::ptr::null_mut();
+        let status = unsafe {
+            (plant.deserialize_fmu_state)(p, buf.as_ptr() as *const c_char, buf.len(), &mut s)
+        };
+        let lines = log.take();
+        if want.is_empty() {
+            assert_eq!(status, OK, "{what}: {lines:?}");
+            assert_eq!(unsafe { (plant.free_fmu_state)(p, &mut s) }, OK);
+        } else {
+            assert_eq!(status, ERROR, "{what} was accepted");
+            assert!(
+                lines
+                    .iter()
+                    .any(|l| l.contains("serialized FMU state refused") && l.contains(want)),
+                "{what}: {lines:?}"
+            );
+            assert!(s.is_null(), "{what}: a state was created");
+        }
+    }
+    unsafe {
+        (plant.free_instance)(p);
+        (ctrl.free_instance)(c);
     }
 }

@@ -55,3 +55,58 @@ fn injected_panic_in_do_step_becomes_fatal_and_the_host_survives() {
         unsafe { (api.free_instance)(c) };
     }
 }
+
+static HELD_BY_A_FATAL_INSTANCE: std::sync::Mutex<Vec<usize>> = std::sync::Mutex::new(Vec::new());
+
+/// The barrier is in every entry point, not only fmi2DoStep: a panic in a getter, a setter or
+/// a state function is fmi2Fatal with its message, and the host goes on.
+#[test]
+fn injected_panics_in_getters_setters_and_state_functions_become_fatal() {
+    type Case = (&'static str, &'static str, f64, &'static str);
+    let cases: [Case; 4] = [
+        ("wmr_plant", "internal_step", 0.234567, "fmi2GetReal"),
+        ("wmr_plant", "internal_step", 0.345678, "fmi2GetFMUstate"),
+        ("wmr_controller", "eta1", 0.234567, "fmi2SetReal"),
+        ("wmr_controller", "eta1", 0.345678, "fmi2SetFMUstate"),
+    ];
+    for (id, trigger, marker, function) in cases {
+        let md = description(id);
+        let api = Api::load(&library(id), &md.guid);
+        let log = Log::default();
+        let cb = log.callbacks();
+        let c = api.new_instance(c"victim", &cb, false);
+        let set = api.set(c, &[vr(&md, trigger)], &[marker]);
+        let status = if function == "fmi2SetReal" {
+            set
+        } else {
+            assert_eq!(set, OK);
+            api.enter_init(c);
+            assert_eq!(unsafe { (api.exit_initialization_mode)(c) }, OK);
+            let mut s: wmr_fmu_tests::raw::State = std::ptr::null_mut();
+            match function {
+                "fmi2GetReal" => api.get(c, &[vr(&md, "x")]).0,
+                "fmi2GetFMUstate" => unsafe { (api.get_fmu_state)(c, &mut s) },
+                _ => unsafe {
+                    // fmi2SetFMUstate: get a state (no panic there), then set it. A fatal
+                    // instance refuses fmi2FreeFMUstate too, so the state stays allocated; it is
+                    // kept reachable for valgrind's leak check (scripts/memcheck).
+                    assert_eq!((api.get_fmu_state)(c, &mut s), OK);
+                    HELD_BY_A_FATAL_INSTANCE.lock().unwrap().push(s as usize);
+                    (api.set_fmu_state)(c, s)
+                },
+            }
+        };
+        assert_eq!(status, FATAL, "{id}: {function}");
+        let want = format!("4: {function}: internal error (panic): injected fault in {function}");
+        assert!(
+            log.take().iter().any(|l| l.starts_with(&want)),
+            "{id}: {function}"
+        );
+        assert_eq!(
+            api.step(c, 0.0, 1e-3),
+            ERROR,
+            "{id}: fatal after {function}"
+        );
+        unsafe { (api.free_instance)(c) };
+    }
+}

@@ -61,23 +61,40 @@ pub fn run(
     h: f64,
     stop: f64,
 ) -> Result<Vec<Sample>, ParamError> {
-    let mut plant = Plant::new(plant, 0.0)?;
-    let mut ctrl = Controller::new(controller, 0.0, plant.pose())?;
     let n = (stop / h).round() as usize;
-    let mut out = Vec::with_capacity(n + 1);
-    for k in 0..=n {
+    let times: Vec<f64> = (0..=n).map(|k| k as f64 * h).collect();
+    run_points(plant, controller, &times, &vec![h; n])
+}
+
+/// The loop over the communication points `times` (from `times[0]`) with the step sizes `hs`
+/// (`hs[k]` from `times[k]`; one fewer than `times`), exactly as a master drives the FMUs: each
+/// model is told the communication point before it steps.
+pub fn run_points(
+    plant: PlantParams,
+    controller: ControllerParams,
+    times: &[f64],
+    hs: &[f64],
+) -> Result<Vec<Sample>, ParamError> {
+    assert_eq!(hs.len() + 1, times.len(), "one step size per interval");
+    let t0 = times[0];
+    let mut plant = Plant::new(plant, t0)?;
+    let mut ctrl = Controller::new(controller, t0, plant.pose())?;
+    let mut out = Vec::with_capacity(times.len());
+    for (k, &t) in times.iter().enumerate() {
         let pose = plant.pose();
         let ev = ctrl.evaluate(pose);
         let s = plant.state();
         out.push(Sample {
-            t: k as f64 * h,
+            t,
             plant: [s[0], s[1], s[2], s[3], s[4]],
             controller: ev,
         });
-        if k == n {
-            break;
+        let Some(&h) = hs.get(k) else { break };
+        if ctrl.time() != t {
+            ctrl.set_time(t);
         }
         ctrl.step(pose, h);
+        plant.set_time(t);
         plant.step(ev.u, h);
     }
     Ok(out)

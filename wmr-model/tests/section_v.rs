@@ -9,19 +9,35 @@ fn metrics(set: &str, h: f64) -> Metrics {
     Metrics::of(&trace)
 }
 
+/// The measured reproduction (docs/paper-notes.md, "Measured against the paper"): |e_i| into
+/// 2.402e-2 from 3.117 s and max |e_theta| after 4.96 s of 1.894e-3. Tolerances: ten samples on
+/// the time, 2 % on the maximum.
 #[test]
-fn proposed_scheme_meets_the_papers_bounds() {
+fn proposed_scheme_reproduces_the_measured_section_v_result() {
     let m = metrics("proposed", 1e-3);
     assert!(m.all_finite);
     let settle = m.settle_e_paper.expect("|e_i| never stays below 2.402e-2");
-    assert!(settle <= 3.5, "|e_i| < 2.402e-2 only from {settle} s");
     assert!(
-        m.max_e_theta_after_4_96.unwrap() < 3e-3,
-        "max |e_theta| after 4.96 s = {:?}",
-        m.max_e_theta_after_4_96
+        (settle - 3.117).abs() <= 0.01,
+        "|e_i| < 2.402e-2 from {settle} s"
+    );
+    let eth = m.max_e_theta_after_4_96.unwrap();
+    assert!(
+        (eth / 1.894e-3 - 1.0).abs() < 0.02,
+        "max |e_theta| after 4.96 s = {eth}"
     );
     // Voltages stay in the range a real 24 V drive has.
     assert!(m.u1_range[1] < 5.0 && m.u2_range[0] > -5.0, "{m:?}");
+}
+
+/// Where the paper is not met, on record: its bound 5.909e-4 on |e_theta| after 4.96 s, missed
+/// by a factor of about 3 because law (19) leaves an observer bias (docs/paper-notes.md,
+/// item 5). A failure here means the README's reproduction table is stale.
+#[test]
+fn the_papers_velocity_error_bound_is_not_met_as_documented() {
+    let m = metrics("proposed", 1e-3);
+    assert!(m.max_e_theta_after_4_96.unwrap() > 2.0 * 5.909e-4, "{m:?}");
+    assert!(m.bias_v > 5e-3 && m.bias_omega > 0.03, "{m:?}");
 }
 
 #[test]
