@@ -17,7 +17,7 @@ use fmi2_cs::{
     StepError, StepReport,
 };
 use fmu_decl::{Declared, number};
-use wmr_model::controller::{Controller, ControllerParams, ControllerState, STATE_LEN};
+use wmr_model::controller::{Controller, ControllerParams, ControllerState, Evaluation, STATE_LEN};
 
 /// Every variable of the controller (names are the interface contract).
 #[derive(Debug, Clone, Copy, PartialEq, Declared)]
@@ -96,7 +96,25 @@ pub struct ControllerVars {
     pub d2_hat2: f64,
     #[var(flatten)]
     pub params: ControllerParams,
+    #[var(start = OutputTiming::Feedthrough, min = 1, max = 2, description = "1 = voltages at the communication point from the pose set there (direct feedthrough); 2 = voltages computed in fmi2DoStep from the pose at the step's start and held until the next step (one sample of computation delay, the same in every master)")]
+    pub output_timing: OutputTiming,
 }
+
+/// When the controller computes the voltages it hands out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputTiming {
+    /// At the communication point, from the pose set there (direct feedthrough): exact in a
+    /// Gauss-Seidel master that sets the pose before it reads the voltages.
+    Feedthrough = 1,
+    /// In fmi2DoStep, from the pose at the step's start, held as the output until the next
+    /// step: one sample of computation delay, as a digital controller on a bench, and the same
+    /// result whether a master exchanges before or after stepping.
+    Delayed = 2,
+}
+fmu_decl::integer_enum!(OutputTiming {
+    Feedthrough = 1,
+    Delayed = 2
+});
 
 static INFO: ModelInfo = ModelInfo {
     model_name: "WmrController",
@@ -121,28 +139,87 @@ pub const LONG_STEP: f64 = 5e-3;
 pub struct WmrController {
     ctrl: Controller,
     warned_long_step: bool,
+    timing: OutputTiming,
+    /// Feedthrough: the voltages of the last evaluation handed out, which the plant holds over
+    /// the next step; the observer integrates these (a master may have read them before it set
+    /// the pose of this step).
+    handed_out: Option<[f64; 2]>,
+    /// Delayed: the evaluation the outputs show until the next step, and d2_hat at it.
+    held: (Evaluation, [f64; 2]),
+}
+
+/// The numbers of an [`Evaluation`], in a fixed order (FMU states).
+const EVALUATION_LEN: usize = 28;
+
+fn evaluation_to_values(ev: &Evaluation, out: &mut Vec<f64>) {
+    let parts: [&[f64]; 11] = [
+        &ev.u,
+        &ev.pose_r,
+        &ev.estimate,
+        &ev.e,
+        &ev.e_theta,
+        &ev.s,
+        &ev.vel_c,
+        &ev.tilde,
+        &ev.g_hat,
+        &ev.big_u,
+        &ev.e_pow,
+    ];
+    parts.iter().for_each(|p| out.extend_from_slice(p));
+}
+
+fn evaluation_from_values(v: &[f64]) -> Evaluation {
+    let mut ev = Evaluation::default();
+    let mut rest = v;
+    let mut take = |dst: &mut [f64]| {
+        let (a, b) = rest.split_at(dst.len());
+        dst.copy_from_slice(a);
+        rest = b;
+    };
+    take(&mut ev.u);
+    take(&mut ev.pose_r);
+    take(&mut ev.estimate);
+    take(&mut ev.e);
+    take(&mut ev.e_theta);
+    take(&mut ev.s);
+    take(&mut ev.vel_c);
+    take(&mut ev.tilde);
+    take(&mut ev.g_hat);
+    take(&mut ev.big_u);
+    take(&mut ev.e_pow);
+    ev
 }
 
 impl Model for WmrController {
     type Vars = ControllerVars;
-    const STATE_VERSION: u32 = 1;
+    const STATE_VERSION: u32 = 2;
 
     fn info() -> &'static ModelInfo {
         &INFO
     }
 
     fn configure(vars: &ControllerVars, start_time: f64) -> Result<Self, ModelError> {
-        let ctrl = Controller::new(vars.params, start_time, [vars.x, vars.y, vars.phi])
-            .map_err(ModelError::new)?;
+        let pose = [vars.x, vars.y, vars.phi];
+        let mut ctrl = Controller::new(vars.params, start_time, pose).map_err(ModelError::new)?;
+        let held = (ctrl.evaluate(pose), ctrl.state().d2_hat);
         Ok(Self {
             ctrl,
             warned_long_step: false,
+            timing: vars.output_timing,
+            handed_out: None,
+            held,
         })
     }
 
     fn calculate(&mut self, v: &mut ControllerVars) {
-        let ev = self.ctrl.evaluate([v.x, v.y, v.phi]);
-        let st = self.ctrl.state();
+        let (ev, d2_hat) = match self.timing {
+            OutputTiming::Feedthrough => {
+                let ev = self.ctrl.evaluate([v.x, v.y, v.phi]);
+                self.handed_out = Some(ev.u);
+                (ev, self.ctrl.state().d2_hat)
+            }
+            OutputTiming::Delayed => self.held,
+        };
         [v.u1, v.u2] = ev.u;
         [v.x_r, v.y_r, v.phi_r] = ev.pose_r;
         [v.x_hat, v.y_hat, v.phi_hat, v.v_hat, v.omega_hat] = ev.estimate;
@@ -150,7 +227,7 @@ impl Model for WmrController {
         [v.e_v, v.e_omega] = ev.e_theta;
         [v.s1, v.s2] = ev.s;
         [v.v_c, v.omega_c] = ev.vel_c;
-        [v.d2_hat1, v.d2_hat2] = st.d2_hat;
+        [v.d2_hat1, v.d2_hat2] = d2_hat;
     }
 
     fn do_step(&mut self, v: &ControllerVars, t: f64, h: f64) -> Result<StepReport, StepError> {
@@ -165,7 +242,19 @@ impl Model for WmrController {
         if self.ctrl.time() != t {
             self.ctrl.set_time(t);
         }
-        self.ctrl.step([v.x, v.y, v.phi], h);
+        let pose = [v.x, v.y, v.phi];
+        match self.timing {
+            OutputTiming::Feedthrough => {
+                self.ctrl.step_applied(pose, h, self.handed_out);
+            }
+            OutputTiming::Delayed => {
+                // The plant holds the voltages shown since the last step; the new ones, from
+                // the pose at this step's start, are shown from the end of this step on.
+                let d2_hat = self.ctrl.state().d2_hat;
+                let ev = self.ctrl.step_applied(pose, h, Some(self.held.0.u));
+                self.held = (ev, d2_hat);
+            }
+        }
         let mut report = StepReport::default();
         if h > LONG_STEP && !self.warned_long_step {
             self.warned_long_step = true;
@@ -181,12 +270,19 @@ impl Model for WmrController {
         self.ctrl.health().map_err(str::to_string)
     }
 
-    /// The long-step warning flag, then the controller state as numbers.
+    /// The long-step warning flag, the controller state, the voltages handed out (flag and
+    /// two numbers), the held evaluation and its d2_hat.
     fn save_state(&self, w: &mut StateWriter) {
         w.bool(self.warned_long_step);
         let mut values = Vec::with_capacity(STATE_LEN);
         self.ctrl.state().to_values(&mut values);
         w.f64s(&values);
+        w.bool(self.handed_out.is_some());
+        w.f64s(&self.handed_out.unwrap_or_default());
+        let mut held = Vec::with_capacity(EVALUATION_LEN + 2);
+        evaluation_to_values(&self.held.0, &mut held);
+        held.extend_from_slice(&self.held.1);
+        w.f64s(&held);
     }
 
     fn load_state(&mut self, r: &mut StateReader) -> Result<(), ModelError> {
@@ -194,8 +290,16 @@ impl Model for WmrController {
         let values = r.f64s(STATE_LEN, "controller state")?;
         let state = ControllerState::from_values(&values)
             .ok_or_else(|| ModelError::new("controller state is malformed"))?;
+        let has_handed_out = r.bool("handed-out flag")?;
+        let handed_out = r.f64s(2, "voltages handed out")?;
+        let held = r.f64s(EVALUATION_LEN + 2, "held evaluation")?;
         self.warned_long_step = warned;
         self.ctrl.set_state(state);
+        self.handed_out = has_handed_out.then(|| [handed_out[0], handed_out[1]]);
+        self.held = (
+            evaluation_from_values(&held),
+            [held[EVALUATION_LEN], held[EVALUATION_LEN + 1]],
+        );
         Ok(())
     }
 

@@ -5,6 +5,7 @@
                              [--system systems/wmr_closed_loop.toml]
     python -m wmrharness reproduce [--out results]
     python -m wmrharness interface        (the README's interface tables, from the built FMUs)
+    python -m wmrharness schemes [--out results]   (output_timing x master scheme, results/SCHEMES.md)
 
 `--config` names a parameter set of the system. Bad input (an option, a system file, a value
 an FMU refuses) gets a one-line error naming it and exit code 2; nothing is written then. The
@@ -46,6 +47,20 @@ def cmd_interface(args):
     print(tables(args.fmu_dir), end="")
 
 
+def cmd_schemes(args):
+    from .tools import schemes_table
+
+    table = schemes_table(args.fmu_dir)
+    text = ("# The controller in masters that exchange before and after stepping\n\n"
+            "Written by `python -m wmrharness schemes` (run by `./scripts/demo`): max |e_i| over the last 5 s / "
+            "max |e_theta| after 4.96 s, 20 s of section V. Gauss-Seidel sets the pose, then reads the voltages; "
+            "Jacobi (and libcosim's fixed-step algorithm) reads every output, then sets every input.\n\n" + table)
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "SCHEMES.md"), "w") as f:
+        f.write(text)
+    print(text, end="")
+
+
 def main(argv=None):
     from .system import CLOSED_LOOP, MasterError
 
@@ -64,9 +79,11 @@ def main(argv=None):
     rp.add_argument("--out", default="results")
     rp.add_argument("--step", type=float, default=1e-3)
     sub.add_parser("interface", help="print the interface tables of the README")
+    sc = sub.add_parser("schemes", help="output_timing under Gauss-Seidel and Jacobi masters, results/SCHEMES.md")
+    sc.add_argument("--out", default="results")
     args = p.parse_args(argv)
     try:
-        {"run": cmd_run, "reproduce": cmd_reproduce, "interface": cmd_interface}[args.cmd](args)
+        {"run": cmd_run, "reproduce": cmd_reproduce, "interface": cmd_interface, "schemes": cmd_schemes}[args.cmd](args)
     except MasterError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -53,3 +53,18 @@ def test_rust_master_bad_input_is_named_exit_2_and_nothing_written(tmp_path, arg
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error:") and needle in lines[0], r.stderr
     assert not out.exists() and os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("parameter_set", ["proposed", "ism", "hgo"])
+def test_rust_master_runs_the_ssp_as_it_runs_the_system_description(tmp_path, parameter_set):
+    ssp = os.path.join(FMU_DIR, "wmr_closed_loop.ssp")
+    a = rust("--stop", "2", "--config", parameter_set, "--out", str(tmp_path / "toml"))
+    b = rust("--stop", "2", "--ssp", ssp, "--parameter-set", parameter_set, "--out", str(tmp_path / "ssp"))
+    assert a.returncode == 0 and b.returncode == 0, (a.stderr, b.stderr)
+    assert (tmp_path / "toml" / "signals.csv").read_bytes() == (tmp_path / "ssp" / "signals.csv").read_bytes()
+
+
+def test_rust_master_refuses_an_unknown_parameter_set_of_an_ssp(tmp_path):
+    ssp = os.path.join(FMU_DIR, "wmr_closed_loop.ssp")
+    r = rust("--ssp", ssp, "--parameter-set", "fast", "--out", str(tmp_path / "x"))
+    assert r.returncode == 2 and "unknown parameter set \"fast\" (one of hgo, ism, proposed)" in r.stderr, r.stderr

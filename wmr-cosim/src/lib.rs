@@ -12,12 +12,13 @@ use std::io::Read as _;
 use std::path::Path;
 
 mod output;
+pub mod ssp;
 use std::sync::Mutex;
 
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use model_description::{ModelDescription, VariableKind};
-use wmr_system::{Binding, Literal, Slave, System, Wiring};
+use wmr_system::{Binding, Literal, Scheme, Slave, System, Wiring};
 
 /// A one-line error for the user (exit code 2).
 #[derive(Debug)]
@@ -321,6 +322,12 @@ impl Session {
         self.wiring.exchange(&mut self.members).map_err(err_of)
     }
 
+    pub fn exchange_with(&mut self, scheme: Scheme) -> Result<(), UsageError> {
+        self.wiring
+            .exchange_with(scheme, &mut self.members)
+            .map_err(err_of)
+    }
+
     pub fn step(&mut self, t: f64, h: f64) -> Result<(), UsageError> {
         Wiring::step(&mut self.members, t, h).map_err(err_of)
     }
@@ -358,13 +365,16 @@ impl Trace {
     }
 }
 
-/// Runs `system` from its start to `stop` with communication step `step` and the bindings of
-/// parameter set `set` followed by the `COMPONENT.NAME=VALUE` items `sets`.
+/// Runs `system` from its start to `stop` with communication step `step`, the exchange of
+/// `scheme`, and the bindings of parameter set `set` followed by the `COMPONENT.NAME=VALUE`
+/// items `sets`. Initialisation always exchanges Gauss-Seidel (in initialisation mode the
+/// inputs of the start are known to every master).
 pub fn run(
     system: &System,
     fmus: &[Fmu],
     stop: f64,
     step: f64,
+    scheme: Scheme,
     set: &str,
     sets: &[String],
 ) -> Result<Trace, UsageError> {
@@ -386,7 +396,7 @@ pub fn run(
     let width: usize = s.read.iter().map(Vec::len).sum();
     let mut rows = Vec::with_capacity(times.len() * width);
     for (k, &t) in times.iter().enumerate() {
-        s.exchange()?;
+        s.exchange_with(scheme)?;
         for i in 0..s.members.len() {
             rows.extend_from_slice(s.wiring.outputs(i));
         }

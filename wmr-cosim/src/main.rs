@@ -4,8 +4,12 @@
 //!     cargo run --release --bin wmr-cosim -- [--stop 20] [--step 1e-3] [--config proposed|ism|hgo]
 //!                                            [--set plant.NAME=VALUE ...] [--out DIR] [--fmu-dir target/fmu]
 //!                                            [--system systems/wmr_closed_loop.toml]
+//!                                            [--ssp target/fmu/wmr_closed_loop.ssp [--parameter-set ism]]
+//!                                            [--scheme gauss-seidel|jacobi]
 //!
-//! `--config` names a parameter set of the system.
+//! `--config` (or `--parameter-set`) names a parameter set of the system; with `--ssp` the
+//! system, its FMUs and its parameter sets (the SSV files) come from the SSP archive. `--scheme jacobi` reads every output before
+//! it sets any input (as masters that step all FMUs at once do).
 //!
 //! Writes DIR/signals.csv (the same text as the fmpy master's) and DIR/metrics.json, and prints
 //! the metrics and the wall time. Bad input: a one-line error, exit code 2, nothing written.
@@ -14,7 +18,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use wmr_cosim::{Fmu, UsageError, run, write_run};
-use wmr_system::System;
+use wmr_system::{Scheme, System};
 
 struct Args {
     stop: f64,
@@ -24,6 +28,8 @@ struct Args {
     out: PathBuf,
     fmu_dir: PathBuf,
     system: Option<PathBuf>,
+    ssp: Option<PathBuf>,
+    scheme: Scheme,
 }
 
 fn parse() -> Result<Args, UsageError> {
@@ -35,12 +41,14 @@ fn parse() -> Result<Args, UsageError> {
         out: PathBuf::from("results/rust-run"),
         fmu_dir: PathBuf::from("target/fmu"),
         system: None,
+        ssp: None,
+        scheme: Scheme::GaussSeidel,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         if flag == "-h" || flag == "--help" {
             println!(
-                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml]"
+                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi]"
             );
             std::process::exit(0);
         }
@@ -55,11 +63,13 @@ fn parse() -> Result<Args, UsageError> {
         match flag.as_str() {
             "--stop" => a.stop = number(value()?, "--stop")?,
             "--step" => a.step = number(value()?, "--step")?,
-            "--config" => a.config = value()?,
+            "--config" | "--parameter-set" => a.config = value()?,
+            "--ssp" => a.ssp = Some(value()?.into()),
             "--set" => a.sets.push(value()?),
             "--out" => a.out = value()?.into(),
             "--fmu-dir" => a.fmu_dir = value()?.into(),
             "--system" => a.system = Some(value()?.into()),
+            "--scheme" => a.scheme = value()?.parse().map_err(UsageError)?,
             _ => return Err(UsageError(format!("unknown option {flag:?} (see --help)"))),
         }
     }
@@ -69,9 +79,19 @@ fn parse() -> Result<Args, UsageError> {
 fn main_() -> Result<(), UsageError> {
     let a = parse()?;
     let loaded;
-    let system = match &a.system {
-        None => System::closed_loop(),
-        Some(path) => {
+    let from_ssp;
+    let mut fmu_dir = a.fmu_dir.clone();
+    let system = match (&a.system, &a.ssp) {
+        (Some(_), Some(_)) => {
+            return Err(UsageError("give --system or --ssp, not both".into()));
+        }
+        (None, Some(path)) => {
+            from_ssp = wmr_cosim::ssp::read_ssp(path).map_err(UsageError)?;
+            fmu_dir = from_ssp.fmu_dir.clone();
+            &from_ssp.system
+        }
+        (None, None) => System::closed_loop(),
+        (Some(path), None) => {
             let text = std::fs::read_to_string(path)
                 .map_err(|e| UsageError(format!("{}: {e}", path.display())))?;
             loaded = System::from_toml(&text)
@@ -79,9 +99,9 @@ fn main_() -> Result<(), UsageError> {
             &loaded
         }
     };
-    let fmus = Fmu::open_all(system, &a.fmu_dir)?;
+    let fmus = Fmu::open_all(system, &fmu_dir)?;
     let started = Instant::now();
-    let trace = run(system, &fmus, a.stop, a.step, &a.config, &a.sets)?;
+    let trace = run(system, &fmus, a.stop, a.step, a.scheme, &a.config, &a.sets)?;
     let wall = started.elapsed().as_secs_f64();
     let m = write_run(&trace, &a.out)?;
     println!("{}", serde_json::to_string_pretty(&m).unwrap());

@@ -93,7 +93,9 @@ pub fn run_points(
         if ctrl.time() != t {
             ctrl.set_time(t);
         }
-        ctrl.step(pose, h);
+        // The observer integrates the voltages the plant holds: those of the evaluation above
+        // (at the controller's own clock, which may differ from t in the last bits).
+        ctrl.step_applied(pose, h, Some(ev.u));
         plant.set_time(t);
         plant.step(ev.u, h);
     }

@@ -420,7 +420,25 @@ impl Controller {
     /// every state by one forward-Euler step of length `h` (the voltages are held over it).
     /// Returns the evaluation the held voltages came from.
     pub fn step(&mut self, pose: [f64; 3], h: f64) -> Evaluation {
+        self.step_applied(pose, h, None)
+    }
+
+    /// [`Controller::step`] when the plant holds other voltages over this step than the ones
+    /// computed for `pose`: the observer (10) integrates the voltages `applied` = [u1, u2]
+    /// really handed out, i.e. U1 = u1 + u2, U2 = u1 - u2 by (34) (a master that read the
+    /// voltages before setting `pose`, or one sample of computation delay). `None`, or the
+    /// voltages of `pose` themselves, is [`Controller::step`] exactly.
+    pub fn step_applied(
+        &mut self,
+        pose: [f64; 3],
+        h: f64,
+        applied: Option<[f64; 2]>,
+    ) -> Evaluation {
         let ev = self.evaluate(pose);
+        let big_u = match applied {
+            Some(u) if u != ev.u => [u[0] + u[1], u[0] - u[1]],
+            _ => ev.big_u,
+        };
         let p = self.p;
         let d = p.robot.d;
         let [x, y, phi] = pose;
@@ -437,8 +455,8 @@ impl Controller {
                 let dx = vh * cp - wh * d * sp + p.l1 * xt * cp - p.l1 * yt * sp;
                 let dy = vh * sp + wh * d * cp + p.l1 * xt * sp + p.l1 * yt * cp;
                 let dphi = wh + p.l1 * pt;
-                let dz1 = ev.g_hat[0] + self.a11 * ev.big_u[0] + p.l1 * p.l2 * xt + phi1;
-                let dz2 = ev.g_hat[1] + self.a21 * ev.big_u[1] + p.l1 * p.l2 * pt + phi2;
+                let dz1 = ev.g_hat[0] + self.a11 * big_u[0] + p.l1 * p.l2 * xt + phi1;
+                let dz2 = ev.g_hat[1] + self.a21 * big_u[1] + p.l1 * p.l2 * pt + phi2;
                 st.pose_hat[0] += h * dx;
                 st.pose_hat[1] += h * dy;
                 st.pose_hat[2] += h * dphi;

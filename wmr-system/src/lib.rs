@@ -219,6 +219,26 @@ pub fn parse_literal(text: &str) -> Literal {
     }
 }
 
+/// How a master orders the exchange at a communication point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scheme {
+    /// Components in order, each reading the inputs fed by those before it: [`Wiring::exchange`].
+    GaussSeidel,
+    /// All outputs read, then all inputs set: [`Wiring::exchange_jacobi`].
+    Jacobi,
+}
+
+impl std::str::FromStr for Scheme {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "gauss-seidel" => Ok(Scheme::GaussSeidel),
+            "jacobi" => Ok(Scheme::Jacobi),
+            _ => Err(format!("unknown scheme {s:?} (gauss-seidel or jacobi)")),
+        }
+    }
+}
+
 /// What a master can do with one FMU instance for the exchange: Real values and steps.
 pub trait Slave {
     type Error;
@@ -324,6 +344,34 @@ impl Wiring {
             *v = values[c][k];
         }
         slave.set_real(&g.vrs, &g.values)
+    }
+
+    /// The Jacobi exchange, as masters that step every FMU at once do (libcosim's fixed-step
+    /// algorithm): every component's outputs are read first, then every input is set from
+    /// them. A direct-feedthrough output therefore reflects the inputs of the previous point.
+    pub fn exchange_jacobi<S: Slave>(&mut self, slaves: &mut [S]) -> Result<(), (usize, S::Error)> {
+        for (i, slave) in slaves.iter_mut().enumerate() {
+            slave
+                .get_real(&self.outputs[i], &mut self.values[i])
+                .map_err(|e| (i, e))?;
+        }
+        for (i, slave) in slaves.iter_mut().enumerate() {
+            Self::set_group(&mut self.early[i], &self.values, slave).map_err(|e| (i, e))?;
+            Self::set_group(&mut self.late[i], &self.values, slave).map_err(|e| (i, e))?;
+        }
+        Ok(())
+    }
+
+    /// One exchange under `scheme`.
+    pub fn exchange_with<S: Slave>(
+        &mut self,
+        scheme: Scheme,
+        slaves: &mut [S],
+    ) -> Result<(), (usize, S::Error)> {
+        match scheme {
+            Scheme::GaussSeidel => self.exchange(slaves),
+            Scheme::Jacobi => self.exchange_jacobi(slaves),
+        }
     }
 
     /// Every component steps from `t` by `h`, in order.
