@@ -36,6 +36,9 @@ pub struct PlantVars {
     pub omega: f64,
     #[var(flatten)]
     pub params: PlantParams,
+    /// Whether saturate clipped a voltage over the last step
+    #[var(output)]
+    pub saturated: bool,
 }
 
 static INFO: ModelInfo = ModelInfo {
@@ -57,11 +60,13 @@ static INFO: ModelInfo = ModelInfo {
 #[derive(Debug, Clone)]
 pub struct WmrPlant {
     plant: Plant,
+    /// Whether the last step's voltages were clipped.
+    saturated: bool,
 }
 
 impl Model for WmrPlant {
     type Vars = PlantVars;
-    const STATE_VERSION: u32 = 1;
+    const STATE_VERSION: u32 = 2;
 
     fn info() -> &'static ModelInfo {
         &INFO
@@ -69,13 +74,17 @@ impl Model for WmrPlant {
 
     fn configure(vars: &PlantVars, start_time: f64) -> Result<Self, ModelError> {
         Plant::new(vars.params, start_time)
-            .map(|plant| Self { plant })
+            .map(|plant| Self {
+                plant,
+                saturated: false,
+            })
             .map_err(ModelError::new)
     }
 
     fn calculate(&mut self, vars: &mut PlantVars) {
         let s = self.plant.state();
         [vars.x, vars.y, vars.phi, vars.v, vars.omega] = [s[0], s[1], s[2], s[3], s[4]];
+        vars.saturated = self.saturated;
     }
 
     fn do_step(&mut self, vars: &PlantVars, t: f64, h: f64) -> Result<StepReport, StepError> {
@@ -87,7 +96,9 @@ impl Model for WmrPlant {
             )));
         }
         self.plant.set_time(t);
-        self.plant.step([vars.u1, vars.u2], h);
+        let u = [vars.u1, vars.u2];
+        self.saturated = self.plant.saturates(u);
+        self.plant.step(u, h);
         Ok(StepReport::default())
     }
 
@@ -102,17 +113,20 @@ impl Model for WmrPlant {
         }
     }
 
-    /// Time, then [x, y, phi, v, omega].
+    /// Time, [x, y, phi, v, omega], and whether the last step saturated.
     fn save_state(&self, w: &mut StateWriter) {
         w.f64(self.plant.time());
         w.f64s(self.plant.state().as_slice());
+        w.bool(self.saturated);
     }
 
     fn load_state(&mut self, r: &mut StateReader) -> Result<(), ModelError> {
         let t = r.finite("plant time")?;
         let s = r.f64s(5, "plant state [x, y, phi, v, omega]")?;
+        let saturated = r.bool("saturated flag")?;
         self.plant.set_time(t);
         self.plant.set_state(State::from_column_slice(&s));
+        self.saturated = saturated;
         Ok(())
     }
 

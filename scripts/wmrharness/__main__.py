@@ -6,6 +6,7 @@
     python -m wmrharness reproduce [--out results]
     python -m wmrharness interface        (the README's interface tables, from the built FMUs)
     python -m wmrharness schemes [--out results]   (output_timing x master scheme, results/SCHEMES.md)
+    python -m wmrharness robustness [--out results/robustness] [--stop 20]   (the bench study)
 
 `--config` names a parameter set of the system. Bad input (an option, a system file, a value
 an FMU refuses) gets a one-line error naming it and exit code 2; nothing is written then. The
@@ -61,6 +62,13 @@ def cmd_schemes(args):
     print(text, end="")
 
 
+def cmd_robustness(args):
+    from .robustness import run_study
+
+    run_study(args.fmu_dir, args.out, stop=args.stop)
+    print(open(os.path.join(args.out, "ROBUSTNESS.md")).read(), end="")
+
+
 def main(argv=None):
     from .system import CLOSED_LOOP, MasterError
 
@@ -81,9 +89,13 @@ def main(argv=None):
     sub.add_parser("interface", help="print the interface tables of the README")
     sc = sub.add_parser("schemes", help="output_timing under Gauss-Seidel and Jacobi masters, results/SCHEMES.md")
     sc.add_argument("--out", default="results")
+    rb = sub.add_parser("robustness", help="the controller on a bench: noise, delay, resolution, saturation")
+    rb.add_argument("--out", default="results/robustness")
+    rb.add_argument("--stop", type=float, default=20.0)
     args = p.parse_args(argv)
     try:
-        {"run": cmd_run, "reproduce": cmd_reproduce, "interface": cmd_interface, "schemes": cmd_schemes}[args.cmd](args)
+        {"run": cmd_run, "reproduce": cmd_reproduce, "interface": cmd_interface, "schemes": cmd_schemes,
+         "robustness": cmd_robustness}[args.cmd](args)
     except MasterError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -33,6 +33,9 @@ def table(path: str) -> str:
 
 
 def tables(fmu_dir: str, system: System | None = None) -> str:
-    """One table per FMU of the system, in component order."""
-    system = system or System.load()
+    """One table per FMU of the system (by default the bench loop, which has every FMU of the
+    project), in component order."""
+    from .system import SYSTEMS_DIR
+
+    system = system or System.load(os.path.join(SYSTEMS_DIR, "wmr_hil_loop.toml"))
     return "\n\n".join(table(os.path.join(fmu_dir, f"{c.fmu}.fmu")) for c in system.components) + "\n"

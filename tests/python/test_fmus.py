@@ -19,7 +19,7 @@ def _deps(path):
 
 def test_model_structure_declares_direct_feedthrough():
     plant = _deps(PLANT)
-    assert set(plant) == {"x", "y", "phi", "v", "omega"}
+    assert set(plant) == {"x", "y", "phi", "v", "omega", "saturated"}
     assert all(d == [] for d in plant.values()), plant
     ctrl = _deps(CONTROLLER)
     for name in ["u1", "u2", "v_hat", "omega_hat", "e1", "e2", "e3", "e_v", "e_omega", "s1", "s2", "v_c", "omega_c"]:

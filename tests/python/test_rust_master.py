@@ -68,3 +68,17 @@ def test_rust_master_refuses_an_unknown_parameter_set_of_an_ssp(tmp_path):
     ssp = os.path.join(FMU_DIR, "wmr_closed_loop.ssp")
     r = rust("--ssp", ssp, "--parameter-set", "fast", "--out", str(tmp_path / "x"))
     assert r.returncode == 2 and "unknown parameter set \"fast\" (one of hgo, ism, proposed)" in r.stderr, r.stderr
+
+
+def test_realtime_pacing_keeps_to_the_wall_clock_without_drift(tmp_path):
+    # A benchmark would time it; the test checks only that the deadlines are absolute: 2 s of
+    # simulated time take 2 s of wall time within 2 %, whatever the machine's load.
+    import re
+
+    r = rust("--stop", "2", "--realtime", "--out", str(tmp_path / "rt"))
+    assert r.returncode == 0, r.stderr
+    m = re.search(r"real time x1: (\d+) points, (\d+) deadline misses.*?([0-9.]+) s simulated in ([0-9.]+) s of wall time", r.stderr)
+    assert m, r.stderr
+    points, simulated, wall = int(m.group(1)), float(m.group(3)), float(m.group(4))
+    assert points == 2001 and simulated == pytest.approx(2.0)
+    assert abs(wall - simulated) < 0.02 * simulated, r.stderr

@@ -353,7 +353,10 @@ pub mod raw {
                 md.model_variables
                     .variables
                     .iter()
-                    .filter(|v| v.causality == "output")
+                    .filter(|v| {
+                        v.causality == "output"
+                            && matches!(v.kind, model_description::VariableKind::Real(_))
+                    })
                     .map(|v| (v.name.clone(), v.value_reference))
                     .collect()
             })

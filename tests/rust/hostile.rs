@@ -98,7 +98,7 @@ fn op(n: u32, ints: std::ops::Range<u32>) -> impl Strategy<Value = Op> {
         )
             .prop_map(|(v, x)| Op::SetInteger(v, x)),
         vr_i.prop_map(Op::GetInteger),
-        (0..3u32).prop_map(Op::GetBoolean),
+        (0..n + 3).prop_map(Op::GetBoolean),
         (proptest::option::of(hostile_f64()), hostile_h()).prop_map(|(o, h)| Op::DoStep(o, h)),
         // Legal steps too, so sequences get far into a run.
         Just(Op::DoStep(None, 1e-3)),
@@ -120,9 +120,16 @@ fn op(n: u32, ints: std::ops::Range<u32>) -> impl Strategy<Value = Op> {
 }
 
 /// What the test knows of a variable from the model description.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Real,
+    Integer,
+    Boolean,
+}
+
 #[derive(Debug, Clone)]
 struct Var {
-    integer: bool,
+    kind: Kind,
     causality: String,
     fixed: bool,
     min: f64,
@@ -138,13 +145,14 @@ fn variables(id: &str) -> Vec<Var> {
         .variables
         .iter()
         .map(|v| {
-            let (integer, min, max) = match &v.kind {
-                K::Real(r) => (false, r.min, r.max),
-                K::Integer(i) => (true, i.min.map(f64::from), i.max.map(f64::from)),
-                _ => panic!("{}: only Real and Integer variables here", v.name),
+            let (kind, min, max) = match &v.kind {
+                K::Real(r) => (Kind::Real, r.min, r.max),
+                K::Integer(i) => (Kind::Integer, i.min.map(f64::from), i.max.map(f64::from)),
+                K::Boolean(_) => (Kind::Boolean, None, None),
+                K::String(_) => panic!("{}: no String variables in these models", v.name),
             };
             let var = Var {
-                integer,
+                kind,
                 causality: v.causality.clone(),
                 fixed: v.variability == "fixed",
                 min: min.unwrap_or(f64::NEG_INFINITY),
@@ -160,7 +168,7 @@ fn variables(id: &str) -> Vec<Var> {
 
 fn real_vrs(vars: &[Var]) -> Vec<Vr> {
     (0..vars.len() as Vr)
-        .filter(|&i| !vars[i as usize].integer)
+        .filter(|&i| vars[i as usize].kind == Kind::Real)
         .collect()
 }
 
@@ -198,10 +206,10 @@ impl Oracle {
     }
 
     /// The status a set of value `x` on `vr` must return.
-    fn set(&self, vars: &[Var], vr: u32, x: f64, integer: bool) -> c_int {
+    fn set(&self, vars: &[Var], vr: u32, x: f64, kind: Kind) -> c_int {
         let ok = SETTABLE.contains(&self.st)
             && vars.get(vr as usize).is_some_and(|v| {
-                v.integer == integer
+                v.kind == kind
                     && v.causality != "output"
                     && !(v.fixed && self.st == St::StepComplete)
                     && x.is_finite()
@@ -212,9 +220,9 @@ impl Oracle {
     }
 
     /// The statuses a get of `vr` may return.
-    fn get(&self, vars: &[Var], vr: u32, integer: bool) -> Vec<c_int> {
+    fn get(&self, vars: &[Var], vr: u32, kind: Kind) -> Vec<c_int> {
         match vars.get(vr as usize) {
-            Some(v) if GETTABLE.contains(&self.st) && v.integer == integer => {
+            Some(v) if GETTABLE.contains(&self.st) && v.kind == kind => {
                 if v.causality == "output" && (self.touched || self.st == St::InitializationMode) {
                     vec![OK, ERROR]
                 } else {
@@ -297,12 +305,12 @@ fn run_sequence(api: &Api, id: &str, ops: &[Op]) -> Result<(), TestCaseError> {
                     (api.reset)(c)
                 }
                 Op::SetReal(v, x) => {
-                    expect = vec![o.set(&vars, *v, *x, false)];
+                    expect = vec![o.set(&vars, *v, *x, Kind::Real)];
                     next.touched = true;
                     api.set(c, &[*v], &[*x])
                 }
                 Op::GetReal(v) => {
-                    expect = o.get(&vars, *v, false);
+                    expect = o.get(&vars, *v, Kind::Real);
                     let (s, out) = api.get(c, &[*v]);
                     if s == OK {
                         prop_assert!(
@@ -314,17 +322,17 @@ fn run_sequence(api: &Api, id: &str, ops: &[Op]) -> Result<(), TestCaseError> {
                     s
                 }
                 Op::SetInteger(v, x) => {
-                    expect = vec![o.set(&vars, *v, *x as f64, true)];
+                    expect = vec![o.set(&vars, *v, *x as f64, Kind::Integer)];
                     next.touched = true;
                     api.set_int(c, &[*v], &[*x])
                 }
                 Op::GetInteger(v) => {
-                    expect = o.get(&vars, *v, true);
+                    expect = o.get(&vars, *v, Kind::Integer);
                     let mut x = 0;
                     (api.get_integer)(c, v, 1, &mut x)
                 }
                 Op::GetBoolean(v) => {
-                    // These models have no Boolean variable.
+                    expect = o.get(&vars, *v, Kind::Boolean);
                     let mut x = 0;
                     (api.get_boolean)(c, v, 1, &mut x)
                 }
@@ -528,12 +536,19 @@ fn random_call_sequences_never_break_an_instance() {
         let api = Api::of(id);
         let vars = variables(id);
         let n = vars.len() as u32;
-        let first_int = vars.iter().position(|v| v.integer).unwrap_or(vars.len()) as u32;
+        let first_int = vars
+            .iter()
+            .position(|v| v.kind == Kind::Integer)
+            .unwrap_or(vars.len()) as u32;
+        let last_int = vars
+            .iter()
+            .rposition(|v| v.kind == Kind::Integer)
+            .map_or(first_int, |i| i as u32 + 1);
         // Sequences biased towards a running instance: a legal prefix, then anything.
         let prefix = [Op::Setup(0.0, None), Op::EnterInit, Op::ExitInit];
         let strategy = (
             any::<bool>(),
-            proptest::collection::vec(op(n, first_int..n), 1..40),
+            proptest::collection::vec(op(n, first_int..last_int), 1..40),
         )
             .prop_map(move |(legal_start, ops)| {
                 if legal_start {
@@ -818,9 +833,17 @@ fn resealed_state_buffers_are_refused_for_what_is_wrong_in_them() {
     let guid_len = u32::from_le_bytes(body[12..16].try_into().unwrap()) as usize;
     let g0 = 16 + guid_len; // the instance state code
     let vars = g0 + 51; // the first variable's type tag
-    let n_vars = description("wmr_plant").model_variables.variables.len();
     let m_index = vr(&description("wmr_plant"), "m") as usize;
-    let after_vars = vars + 9 * n_vars; // all of the plant's variables are Real: tag + f64
+    // Each variable: a type tag, then f64, i32 or u8 (the variables before `m` are Real).
+    let after_vars = vars
+        + variables("wmr_plant")
+            .iter()
+            .map(|v| match v.kind {
+                Kind::Real => 9,
+                Kind::Integer => 5,
+                Kind::Boolean => 2,
+            })
+            .sum::<usize>();
     let edit = |f: &dyn Fn(&mut Vec<u8>)| {
         let mut b = body.clone();
         f(&mut b);

@@ -12,6 +12,7 @@ use std::io::Read as _;
 use std::path::Path;
 
 mod output;
+pub mod pacing;
 pub mod ssp;
 use std::sync::Mutex;
 
@@ -378,6 +379,22 @@ pub fn run(
     set: &str,
     sets: &[String],
 ) -> Result<Trace, UsageError> {
+    run_paced(system, fmus, stop, step, scheme, set, sets, None).map(|(t, _)| t)
+}
+
+/// [`run`], with the communication points paced to wall-clock deadlines when `pacer` is given
+/// (`--realtime`); the pacer comes back with the lateness of every point.
+#[allow(clippy::too_many_arguments)]
+pub fn run_paced(
+    system: &System,
+    fmus: &[Fmu],
+    stop: f64,
+    step: f64,
+    scheme: Scheme,
+    set: &str,
+    sets: &[String],
+    mut pacer: Option<pacing::Pacer>,
+) -> Result<(Trace, Option<pacing::Pacer>), UsageError> {
     if !(step.is_finite() && step > 0.0) {
         return Err(UsageError(format!(
             "--step {step}: the communication step must be a positive number"
@@ -396,6 +413,9 @@ pub fn run(
     let width: usize = s.read.iter().map(Vec::len).sum();
     let mut rows = Vec::with_capacity(times.len() * width);
     for (k, &t) in times.iter().enumerate() {
+        if let Some(p) = pacer.as_mut() {
+            p.wait(t, t0);
+        }
         s.exchange_with(scheme)?;
         for i in 0..s.members.len() {
             rows.extend_from_slice(s.wiring.outputs(i));
@@ -412,11 +432,14 @@ pub fn run(
         .zip(&s.read)
         .flat_map(|(c, outs)| outs.iter().map(move |o| format!("{}{o}", c.signal_prefix)))
         .collect();
-    Ok(Trace {
-        t: times,
-        names,
-        rows,
-    })
+    Ok((
+        Trace {
+            t: times,
+            names,
+            rows,
+        },
+        pacer,
+    ))
 }
 
 pub use output::{metrics, py_repr, write_csv, write_run};

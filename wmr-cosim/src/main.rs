@@ -6,10 +6,13 @@
 //!                                            [--system systems/wmr_closed_loop.toml]
 //!                                            [--ssp target/fmu/wmr_closed_loop.ssp [--parameter-set ism]]
 //!                                            [--scheme gauss-seidel|jacobi]
+//!                                            [--realtime [--speed X] [--progress]]
 //!
 //! `--config` (or `--parameter-set`) names a parameter set of the system; with `--ssp` the
 //! system, its FMUs and its parameter sets (the SSV files) come from the SSP archive. `--scheme jacobi` reads every output before
-//! it sets any input (as masters that step all FMUs at once do).
+//! it sets any input (as masters that step all FMUs at once do). `--realtime` paces the
+//! communication points to wall-clock deadlines (`--speed` times real time) and reports the
+//! deadline misses and the lateness at the end (and every second with `--progress`).
 //!
 //! Writes DIR/signals.csv (the same text as the fmpy master's) and DIR/metrics.json, and prints
 //! the metrics and the wall time. Bad input: a one-line error, exit code 2, nothing written.
@@ -17,7 +20,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use wmr_cosim::{Fmu, UsageError, run, write_run};
+use wmr_cosim::{Fmu, UsageError, write_run};
 use wmr_system::{Scheme, System};
 
 struct Args {
@@ -30,6 +33,9 @@ struct Args {
     system: Option<PathBuf>,
     ssp: Option<PathBuf>,
     scheme: Scheme,
+    realtime: bool,
+    speed: f64,
+    progress: bool,
 }
 
 fn parse() -> Result<Args, UsageError> {
@@ -43,12 +49,23 @@ fn parse() -> Result<Args, UsageError> {
         system: None,
         ssp: None,
         scheme: Scheme::GaussSeidel,
+        realtime: false,
+        speed: 1.0,
+        progress: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
+        if flag == "--realtime" || flag == "--progress" {
+            if flag == "--realtime" {
+                a.realtime = true;
+            } else {
+                a.progress = true;
+            }
+            continue;
+        }
         if flag == "-h" || flag == "--help" {
             println!(
-                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi]"
+                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi] [--realtime [--speed X] [--progress]]"
             );
             std::process::exit(0);
         }
@@ -70,6 +87,15 @@ fn parse() -> Result<Args, UsageError> {
             "--fmu-dir" => a.fmu_dir = value()?.into(),
             "--system" => a.system = Some(value()?.into()),
             "--scheme" => a.scheme = value()?.parse().map_err(UsageError)?,
+            "--speed" => {
+                a.speed = number(value()?, "--speed")?;
+                if !(a.speed.is_finite() && a.speed > 0.0) {
+                    return Err(UsageError(format!(
+                        "--speed {}: must be a positive number",
+                        a.speed
+                    )));
+                }
+            }
             _ => return Err(UsageError(format!("unknown option {flag:?} (see --help)"))),
         }
     }
@@ -101,11 +127,20 @@ fn main_() -> Result<(), UsageError> {
     };
     let fmus = Fmu::open_all(system, &fmu_dir)?;
     let started = Instant::now();
-    let trace = run(system, &fmus, a.stop, a.step, a.scheme, &a.config, &a.sets)?;
+    let pacer = a.realtime.then(|| {
+        let points = (a.stop / a.step).round() as usize + 1;
+        wmr_cosim::pacing::Pacer::new(a.speed, a.step, points, a.progress)
+    });
+    let (trace, pacer) = wmr_cosim::run_paced(
+        system, &fmus, a.stop, a.step, a.scheme, &a.config, &a.sets, pacer,
+    )?;
     let wall = started.elapsed().as_secs_f64();
     let m = write_run(&trace, &a.out)?;
     println!("{}", serde_json::to_string_pretty(&m).unwrap());
     let simulated = trace.t.last().copied().unwrap_or(0.0);
+    if let Some(p) = &pacer {
+        eprintln!("{}", p.summary(simulated - trace.t[0]));
+    }
     eprintln!(
         "simulated {simulated} s in {wall:.4} s of wall time: {:.0} x real time",
         simulated / wall

@@ -275,12 +275,13 @@ pub fn osp(system: &System, mds: &[ModelDescription]) -> Result<String, String> 
     Ok(x)
 }
 
-/// Writes `<out>/<system>.ssp` and `<out>/osp/` (OspSystemStructure.xml and copies of the FMUs)
-/// from the FMUs in `fmu_dir`; returns the SSP's path.
+/// Writes `<out>/<system>.ssp` and, with `osp_dir`, an OspSystemStructure.xml there beside
+/// copies of the FMUs, from the FMUs in `fmu_dir`; returns the SSP's path.
 pub fn write_system_files(
     system: &System,
     fmu_dir: &Path,
     out: &Path,
+    osp_dir: Option<&Path>,
 ) -> Result<std::path::PathBuf, String> {
     let paths: Vec<_> = system
         .components
@@ -318,8 +319,10 @@ pub fn write_system_files(
     }
     zip.finish().map_err(|e| io(&tmp, &e))?;
     std::fs::rename(&tmp, &ssp).map_err(|e| io(&ssp, &e))?;
-    let osp_dir = out.join("osp");
-    std::fs::create_dir_all(&osp_dir).map_err(|e| io(&osp_dir, &e))?;
+    let Some(osp_dir) = osp_dir else {
+        return Ok(ssp);
+    };
+    std::fs::create_dir_all(osp_dir).map_err(|e| io(osp_dir, &e))?;
     for (c, p) in system.components.iter().zip(&paths) {
         let dst = osp_dir.join(format!("{}.fmu", c.fmu));
         std::fs::copy(p, &dst).map_err(|e| io(&dst, &e))?;

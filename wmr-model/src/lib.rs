@@ -19,6 +19,7 @@ pub mod fuzzy;
 pub mod params;
 pub mod plant;
 pub mod reference;
+pub mod sensor;
 
 pub use params::{Coefficients, ParamError, RobotParams};
 

@@ -62,6 +62,12 @@ pub struct PlantParams {
     /// Longest internal RK4 step; a doStep is split into equal sub-steps no longer than this
     #[var(unit = "s", start = 2.5e-4, min = crate::params::POSITIVE)]
     pub internal_step: f64,
+    /// Clip the actuator voltages to [-u_max, u_max] before they drive the motors (not in the paper)
+    #[var(start = false)]
+    pub saturate: bool,
+    /// Voltage limit of the drives, used when saturate is true
+    #[var(unit = "V", start = 24.0, min = crate::params::POSITIVE)]
+    pub u_max: f64,
 }
 
 impl PlantParams {
@@ -76,7 +82,8 @@ impl PlantParams {
         for (name, v) in n.initial.into_iter().zip(self.initial) {
             check::finite(name, v)?;
         }
-        check::positive(n.internal_step, self.internal_step)
+        check::positive(n.internal_step, self.internal_step)?;
+        check::positive(n.u_max, self.u_max)
     }
 }
 
@@ -149,6 +156,7 @@ impl Plant {
     /// # Panics
     /// If [`Plant::substeps`] is `None` for `h`: callers that take `h` from outside check it.
     pub fn step(&mut self, u: [f64; 2], h: f64) {
+        let u = self.drive(u);
         let n = self
             .substeps(h)
             .expect("step needs more than MAX_SUBSTEPS sub-steps") as f64;
@@ -165,6 +173,20 @@ impl Plant {
         }
         self.state = s;
         self.time = t0 + h;
+    }
+
+    /// The voltages that reach the motors: clipped to [-u_max, u_max] when `saturate` is on.
+    pub fn drive(&self, u: [f64; 2]) -> [f64; 2] {
+        if self.params.saturate {
+            u.map(|v| v.clamp(-self.params.u_max, self.params.u_max))
+        } else {
+            u
+        }
+    }
+
+    /// Whether `drive` clips `u`.
+    pub fn saturates(&self, u: [f64; 2]) -> bool {
+        self.drive(u) != u
     }
 
     pub fn time(&self) -> f64 {

@@ -97,10 +97,20 @@ static CLOSED_LOOP: LazyLock<System> = LazyLock::new(|| {
         .expect("systems/wmr_closed_loop.toml is valid (tested)")
 });
 
+static HIL_LOOP: LazyLock<System> = LazyLock::new(|| {
+    System::from_toml(include_str!("../../systems/wmr_hil_loop.toml"))
+        .expect("systems/wmr_hil_loop.toml is valid (tested)")
+});
+
 impl System {
     /// The closed loop of section V: plant and controller.
     pub fn closed_loop() -> &'static System {
         &CLOSED_LOOP
+    }
+
+    /// The loop on a bench: plant, sensor, controller.
+    pub fn hil_loop() -> &'static System {
+        &HIL_LOOP
     }
 
     /// Parses and checks a system file: every connection and binding names a component and a
@@ -403,6 +413,18 @@ mod tests {
         assert_eq!(b[0].name, "sliding_surface");
         assert_eq!(b[0].value, Literal::Integer(2));
         assert_eq!(b[1].value, Literal::Integer(40));
+    }
+
+    #[test]
+    fn the_hil_loop_file_is_valid() {
+        let s = System::hil_loop();
+        assert_eq!(s.components.len(), 3);
+        assert_eq!(s.connections.len(), 8);
+        let b = s.bindings("saturated_12V", &[]).unwrap();
+        assert!(
+            b.iter()
+                .any(|b| b.name == "saturate" && b.value == Literal::Boolean(true))
+        );
     }
 
     #[test]

@@ -1,22 +1,27 @@
 //! `pack-ssp [FMU_DIR]`: writes FMU_DIR/wmr_closed_loop.ssp and FMU_DIR/osp/ (the OSP system
-//! structure with copies of the FMUs) from `systems/wmr_closed_loop.toml` and the FMUs in
-//! FMU_DIR (default target/fmu). `scripts/build-fmus` runs it.
+//! structure with copies of the FMUs) from `systems/wmr_closed_loop.toml`, and
+//! FMU_DIR/wmr_hil_loop.ssp from `systems/wmr_hil_loop.toml`, with the FMUs in FMU_DIR (default
+//! target/fmu). `scripts/build-fmus` runs it.
 use std::path::PathBuf;
 use std::process::ExitCode;
+
+use wmr_cosim::ssp::write_system_files;
+use wmr_system::System;
 
 fn main() -> ExitCode {
     let dir = std::env::args_os()
         .nth(1)
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from("target/fmu"));
-    let system = wmr_system::System::closed_loop();
-    match wmr_cosim::ssp::write_system_files(system, &dir, &dir) {
-        Ok(p) => {
-            println!("{}", p.display());
-            println!(
-                "{}",
-                dir.join("osp").join("OspSystemStructure.xml").display()
-            );
+    let osp = dir.join("osp");
+    let written = write_system_files(System::closed_loop(), &dir, &dir, Some(&osp))
+        .and_then(|a| Ok([a, write_system_files(System::hil_loop(), &dir, &dir, None)?]));
+    match written {
+        Ok(paths) => {
+            for p in paths {
+                println!("{}", p.display());
+            }
+            println!("{}", osp.join("OspSystemStructure.xml").display());
             ExitCode::SUCCESS
         }
         Err(e) => {

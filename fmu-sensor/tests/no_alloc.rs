@@ -1,0 +1,23 @@
+//! fmi2SetReal, fmi2GetReal and fmi2DoStep allocate nothing after initialisation, with noise,
+//! delay and losses on.
+#[global_allocator]
+static ALLOC: fmi2_cs::testing::CountingAllocator = fmi2_cs::testing::CountingAllocator;
+
+use fmi2_cs::testing::vr;
+use wmr_sensor::WmrSensor;
+
+#[test]
+fn hot_path_allocates_nothing() {
+    let v = vr::<WmrSensor>;
+    let params = [
+        (v("sigma_xy"), 1e-3),
+        (v("delay"), 5e-3),
+        (v("dropout"), 0.1),
+    ];
+    let pose = [(v("x"), 0.1), (v("y"), 0.2), (v("phi"), 0.0)];
+    let n = fmi2_cs::testing::hot_path_allocations::<WmrSensor>(&params, &pose, 1e-3, 10, 5_000);
+    assert_eq!(
+        n, 0,
+        "{n} allocations in 5,000 rounds of SetReal + GetReal + DoStep"
+    );
+}
