@@ -22,6 +22,15 @@ pub fn fmu_path(id: &str) -> PathBuf {
     p
 }
 
+/// The FMUs of `system`'s components, opened for the project's Rust master.
+pub fn fmus_of(system: &wmr_system::System) -> Vec<wmr_cosim::Fmu> {
+    system
+        .components
+        .iter()
+        .map(|c| wmr_cosim::Fmu::open(&fmu_path(&c.fmu)).unwrap())
+        .collect()
+}
+
 /// The model description inside a `.fmu`, read with this project's own reader.
 pub fn description(id: &str) -> ModelDescription {
     let mut zip = zip::ZipArchive::new(std::fs::File::open(fmu_path(id)).unwrap()).unwrap();

@@ -97,11 +97,7 @@ fn the_controller_imports_steps_and_its_nominal_mass_changes_its_voltages() {
 fn closed_loop_through_the_fmi_crate_converges() {
     // The project's Rust master over the fmi crate, wired by systems/wmr_closed_loop.toml.
     let system = wmr_system::System::closed_loop();
-    let fmus: Vec<wmr_cosim::Fmu> = system
-        .components
-        .iter()
-        .map(|c| wmr_cosim::Fmu::open(&fmu_path(&c.fmu)).unwrap())
-        .collect();
+    let fmus = wmr_fmu_tests::fmus_of(system);
     let bindings = system.bindings("proposed", &[]).unwrap();
     let mut s =
         wmr_cosim::Session::start(system, &fmus, &bindings, None, wmr_cosim::Read::All).unwrap();

@@ -2,8 +2,8 @@
 //! `systems/wmr_closed_loop.toml`) against the pure-Rust loop of `wmr_model::closed_loop` on the
 //! same communication points: the same numbers to the last bit, for each parameter set and for
 //! step patterns that an FMU assuming a fixed step would get wrong.
-use wmr_cosim::{Fmu, Read, Session};
-use wmr_fmu_tests::fmu_path;
+use wmr_cosim::{Read, Session};
+use wmr_fmu_tests::fmus_of;
 use wmr_model::closed_loop::{parameter_set, run_points};
 use wmr_system::System;
 
@@ -18,11 +18,7 @@ fn points(hs: &[f64]) -> Vec<f64> {
 
 fn compare(set: &str, hs: &[f64]) {
     let system = System::closed_loop();
-    let fmus: Vec<Fmu> = system
-        .components
-        .iter()
-        .map(|c| Fmu::open(&fmu_path(&c.fmu)).unwrap())
-        .collect();
+    let fmus = fmus_of(system);
     let times = points(hs);
     let bindings = system.bindings(set, &[]).unwrap();
     let mut s = Session::start(system, &fmus, &bindings, None, Read::All).unwrap();

@@ -3,17 +3,13 @@
 //! `output_timing` = 2 the loop is the same in both, to the last bit; with the default
 //! (direct feedthrough) the observer integrates the voltages actually handed out, so a Jacobi
 //! master still meets the paper's position bound.
-use wmr_cosim::{Fmu, Trace, metrics, run};
-use wmr_fmu_tests::fmu_path;
+use wmr_cosim::{Trace, metrics, run};
+use wmr_fmu_tests::fmus_of;
 use wmr_system::{Scheme, System};
 
 fn loop_of(scheme: Scheme, timing: i32) -> Trace {
     let system = System::closed_loop();
-    let fmus: Vec<Fmu> = system
-        .components
-        .iter()
-        .map(|c| Fmu::open(&fmu_path(&c.fmu)).unwrap())
-        .collect();
+    let fmus = fmus_of(system);
     let sets = [format!("controller.output_timing={timing}")];
     run(system, &fmus, 20.0, 1e-3, scheme, "proposed", &sets).unwrap()
 }

@@ -8,7 +8,6 @@
 //! An FMU's refusal becomes a [`UsageError`] carrying the FMU's own logged reason.
 
 use std::collections::BTreeMap;
-use std::io::Read as _;
 use std::path::Path;
 
 mod output;
@@ -98,17 +97,15 @@ pub struct Fmu {
 
 impl Fmu {
     pub fn open(path: &Path) -> Result<Self, UsageError> {
-        let fail = |e: &dyn std::fmt::Display| UsageError(format!("{}: {e}", path.display()));
-        let file = std::fs::File::open(path)
-            .map_err(|e| fail(&format!("{e} (run scripts/build-fmus first)")))?;
-        let mut zip = zip::ZipArchive::new(file).map_err(|e| fail(&e))?;
-        let mut xml = String::new();
-        zip.by_name("modelDescription.xml")
-            .map_err(|e| fail(&e))?
-            .read_to_string(&mut xml)
-            .map_err(|e| fail(&e))?;
-        let md = ModelDescription::from_xml(&xml).map_err(|e| fail(&e))?;
-        let import = fmi::import::from_path(path).map_err(|e| fail(&e))?;
+        if !path.is_file() {
+            return Err(UsageError(format!(
+                "{}: no such file (run scripts/build-fmus first)",
+                path.display()
+            )));
+        }
+        let md = ssp::read_description(path).map_err(UsageError)?;
+        let import = fmi::import::from_path(path)
+            .map_err(|e| UsageError(format!("{}: {e}", path.display())))?;
         Ok(Self { md, import })
     }
 
