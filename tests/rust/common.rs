@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use model_description::ModelDescription;
 
 /// The model identifiers of the built FMUs.
-pub const IDS: [&str; 2] = ["wmr_plant", "wmr_controller"];
+pub const IDS: [&str; 3] = ["wmr_plant", "wmr_controller", "wmr_sensor"];
 
 pub fn fmu_path(id: &str) -> PathBuf {
     let dir = std::env::var_os("WMR_FMU_DIR")

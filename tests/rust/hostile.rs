@@ -1,4 +1,4 @@
-//! Hostile importers through the raw C ABI of both built FMUs: random call sequences
+//! Hostile importers through the raw C ABI of every built FMU: random call sequences
 //! (proptest), odd instantiation arguments, diverging parameters, concurrency, and memory over
 //! 10,000 instance lifetimes. Every call in every state the standard forbids is in
 //! `state_machine.rs`.
