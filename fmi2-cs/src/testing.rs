@@ -103,7 +103,8 @@ pub fn vr<M: Model>(name: &str) -> u32 {
 
 /// Instantiates `M`, applies `parameters` (value reference, value), initialises with `inputs`,
 /// steps `warmup` times, then returns the allocations made by `steps` rounds of
-/// fmi2SetReal(inputs) + fmi2GetReal(every Real) + fmi2DoStep(h). Panics if a call fails.
+/// fmi2SetReal(inputs) + fmi2GetReal(every Real) + fmi2DoStep(h). Panics if a call fails
+/// (fmi2DoStep may warn).
 pub fn hot_path_allocations<M: Model>(
     parameters: &[(u32, f64)],
     inputs: &[(u32, f64)],
@@ -166,7 +167,10 @@ pub fn hot_path_allocations<M: Model>(
                 ffi::get::<M, f64>(c, all.as_ptr(), all.len(), out.as_mut_ptr()),
                 "fmi2GetReal",
             );
-            ok(ffi::do_step::<M>(c, *t, h, 1), "fmi2DoStep");
+            // A warning (logged once, e.g. a long step) is allowed; an allocation for it during
+            // the counted rounds would still be counted.
+            let s = ffi::do_step::<M>(c, *t, h, 1);
+            assert!(s == 0 || s == 1, "fmi2DoStep failed with {s}");
             *t += h;
         };
         for _ in 0..warmup {

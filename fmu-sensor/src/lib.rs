@@ -53,18 +53,22 @@ static INFO: ModelInfo = ModelInfo {
 #[derive(Debug)]
 pub struct WmrSensor {
     sensor: Sensor,
+    /// The short-delay-line warning was given (once per instance, not per step).
+    warned: bool,
 }
 
 impl Clone for WmrSensor {
     fn clone(&self) -> Self {
         Self {
             sensor: self.sensor.clone(),
+            warned: self.warned,
         }
     }
 
     /// In place: the rollback copy before each step allocates nothing.
     fn clone_from(&mut self, source: &Self) {
         self.sensor.clone_from(&source.sensor);
+        self.warned = source.warned;
     }
 }
 
@@ -82,7 +86,10 @@ impl Model for WmrSensor {
 
     fn configure(vars: &SensorVars, start_time: f64) -> Result<Self, ModelError> {
         Sensor::new(vars.params, start_time, pose(vars))
-            .map(|sensor| Self { sensor })
+            .map(|sensor| Self {
+                sensor,
+                warned: false,
+            })
             .map_err(ModelError::new)
     }
 
@@ -94,7 +101,8 @@ impl Model for WmrSensor {
         self.sensor.step(pose(v), t + h);
         let mut report = StepReport::default();
         let p = self.sensor.params();
-        if p.delay > 0.0 && p.delay / h > DELAY_SAMPLES as f64 - 2.0 {
+        if !self.warned && p.delay > 0.0 && p.delay / h > DELAY_SAMPLES as f64 - 2.0 {
+            self.warned = true;
             report.warning = Some(format!(
                 "delay = {} s spans more than the {DELAY_SAMPLES} samples the sensor keeps at steps of {} s: the delay is shortened",
                 fmu_decl::number(p.delay),
@@ -108,8 +116,9 @@ impl Model for WmrSensor {
         Ok(())
     }
 
-    /// The RNG state (u64), then the sensor's numbers.
+    /// The warning flag, the RNG state (u64), then the sensor's numbers.
     fn save_state(&self, w: &mut StateWriter) {
+        w.bool(self.warned);
         let (rng, values) = self.sensor.save();
         w.u64(rng);
         w.u32(values.len() as u32);
@@ -117,6 +126,7 @@ impl Model for WmrSensor {
     }
 
     fn load_state(&mut self, r: &mut StateReader) -> Result<(), ModelError> {
+        let warned = r.bool("delay warning flag")?;
         let rng = r.u64("sensor RNG state")?;
         let n = r.u32("sensor state length")? as usize;
         let values = (0..n)
@@ -124,7 +134,9 @@ impl Model for WmrSensor {
             .collect::<Result<Vec<_>, _>>()?;
         self.sensor
             .load(rng, &values)
-            .ok_or_else(|| ModelError::new("sensor state is malformed"))
+            .ok_or_else(|| ModelError::new("sensor state is malformed"))?;
+        self.warned = warned;
+        Ok(())
     }
 }
 

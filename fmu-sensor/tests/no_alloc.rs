@@ -21,3 +21,14 @@ fn hot_path_allocates_nothing() {
         "{n} allocations in 5,000 rounds of SetReal + GetReal + DoStep"
     );
 }
+
+/// A delay longer than the delay line at this step warns once, then steps allocate nothing.
+#[test]
+fn the_short_delay_line_warning_comes_once_and_allocates_nothing_after() {
+    let v = vr::<WmrSensor>;
+    // 1 s of delay at 0.1 ms steps needs 10,000 samples: more than the line keeps.
+    let params = [(v("delay"), 1.0)];
+    let pose = [(v("x"), 0.1)];
+    let n = fmi2_cs::testing::hot_path_allocations::<WmrSensor>(&params, &pose, 1e-4, 10, 5_000);
+    assert_eq!(n, 0, "{n} allocations after the warning");
+}
