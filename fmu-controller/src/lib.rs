@@ -18,6 +18,7 @@ use fmi2_cs::{
 };
 use fmu_decl::{Declared, number};
 use wmr_model::controller::{Controller, ControllerParams, ControllerState, Evaluation, STATE_LEN};
+use wmr_model::controller_state::EVALUATION_LEN;
 
 /// Every variable of the controller (names are the interface contract).
 #[derive(Debug, Clone, Copy, PartialEq, Declared)]
@@ -148,48 +149,6 @@ pub struct WmrController {
     held: (Evaluation, [f64; 2]),
 }
 
-/// The numbers of an [`Evaluation`], in a fixed order (FMU states).
-const EVALUATION_LEN: usize = 28;
-
-fn evaluation_to_values(ev: &Evaluation, out: &mut Vec<f64>) {
-    let parts: [&[f64]; 11] = [
-        &ev.u,
-        &ev.pose_r,
-        &ev.estimate,
-        &ev.e,
-        &ev.e_theta,
-        &ev.s,
-        &ev.vel_c,
-        &ev.tilde,
-        &ev.g_hat,
-        &ev.big_u,
-        &ev.e_pow,
-    ];
-    parts.iter().for_each(|p| out.extend_from_slice(p));
-}
-
-fn evaluation_from_values(v: &[f64]) -> Evaluation {
-    let mut ev = Evaluation::default();
-    let mut rest = v;
-    let mut take = |dst: &mut [f64]| {
-        let (a, b) = rest.split_at(dst.len());
-        dst.copy_from_slice(a);
-        rest = b;
-    };
-    take(&mut ev.u);
-    take(&mut ev.pose_r);
-    take(&mut ev.estimate);
-    take(&mut ev.e);
-    take(&mut ev.e_theta);
-    take(&mut ev.s);
-    take(&mut ev.vel_c);
-    take(&mut ev.tilde);
-    take(&mut ev.g_hat);
-    take(&mut ev.big_u);
-    take(&mut ev.e_pow);
-    ev
-}
-
 impl Model for WmrController {
     type Vars = ControllerVars;
     const STATE_VERSION: u32 = 2;
@@ -280,7 +239,7 @@ impl Model for WmrController {
         w.bool(self.handed_out.is_some());
         w.f64s(&self.handed_out.unwrap_or_default());
         let mut held = Vec::with_capacity(EVALUATION_LEN + 2);
-        evaluation_to_values(&self.held.0, &mut held);
+        self.held.0.to_values(&mut held);
         held.extend_from_slice(&self.held.1);
         w.f64s(&held);
     }
@@ -296,10 +255,8 @@ impl Model for WmrController {
         self.warned_long_step = warned;
         self.ctrl.set_state(state);
         self.handed_out = has_handed_out.then(|| [handed_out[0], handed_out[1]]);
-        self.held = (
-            evaluation_from_values(&held),
-            [held[EVALUATION_LEN], held[EVALUATION_LEN + 1]],
-        );
+        let ev = Evaluation::from_values(&held[..EVALUATION_LEN]).expect("checked length");
+        self.held = (ev, [held[EVALUATION_LEN], held[EVALUATION_LEN + 1]]);
         Ok(())
     }
 

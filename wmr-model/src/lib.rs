@@ -15,6 +15,7 @@
 pub mod closed_loop;
 pub mod controller;
 pub mod controller_params;
+pub mod controller_state;
 pub mod fuzzy;
 pub mod params;
 pub mod plant;

@@ -1,0 +1,233 @@
+//! The exchange at a communication point, over any [`Slave`]: a system's connections resolved
+//! to value references, in Gauss-Seidel or Jacobi order.
+
+use crate::System;
+
+/// How a master orders the exchange at a communication point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scheme {
+    /// Components in order, each reading the inputs fed by those before it: [`Wiring::exchange`].
+    GaussSeidel,
+    /// All outputs read, then all inputs set: [`Wiring::exchange_jacobi`].
+    Jacobi,
+}
+
+impl std::str::FromStr for Scheme {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "gauss-seidel" => Ok(Scheme::GaussSeidel),
+            "jacobi" => Ok(Scheme::Jacobi),
+            _ => Err(format!("unknown scheme {s:?} (gauss-seidel or jacobi)")),
+        }
+    }
+}
+
+/// What a master can do with one FMU instance for the exchange: Real values and steps.
+pub trait Slave {
+    type Error;
+    fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Self::Error>;
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Self::Error>;
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), Self::Error>;
+}
+
+/// The inputs of one component set in one phase: their value references and, per input, the
+/// (component, index among that component's outputs) it comes from.
+#[derive(Debug, Clone, Default)]
+struct Group {
+    vrs: Vec<u32>,
+    sources: Vec<(usize, usize)>,
+    values: Vec<f64>,
+}
+
+/// A system's connections resolved to value references: the Gauss-Seidel exchange.
+///
+/// At a communication point, components are visited in order; each first gets the inputs whose
+/// source was visited before it (so a direct-feedthrough output reflects them), then its
+/// outputs are read. Inputs fed by a later component are set after every component was read
+/// (their values are held over the coming step). Then each component steps.
+#[derive(Debug, Clone)]
+pub struct Wiring {
+    /// Per component: the value references of the outputs read at every point.
+    outputs: Vec<Vec<u32>>,
+    /// Per component: the outputs' values at the last exchange.
+    values: Vec<Vec<f64>>,
+    early: Vec<Group>,
+    late: Vec<Group>,
+}
+
+impl Wiring {
+    /// `outputs[i]`: (name, value reference) of every Real output of component i that a
+    /// master reads at every point (at least those connections start from);
+    /// `vr(i, name)`: the value reference of component i's variable `name`.
+    pub fn new(
+        system: &System,
+        outputs: Vec<Vec<(String, u32)>>,
+        mut vr: impl FnMut(usize, &str) -> Result<u32, String>,
+    ) -> Result<Wiring, String> {
+        let n = system.components.len();
+        if outputs.len() != n {
+            return Err(format!("{} output lists for {n} components", outputs.len()));
+        }
+        let mut early = vec![Group::default(); n];
+        let mut late = vec![Group::default(); n];
+        for c in &system.connections {
+            let (src, out_name) = system.endpoint(&c.from)?;
+            let (dst, in_name) = system.endpoint(&c.to)?;
+            let k = outputs[src]
+                .iter()
+                .position(|(name, _)| name == out_name)
+                .ok_or_else(|| {
+                    format!("connection {} -> {}: no output {out_name:?}", c.from, c.to)
+                })?;
+            let group = if src < dst {
+                &mut early[dst]
+            } else {
+                &mut late[dst]
+            };
+            group.vrs.push(vr(dst, in_name)?);
+            group.sources.push((src, k));
+            group.values.push(0.0);
+        }
+        let values = outputs.iter().map(|o| vec![0.0; o.len()]).collect();
+        Ok(Wiring {
+            outputs: outputs
+                .into_iter()
+                .map(|o| o.into_iter().map(|(_, vr)| vr).collect())
+                .collect(),
+            values,
+            early,
+            late,
+        })
+    }
+
+    /// One exchange at a communication point (also in initialisation mode); afterwards
+    /// [`Wiring::outputs`] holds every component's outputs at this point.
+    pub fn exchange<S: Slave>(&mut self, slaves: &mut [S]) -> Result<(), (usize, S::Error)> {
+        for (i, slave) in slaves.iter_mut().enumerate() {
+            Self::set_group(&mut self.early[i], &self.values, slave).map_err(|e| (i, e))?;
+            slave
+                .get_real(&self.outputs[i], &mut self.values[i])
+                .map_err(|e| (i, e))?;
+        }
+        for (i, slave) in slaves.iter_mut().enumerate() {
+            Self::set_group(&mut self.late[i], &self.values, slave).map_err(|e| (i, e))?;
+        }
+        Ok(())
+    }
+
+    fn set_group<S: Slave>(
+        g: &mut Group,
+        values: &[Vec<f64>],
+        slave: &mut S,
+    ) -> Result<(), S::Error> {
+        if g.vrs.is_empty() {
+            return Ok(());
+        }
+        for (v, &(c, k)) in g.values.iter_mut().zip(&g.sources) {
+            *v = values[c][k];
+        }
+        slave.set_real(&g.vrs, &g.values)
+    }
+
+    /// The Jacobi exchange, as masters that step every FMU at once do (libcosim's fixed-step
+    /// algorithm): every component's outputs are read first, then every input is set from
+    /// them. A direct-feedthrough output therefore reflects the inputs of the previous point.
+    pub fn exchange_jacobi<S: Slave>(&mut self, slaves: &mut [S]) -> Result<(), (usize, S::Error)> {
+        for (i, slave) in slaves.iter_mut().enumerate() {
+            slave
+                .get_real(&self.outputs[i], &mut self.values[i])
+                .map_err(|e| (i, e))?;
+        }
+        for (i, slave) in slaves.iter_mut().enumerate() {
+            Self::set_group(&mut self.early[i], &self.values, slave).map_err(|e| (i, e))?;
+            Self::set_group(&mut self.late[i], &self.values, slave).map_err(|e| (i, e))?;
+        }
+        Ok(())
+    }
+
+    /// One exchange under `scheme`.
+    pub fn exchange_with<S: Slave>(
+        &mut self,
+        scheme: Scheme,
+        slaves: &mut [S],
+    ) -> Result<(), (usize, S::Error)> {
+        match scheme {
+            Scheme::GaussSeidel => self.exchange(slaves),
+            Scheme::Jacobi => self.exchange_jacobi(slaves),
+        }
+    }
+
+    /// Every component steps from `t` by `h`, in order.
+    pub fn step<S: Slave>(slaves: &mut [S], t: f64, h: f64) -> Result<(), (usize, S::Error)> {
+        for (i, slave) in slaves.iter_mut().enumerate() {
+            slave.do_step(t, h).map_err(|e| (i, e))?;
+        }
+        Ok(())
+    }
+
+    /// Component i's outputs at the last exchange, in the order given to [`Wiring::new`].
+    pub fn outputs(&self, i: usize) -> &[f64] {
+        &self.values[i]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two toy slaves: a source whose output is its input + 1 after each step, and a gain
+    /// with direct feedthrough; the exchange sets early inputs before reading.
+    #[test]
+    fn exchange_follows_gauss_seidel_order() {
+        struct Toy {
+            input: f64,
+            state: f64,
+            feedthrough: bool,
+            log: Vec<String>,
+        }
+        impl Slave for Toy {
+            type Error = String;
+            fn get_real(&mut self, _: &[u32], out: &mut [f64]) -> Result<(), String> {
+                out[0] = if self.feedthrough {
+                    2.0 * self.input
+                } else {
+                    self.state
+                };
+                self.log.push(format!("get {}", out[0]));
+                Ok(())
+            }
+            fn set_real(&mut self, _: &[u32], v: &[f64]) -> Result<(), String> {
+                self.input = v[0];
+                self.log.push(format!("set {}", v[0]));
+                Ok(())
+            }
+            fn do_step(&mut self, _: f64, _: f64) -> Result<(), String> {
+                self.state = self.input + 1.0;
+                Ok(())
+            }
+        }
+        let s = System::from_toml(
+            "name='t'\ndescription='d'\n[experiment]\nstart=0.0\nstop=1.0\nstep=0.5\n\
+             [[component]]\nname='a'\nfmu='a'\n[[component]]\nname='b'\nfmu='b'\n\
+             [[connection]]\nfrom='a.y'\nto='b.u'\n[[connection]]\nfrom='b.y'\nto='a.u'\n",
+        )
+        .unwrap();
+        let outs = vec![vec![("y".to_string(), 0)], vec![("y".to_string(), 0)]];
+        let mut w = Wiring::new(&s, outs, |_, _| Ok(0)).unwrap();
+        let toy = |f| Toy {
+            input: 0.0,
+            state: 0.0,
+            feedthrough: f,
+            log: vec![],
+        };
+        let mut slaves = [toy(false), toy(true)];
+        w.exchange(&mut slaves).unwrap();
+        Wiring::step(&mut slaves, 0.0, 0.5).unwrap();
+        w.exchange(&mut slaves).unwrap();
+        // b reads a's output at the same point; a gets b's output after both were read.
+        assert_eq!(slaves[1].log, ["set 0", "get 0", "set 1", "get 2"]);
+        assert_eq!(slaves[0].log, ["get 0", "set 0", "get 1", "set 2"]);
+        assert_eq!(w.outputs(1), [2.0]);
+    }
+}
