@@ -10,11 +10,13 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+pub mod batch;
 mod output;
 pub mod pacing;
 pub mod ssp;
 use std::sync::Mutex;
 
+use fmi::fmi2::Fmi2Error;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use model_description::{ModelDescription, VariableKind};
@@ -184,30 +186,33 @@ pub fn resolve(
 pub struct Member {
     pub name: String,
     pub inst: InstanceCS,
+    /// Whether the last refused call of this instance returned fmi2Discard (the FMU could not
+    /// go on, as opposed to fmi2Error).
+    pub discarded: bool,
+}
+
+impl Member {
+    fn check<T>(&mut self, call: &str, r: Result<T, Fmi2Error>) -> Result<(), UsageError> {
+        r.map(|_| ()).map_err(|e| {
+            self.discarded = matches!(e, Fmi2Error::Discard);
+            fmi_error(&self.name, call, e)
+        })
+    }
 }
 
 impl Slave for Member {
     type Error = UsageError;
     fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), UsageError> {
-        let name = &self.name;
-        self.inst
-            .get_real(vrs, out)
-            .map(|_| ())
-            .map_err(|e| fmi_error(name, "fmi2GetReal", e))
+        let r = self.inst.get_real(vrs, out);
+        self.check("fmi2GetReal", r)
     }
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), UsageError> {
-        let name = &self.name;
-        self.inst
-            .set_real(vrs, values)
-            .map(|_| ())
-            .map_err(|e| fmi_error(name, "fmi2SetReal", e))
+        let r = self.inst.set_real(vrs, values);
+        self.check("fmi2SetReal", r)
     }
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), UsageError> {
-        let name = &self.name;
-        self.inst
-            .do_step(t, h, true)
-            .map(|_| ())
-            .map_err(|e| fmi_error(name, "fmi2DoStep", e))
+        let r = self.inst.do_step(t, h, true);
+        self.check("fmi2DoStep", r)
     }
 }
 
@@ -220,12 +225,16 @@ pub enum Read {
     Connected,
 }
 
-/// A system instantiated and initialised: its members, wiring and the names it reads.
+/// A system's instances and wiring: instantiated by [`Session::new`], set up and initialised
+/// by [`Session::initialize`] (or both by [`Session::start`]), brought back by
+/// [`Session::reset`] for the next run.
 pub struct Session {
     pub members: Vec<Member>,
     pub wiring: Wiring,
     /// Per component, the outputs read at each exchange.
     pub read: Vec<Vec<String>>,
+    /// The last communication point the session reached (set by [`Session::record`]).
+    pub time: f64,
 }
 
 fn err_of((_, e): (usize, UsageError)) -> UsageError {
@@ -233,20 +242,9 @@ fn err_of((_, e): (usize, UsageError)) -> UsageError {
 }
 
 impl Session {
-    /// Instantiates every component, sets up the experiment (stop time `stop`), applies the
-    /// bindings, and initialises with one exchange in initialisation mode.
-    pub fn start(
-        system: &System,
-        fmus: &[Fmu],
-        bindings: &[Binding],
-        stop: Option<f64>,
-        read: Read,
-    ) -> Result<Session, UsageError> {
+    /// Instantiates every component and resolves the wiring, reading the outputs `read` says.
+    pub fn new(system: &System, fmus: &[Fmu], read: Read) -> Result<Session, UsageError> {
         capture_fmu_log();
-        let values = bindings
-            .iter()
-            .map(|b| resolve(system, fmus, b))
-            .collect::<Result<Vec<_>, _>>()?;
         let read: Vec<Vec<String>> = fmus
             .iter()
             .enumerate()
@@ -278,42 +276,80 @@ impl Session {
             members.push(Member {
                 name: c.name.clone(),
                 inst,
+                discarded: false,
             });
         }
-        for m in &mut members {
-            let name = m.name.clone();
-            m.inst
-                .setup_experiment(None, system.experiment.start, stop)
-                .map_err(|e| fmi_error(&name, "fmi2SetupExperiment", e))?;
+        Ok(Session {
+            members,
+            wiring,
+            read,
+            time: system.experiment.start,
+        })
+    }
+
+    /// Instantiates and initialises: [`Session::new`], then [`Session::initialize`].
+    pub fn start(
+        system: &System,
+        fmus: &[Fmu],
+        bindings: &[Binding],
+        stop: Option<f64>,
+        read: Read,
+    ) -> Result<Session, UsageError> {
+        let mut s = Session::new(system, fmus, read)?;
+        s.initialize(system, fmus, bindings, stop)?;
+        Ok(s)
+    }
+
+    /// Sets up the experiment (stop time `stop`), applies the bindings, and initialises with
+    /// one exchange in initialisation mode. The instances must be freshly instantiated or
+    /// reset.
+    pub fn initialize(
+        &mut self,
+        system: &System,
+        fmus: &[Fmu],
+        bindings: &[Binding],
+        stop: Option<f64>,
+    ) -> Result<(), UsageError> {
+        let values = bindings
+            .iter()
+            .map(|b| resolve(system, fmus, b))
+            .collect::<Result<Vec<_>, _>>()?;
+        self.time = system.experiment.start;
+        for m in &mut self.members {
+            let r = m.inst.setup_experiment(None, system.experiment.start, stop);
+            m.check("fmi2SetupExperiment", r)?;
         }
         for (i, vr, value) in values {
-            let m = &mut members[i];
+            let m = &mut self.members[i];
             let r = match value {
                 Value::Real(v) => m.inst.set_real(&[vr], &[v]),
                 Value::Integer(v) => m.inst.set_integer(&[vr], &[v]),
                 Value::Boolean(v) => m.inst.set_boolean(&[vr], &[v as i32]),
             };
-            r.map_err(|e| fmi_error(&m.name, "fmi2Set", e))?;
+            m.check("fmi2Set", r)?;
         }
-        for m in &mut members {
-            let name = m.name.clone();
-            m.inst
-                .enter_initialization_mode()
-                .map_err(|e| fmi_error(&name, "fmi2EnterInitializationMode", e))?;
+        for m in &mut self.members {
+            let r = m.inst.enter_initialization_mode();
+            m.check("fmi2EnterInitializationMode", r)?;
         }
-        let mut s = Session {
-            members,
-            wiring,
-            read,
-        };
-        s.exchange()?;
-        for m in &mut s.members {
-            let name = m.name.clone();
-            m.inst
-                .exit_initialization_mode()
-                .map_err(|e| fmi_error(&name, "fmi2ExitInitializationMode", e))?;
+        self.exchange()?;
+        for m in &mut self.members {
+            let r = m.inst.exit_initialization_mode();
+            m.check("fmi2ExitInitializationMode", r)?;
         }
-        Ok(s)
+        Ok(())
+    }
+
+    /// fmi2Reset of every member: back to the state after instantiation, whatever state a
+    /// run left it in (also after a refusal), with its stale log messages dropped.
+    pub fn reset(&mut self) -> Result<(), UsageError> {
+        for m in &mut self.members {
+            fmu_message(&m.name);
+            m.discarded = false;
+            let r = m.inst.reset();
+            m.check("fmi2Reset", r)?;
+        }
+        Ok(())
     }
 
     pub fn exchange(&mut self) -> Result<(), UsageError> {
@@ -328,6 +364,52 @@ impl Session {
 
     pub fn step(&mut self, t: f64, h: f64) -> Result<(), UsageError> {
         Wiring::step(&mut self.members, t, h).map_err(err_of)
+    }
+
+    /// Whether the call that failed last was refused with fmi2Discard.
+    pub fn discarded(&self) -> bool {
+        self.members.iter().any(|m| m.discarded)
+    }
+
+    /// From an initialised session: the exchange of `scheme` at every point of `times` and a
+    /// step of exactly `step` from each but the last (`times` as [`communication_points`] gives), recording every output read ([`Session::time`] tells how far a
+    /// failed run got). Points are paced to wall-clock deadlines when `pacer` is given.
+    pub fn record(
+        &mut self,
+        system: &System,
+        times: &[f64],
+        step: f64,
+        scheme: Scheme,
+        mut pacer: Option<&mut pacing::Pacer>,
+    ) -> Result<Trace, UsageError> {
+        let t0 = system.experiment.start;
+        let width: usize = self.read.iter().map(Vec::len).sum();
+        let mut rows = Vec::with_capacity(times.len() * width);
+        for (k, &t) in times.iter().enumerate() {
+            if let Some(p) = pacer.as_deref_mut() {
+                p.wait(t, t0);
+            }
+            self.exchange_with(scheme)?;
+            self.time = t;
+            for i in 0..self.members.len() {
+                rows.extend_from_slice(self.wiring.outputs(i));
+            }
+            if k + 1 == times.len() {
+                break;
+            }
+            self.step(t, step)?;
+        }
+        let names = system
+            .components
+            .iter()
+            .zip(&self.read)
+            .flat_map(|(c, outs)| outs.iter().map(move |o| format!("{}{o}", c.signal_prefix)))
+            .collect();
+        Ok(Trace {
+            t: times.to_vec(),
+            names,
+            rows,
+        })
     }
 
     /// fmi2Terminate of every member (they are freed when the session is dropped).
@@ -392,6 +474,17 @@ pub fn run_paced(
     sets: &[String],
     mut pacer: Option<pacing::Pacer>,
 ) -> Result<(Trace, Option<pacing::Pacer>), UsageError> {
+    check_times(stop, step)?;
+    let bindings = system.bindings(set, sets).map_err(UsageError)?;
+    let times = communication_points(system, stop, step);
+    let mut s = Session::start(system, fmus, &bindings, times.last().copied(), Read::All)?;
+    let trace = s.record(system, &times, step, scheme, pacer.as_mut())?;
+    s.terminate();
+    Ok((trace, pacer))
+}
+
+/// The stop time and step of a run, or the error naming the bad one.
+pub fn check_times(stop: f64, step: f64) -> Result<(), UsageError> {
     if !(step.is_finite() && step > 0.0) {
         return Err(UsageError(format!(
             "--step {step}: the communication step must be a positive number"
@@ -402,41 +495,14 @@ pub fn run_paced(
             "--stop {stop}: the stop time must be a positive number"
         )));
     }
-    let bindings = system.bindings(set, sets).map_err(UsageError)?;
+    Ok(())
+}
+
+/// The points t_k = t0 + k h up to `stop` (each computed from k, so no rounding accumulates).
+pub fn communication_points(system: &System, stop: f64, step: f64) -> Vec<f64> {
     let t0 = system.experiment.start;
     let n = ((stop - t0) / step).round_ties_even() as usize;
-    let times: Vec<f64> = (0..=n).map(|k| t0 + k as f64 * step).collect();
-    let mut s = Session::start(system, fmus, &bindings, times.last().copied(), Read::All)?;
-    let width: usize = s.read.iter().map(Vec::len).sum();
-    let mut rows = Vec::with_capacity(times.len() * width);
-    for (k, &t) in times.iter().enumerate() {
-        if let Some(p) = pacer.as_mut() {
-            p.wait(t, t0);
-        }
-        s.exchange_with(scheme)?;
-        for i in 0..s.members.len() {
-            rows.extend_from_slice(s.wiring.outputs(i));
-        }
-        if k + 1 == times.len() {
-            break;
-        }
-        s.step(t, step)?;
-    }
-    s.terminate();
-    let names = system
-        .components
-        .iter()
-        .zip(&s.read)
-        .flat_map(|(c, outs)| outs.iter().map(move |o| format!("{}{o}", c.signal_prefix)))
-        .collect();
-    Ok((
-        Trace {
-            t: times,
-            names,
-            rows,
-        },
-        pacer,
-    ))
+    (0..=n).map(|k| t0 + k as f64 * step).collect()
 }
 
 pub use output::{metrics, py_repr, write_csv, write_run};

@@ -7,12 +7,16 @@
 //!                                            [--ssp target/fmu/wmr_closed_loop.ssp [--parameter-set ism]]
 //!                                            [--scheme gauss-seidel|jacobi]
 //!                                            [--realtime [--speed X] [--progress]]
+//!     wmr-cosim --batch [--system FILE | --ssp FILE] [--fmu-dir DIR]
 //!
 //! `--config` (or `--parameter-set`) names a parameter set of the system; with `--ssp` the
 //! system, its FMUs and its parameter sets (the SSV files) come from the SSP archive. `--scheme jacobi` reads every output before
 //! it sets any input (as masters that step all FMUs at once do). `--realtime` paces the
 //! communication points to wall-clock deadlines (`--speed` times real time) and reports the
 //! deadline misses and the lateness at the end (and every second with `--progress`).
+//!
+//! `--batch` answers run requests (JSON lines on standard input) over one set of instances,
+//! reset between runs: the engine of `python -m wmrharness sweep` (see `batch.rs`).
 //!
 //! Writes DIR/signals.csv (the same text as the fmpy master's) and DIR/metrics.json, and prints
 //! the metrics and the wall time. Bad input: a one-line error, exit code 2, nothing written.
@@ -36,6 +40,7 @@ struct Args {
     realtime: bool,
     speed: f64,
     progress: bool,
+    batch: bool,
 }
 
 fn parse() -> Result<Args, UsageError> {
@@ -52,20 +57,23 @@ fn parse() -> Result<Args, UsageError> {
         realtime: false,
         speed: 1.0,
         progress: false,
+        batch: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
-        if flag == "--realtime" || flag == "--progress" {
-            if flag == "--realtime" {
-                a.realtime = true;
-            } else {
-                a.progress = true;
-            }
+        let switch = match flag.as_str() {
+            "--realtime" => Some(&mut a.realtime),
+            "--progress" => Some(&mut a.progress),
+            "--batch" => Some(&mut a.batch),
+            _ => None,
+        };
+        if let Some(on) = switch {
+            *on = true;
             continue;
         }
         if flag == "-h" || flag == "--help" {
             println!(
-                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi] [--realtime [--speed X] [--progress]]"
+                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi] [--realtime [--speed X] [--progress]]\n       wmr-cosim --batch [--system FILE.toml | --ssp FILE.ssp] [--fmu-dir DIR]   (run requests as JSON lines on stdin)"
             );
             std::process::exit(0);
         }
@@ -126,6 +134,12 @@ fn main_() -> Result<(), UsageError> {
         }
     };
     let fmus = Fmu::open_all(system, &fmu_dir)?;
+    if a.batch {
+        let stdin = std::io::stdin().lock();
+        let stdout = std::io::stdout().lock();
+        return wmr_cosim::batch::serve(system, &fmus, stdin, stdout)
+            .map_err(|e| UsageError(format!("--batch: {e}")));
+    }
     let started = Instant::now();
     let pacer = a.realtime.then(|| {
         let points = (a.stop / a.step).round() as usize + 1;
