@@ -7,6 +7,8 @@
     python -m wmrharness interface        (the README's interface tables, from the built FMUs)
     python -m wmrharness schemes [--out results]   (output_timing x master scheme, results/SCHEMES.md)
     python -m wmrharness robustness [--out results/robustness] [--stop 20]   (the bench study)
+    python -m wmrharness sweep --spec SPEC.toml --out DIR [--scheduler tcp://HOST:PORT]
+                               [--workers N] [--batch K]   (grids and Monte Carlo on Dask)
 
 `--config` names a parameter set of the system. Bad input (an option, a system file, a value
 an FMU refuses) gets a one-line error naming it and exit code 2; nothing is written then. The
@@ -69,6 +71,14 @@ def cmd_robustness(args):
     print(open(os.path.join(args.out, "ROBUSTNESS.md")).read(), end="")
 
 
+def cmd_sweep(args):
+    from .sweep import sweep
+
+    sweep(args.spec, args.out, args.fmu_dir, scheduler=args.scheduler, workers=args.workers,
+          batch=args.batch, progress=not args.no_progress)
+    print(open(os.path.join(args.out, "summary.md")).read(), end="")
+
+
 def main(argv=None):
     from .system import CLOSED_LOOP, MasterError
 
@@ -92,10 +102,20 @@ def main(argv=None):
     rb = sub.add_parser("robustness", help="the controller on a bench: noise, delay, resolution, saturation")
     rb.add_argument("--out", default="results/robustness")
     rb.add_argument("--stop", type=float, default=20.0)
+    sw = sub.add_parser("sweep", help="a grid or Monte-Carlo study on Dask (examples/README.md)")
+    sw.add_argument("--spec", required=True, help="sweep specification (TOML)")
+    sw.add_argument("--out", required=True, help="output folder: runs.csv, summary.md, plots")
+    sw.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local cluster)")
+    sw.add_argument("--workers", type=int, help="workers of the local cluster (default: one per core)")
+    sw.add_argument("--batch", type=int, help="runs per task (default: from the runs and workers)")
+    sw.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
+    for flag in ("workers", "batch"):
+        if getattr(args, flag, None) is not None and getattr(args, flag) < 1:
+            p.error(f"--{flag} must be at least 1")
     try:
         {"run": cmd_run, "reproduce": cmd_reproduce, "interface": cmd_interface, "schemes": cmd_schemes,
-         "robustness": cmd_robustness}[args.cmd](args)
+         "robustness": cmd_robustness, "sweep": cmd_sweep}[args.cmd](args)
     except MasterError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

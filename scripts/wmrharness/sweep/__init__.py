@@ -1,0 +1,104 @@
+"""Parameter sweeps and Monte-Carlo studies on Dask: `python -m wmrharness sweep`.
+
+The client expands the spec into runs (`spec.py`), packs the system file and its FMUs
+(`engine.Package`), and submits batches of runs as tasks; each worker runs them on its own
+`wmr-cosim --batch` engine (`engine.py`). Without a scheduler address the cluster is a
+`distributed.LocalCluster` of processes on this machine; with one, the workers of that cluster
+run the batches. The FMUs travel with the tasks, so the workers need no shared folder, only this
+project's environment (the harness importable and wmr-cosim built, or $WMR_COSIM).
+
+A run that fails is a row with its status and message. A task of a worker that dies is run
+again elsewhere (its runs are answered from the same requests, so the table is the same).
+"""
+from __future__ import annotations
+
+import os
+import time
+
+from ..system import MasterError
+from . import engine, report, spec as specs
+
+__all__ = ["sweep"]
+
+# Tasks whose worker died are re-run; after this many deaths one task is given up (the
+# scheduler's allowed-failures then decides too).
+RETRIES = 3
+
+
+def _batches(requests, size):
+    return [requests[i:i + size] for i in range(0, len(requests), size)]
+
+
+def _cluster(scheduler, workers):
+    """(client, cluster or None): the cluster at `scheduler`, or a local one."""
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError) as e:
+            raise MasterError(f"--scheduler {scheduler}: cannot connect ({e})") from None
+        return client, None
+    n = workers or os.cpu_count() or 1
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                           dashboard_address=":0", silence_logs=40)
+    return Client(cluster), cluster
+
+
+def sweep(spec_path, out, fmu_dir, scheduler=None, workers=None, batch=None, progress=True):
+    """Runs the sweep of `spec_path` and writes runs.csv, summary.md and plots into `out` (in
+    full or not at all). Returns the rows, in run order. `progress`: a tqdm bar when true, or a
+    function called with (runs done, runs in all) as batches come back."""
+    from distributed import as_completed
+
+    from ..output import Staged
+
+    spec = specs.load(spec_path)
+    specs.check_parameters(spec, fmu_dir)
+    runs = spec.runs()
+    fmus = [os.path.join(fmu_dir, f"{c.fmu}.fmu") for c in spec.system.components]
+    package = engine.Package.of(spec.system_path, fmus)
+    requests = [spec.request(r) for r in runs]
+    client, cluster = _cluster(scheduler, workers)
+    started = time.perf_counter()
+    try:
+        n_workers = len(client.scheduler_info(n_workers=-1)["workers"]) if scheduler else workers or os.cpu_count()
+        if scheduler and n_workers == 0:
+            client.wait_for_workers(1, timeout=60)
+            n_workers = len(client.scheduler_info(n_workers=-1)["workers"])
+        size = batch or max(1, min(50, len(requests) // (4 * max(1, n_workers)) or 1))
+        pkg = client.submit(engine.hold, package, key=f"wmr-package-{package.digest[:16]}", pure=False)
+        futures = [client.submit(engine.run_batch, pkg, chunk, retries=RETRIES, pure=False,
+                                 key=f"wmr-runs-{package.digest[:12]}-{chunk[0]['id']}-{chunk[-1]['id']}")
+                   for chunk in _batches(requests, size)]
+        answers = {}
+        bar = None
+        if progress is True:
+            from tqdm import tqdm
+            bar = tqdm(total=len(requests), unit="run", mininterval=0.5)
+        try:
+            for fut in as_completed(futures):
+                try:
+                    chunk = fut.result()
+                except Exception as e:  # the engine could not run at all, or the task was given up
+                    raise MasterError(f"a batch of runs failed on its worker: {e}") from None
+                for a in chunk:
+                    answers[a["id"]] = a
+                fut.release()
+                if bar is not None:
+                    bar.update(len(chunk))
+                elif callable(progress):
+                    progress(len(answers), len(requests))
+        finally:
+            if bar is not None:
+                bar.close()
+        wall = time.perf_counter() - started
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    rows = [report.row(spec, r, answers[r.index]) for r in runs]
+    info = {"wall": wall, "workers": n_workers, "batch": size, "scheduler": scheduler or "local"}
+    with Staged(out) as tmp:
+        report.write(spec, rows, tmp, info)
+    return rows

@@ -1,0 +1,122 @@
+"""The worker side of a sweep: the FMUs and the system file as they travel (a Package), and the
+engine that runs them, `wmr-cosim --batch`, kept alive per worker process so the FMUs are
+loaded once and every run after the first starts from fmi2Reset.
+
+The engine is the Rust master rather than the fmpy one: in the same session a 20 s run of
+section V takes about a quarter of the time (scripts/bench-sweep measures both), and it runs in
+a process of its own, so an FMU that crashes takes one run down, not the Dask worker.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass
+
+from ..system import MasterError
+
+REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", ".."))
+
+
+def engine_path() -> str:
+    """wmr-cosim on this host: $WMR_COSIM, else the release build of this checkout."""
+    return os.environ.get("WMR_COSIM") or os.path.join(REPO, "target", "release", "wmr-cosim")
+
+
+@dataclass(frozen=True)
+class Package:
+    """The files a run needs, by name (system.toml and the FMUs), and their SHA-256 digest."""
+
+    files: tuple  # ((name, bytes), ...) sorted by name
+    digest: str
+
+    @classmethod
+    def of(cls, system_path: str, fmu_paths) -> "Package":
+        files = {"system.toml": open(system_path, "rb").read()}
+        for p in fmu_paths:
+            files[os.path.basename(p)] = open(p, "rb").read()
+        h = hashlib.sha256()
+        for name in sorted(files):
+            h.update(name.encode() + b"\0" + len(files[name]).to_bytes(8, "little") + files[name])
+        return cls(tuple(sorted(files.items())), h.hexdigest())
+
+    def unpack(self, root: str | None = None) -> str:
+        """The files in a folder named by the digest (written once per host, atomically)."""
+        root = root or os.path.join(tempfile.gettempdir(), "wmrharness-sweep")
+        final = os.path.join(root, self.digest[:32])
+        if os.path.isdir(final):
+            return final
+        os.makedirs(root, exist_ok=True)
+        tmp = tempfile.mkdtemp(prefix=".partial-", dir=root)
+        for name, data in self.files:
+            with open(os.path.join(tmp, name), "wb") as f:
+                f.write(data)
+        try:
+            os.rename(tmp, final)
+        except OSError:  # another worker of this host was first
+            shutil.rmtree(tmp, ignore_errors=True)
+        return final
+
+
+class Engine:
+    """One `wmr-cosim --batch` process over an unpacked package; restarted after a crash."""
+
+    def __init__(self, folder: str, exe: str | None = None):
+        self.folder = folder
+        self.exe = exe or engine_path()
+        if not os.access(self.exe, os.X_OK):
+            raise MasterError(f"{self.exe}: no wmr-cosim here (build it with cargo build --release "
+                              "-p wmr-cosim, or set WMR_COSIM)")
+        self.proc = None
+
+    def _start(self):
+        self.log = open(os.path.join(self.folder, f"engine-{os.getpid()}.log"), "ab")
+        self.proc = subprocess.Popen(
+            [self.exe, "--batch", "--system", os.path.join(self.folder, "system.toml"), "--fmu-dir", self.folder],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self.log, text=True, bufsize=1)
+
+    def run(self, request: dict) -> dict:
+        """The engine's answer to one request; a crash of the engine is an answer too
+        (status "crashed"), and the next request gets a new engine."""
+        if self.proc is None or self.proc.poll() is not None:
+            self._start()
+        try:
+            self.proc.stdin.write(json.dumps(request) + "\n")
+            self.proc.stdin.flush()
+            line = self.proc.stdout.readline()
+        except (BrokenPipeError, OSError):
+            line = ""
+        if line:
+            return json.loads(line)
+        code = self.proc.wait()
+        self.proc = None
+        return {"id": request.get("id"), "status": "crashed", "t_end": None, "metrics": None,
+                "message": f"the engine (wmr-cosim --batch) ended with exit status {code} during this run"}
+
+    def close(self):
+        if self.proc is not None:
+            self.proc.stdin.close()
+            self.proc.wait()
+            self.proc = None
+
+
+def hold(package: Package) -> Package:
+    """A Dask task that holds the package: a task, not scattered data, so the scheduler can
+    make it again when the workers holding it die."""
+    return package
+
+
+# Per worker process: the engine of each package it has run.
+_ENGINES: dict = {}
+
+
+def run_batch(package: Package, requests: list) -> list:
+    """A Dask task: the answers to `requests`, in order, on this worker's engine for
+    `package` (made at its first task)."""
+    engine = _ENGINES.get(package.digest)
+    if engine is None:
+        engine = _ENGINES[package.digest] = Engine(package.unpack())
+    return [engine.run(r) for r in requests]
