@@ -23,6 +23,11 @@ def _max(values, mask):
     return float(values[mask].max()) if mask.any() else None
 
 
+def max_abs_u(m: dict) -> float:
+    """The largest |u| the controller asked for, from the metrics' u1_range and u2_range."""
+    return max(abs(x) for x in (*m["u1_range"], *m["u2_range"]))
+
+
 def compute(res) -> dict:
     t = res.t
     c = lambda n: res[f"controller.{n}"]

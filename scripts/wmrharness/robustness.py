@@ -40,7 +40,7 @@ def study(fmu_dir, stop=20.0, step=1e-3, conditions=CONDITIONS):
                     res = master.run(fmu_dir, stop=stop, step=step, parameter_set="bench_ideal",
                                      sets=config_items + _items(overrides), system=hil)
                     m = metrics.compute(res)
-                    u = max(abs(m["u1_range"][0]), abs(m["u1_range"][1]), abs(m["u2_range"][0]), abs(m["u2_range"][1]))
+                    u = metrics.max_abs_u(m)
                     row = (config, condition, label, m["max_e_last_5s"], m["max_u_jump_after_1s"], u, "ok" if m["all_finite"] else "non-finite")
                 except master.MasterError as e:
                     row = (config, condition, label, None, None, None, f"failed: {e}")

@@ -168,7 +168,7 @@ def reference(tmp_path_factory):
     """The grid on a LocalCluster of two workers, batches of one run."""
     d = tmp_path_factory.mktemp("sweep")
     spec = write(d, GRID.format(stop=2.0))
-    rows = sweep(spec, str(d / "local"), FMU_DIR, workers=2, batch=1, progress=False)
+    rows = sweep(spec, str(d / "local"), FMU_DIR, workers=2, batch=1, progress=False).rows
     return spec, rows, (d / "local" / "runs.csv").read_bytes(), d
 
 
@@ -252,7 +252,7 @@ def test_a_scheduler_and_two_workers_give_the_same_table(reference, cluster, tmp
 def test_a_worker_killed_mid_sweep_loses_no_run(cluster, tmp_path):
     spec = write(tmp_path, GRID.format(stop=2.0).replace('"controller.l2" = [20.0, 50.0]',
                                                         '"controller.l2" = [10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0]'))
-    local = sweep(spec, str(tmp_path / "local"), FMU_DIR, workers=2, batch=3, progress=False)
+    local = sweep(spec, str(tmp_path / "local"), FMU_DIR, workers=2, batch=3, progress=False).rows
     killed = []
 
     def kill_one(done, total):
@@ -260,7 +260,7 @@ def test_a_worker_killed_mid_sweep_loses_no_run(cluster, tmp_path):
             cluster.workers[0].send_signal(signal.SIGKILL)
             killed.append(done)
 
-    rows = sweep(spec, str(tmp_path / "remote"), FMU_DIR, scheduler=cluster.address, batch=1, progress=kill_one)
+    rows = sweep(spec, str(tmp_path / "remote"), FMU_DIR, scheduler=cluster.address, batch=1, progress=kill_one).rows
     assert killed and killed[0] < len(rows), "the worker was not killed before the end"
     assert cluster.workers[0].wait(timeout=10) == -signal.SIGKILL
     assert len(rows) == 24 and rows == local

@@ -14,11 +14,12 @@ from __future__ import annotations
 
 import os
 import time
+from dataclasses import dataclass
 
 from ..system import MasterError
 from . import engine, report, spec as specs
 
-__all__ = ["sweep"]
+__all__ = ["sweep", "Outcome"]
 
 # Tasks whose worker died are re-run; after this many deaths one task is given up (the
 # scheduler's allowed-failures then decides too).
@@ -45,9 +46,15 @@ def _cluster(scheduler, workers):
     return Client(cluster), cluster
 
 
+@dataclass
+class Outcome:
+    rows: list  # one dict per run, in run order (the rows of runs.csv)
+    info: dict  # wall time of the runs [s] (cluster start excluded), workers, batch size, scheduler
+
+
 def sweep(spec_path, out, fmu_dir, scheduler=None, workers=None, batch=None, progress=True):
     """Runs the sweep of `spec_path` and writes runs.csv, summary.md and plots into `out` (in
-    full or not at all). Returns the rows, in run order. `progress`: a tqdm bar when true, or a
+    full or not at all); returns an Outcome. `progress`: a tqdm bar when true, or a
     function called with (runs done, runs in all) as batches come back."""
     from distributed import as_completed
 
@@ -101,4 +108,4 @@ def sweep(spec_path, out, fmu_dir, scheduler=None, workers=None, batch=None, pro
     info = {"wall": wall, "workers": n_workers, "batch": size, "scheduler": scheduler or "local"}
     with Staged(out) as tmp:
         report.write(spec, rows, tmp, info)
-    return rows
+    return Outcome(rows, info)

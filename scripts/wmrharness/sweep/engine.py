@@ -14,6 +14,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import threading
 from dataclasses import dataclass
 
 from ..system import MasterError
@@ -73,7 +74,7 @@ class Engine:
         self.proc = None
 
     def _start(self):
-        self.log = open(os.path.join(self.folder, f"engine-{os.getpid()}.log"), "ab")
+        self.log = open(os.path.join(self.folder, f"engine-{os.getpid()}-{threading.get_ident()}.log"), "ab")
         self.proc = subprocess.Popen(
             [self.exe, "--batch", "--system", os.path.join(self.folder, "system.toml"), "--fmu-dir", self.folder],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self.log, text=True, bufsize=1)
@@ -109,14 +110,16 @@ def hold(package: Package) -> Package:
     return package
 
 
-# Per worker process: the engine of each package it has run.
+# Per worker thread: the engine of each package it has run (a worker with several threads runs
+# one engine per thread, so no two tasks share one).
 _ENGINES: dict = {}
 
 
 def run_batch(package: Package, requests: list) -> list:
-    """A Dask task: the answers to `requests`, in order, on this worker's engine for
+    """A Dask task: the answers to `requests`, in order, on this worker thread's engine for
     `package` (made at its first task)."""
-    engine = _ENGINES.get(package.digest)
+    key = (package.digest, threading.get_ident())
+    engine = _ENGINES.get(key)
     if engine is None:
-        engine = _ENGINES[package.digest] = Engine(package.unpack())
+        engine = _ENGINES[key] = Engine(package.unpack())
     return [engine.run(r) for r in requests]

@@ -9,7 +9,7 @@ import os
 
 import numpy as np
 
-from ..metrics import PAPER_E_BOUND
+from ..metrics import PAPER_E_BOUND, max_abs_u
 
 FIXED = ["status", "message", "t_end"]
 SETTLE = "settle_e_paper_bound"
@@ -17,8 +17,17 @@ TAIL = "max_e_last_5s"
 AFTER = "max_e_after_3.124s"
 
 
+U = "max_abs_u"
+# What the plots show, per run.
+SHOWN = [(SETTLE, "settling time into the paper's bound [s]"), (TAIL, "max |e_i| over the last 5 s"),
+         (U, "max |u| [V]")]
+
+
 def _flat(metrics: dict) -> dict:
-    """Metrics as columns: a [min, max] pair becomes NAME_min and NAME_max."""
+    """Metrics as columns: a [min, max] pair becomes NAME_min and NAME_max, and max_abs_u is
+    added after them."""
+    if not metrics:
+        return {}
     out = {}
     for k, v in metrics.items():
         if isinstance(v, list):
@@ -26,6 +35,7 @@ def _flat(metrics: dict) -> dict:
             out[f"{base}_min"], out[f"{base}_max"] = v
         else:
             out[k] = v
+    out[U] = max_abs_u(metrics)
     return out
 
 
@@ -77,7 +87,9 @@ def _pct_row(label, v, fmt):
 
 
 def _params(spec, r) -> str:
-    return ", ".join(f"{n} = {_cell(r[n])}" for n in spec.varied)
+    """The run's values, floats to 4 significant digits (runs.csv has them in full)."""
+    show = lambda v: format(v, ".4g") if isinstance(v, float) else _cell(v)
+    return ", ".join(f"{n} = {show(r[n])}" for n in spec.varied)
 
 
 def summary(spec, rows, info) -> str:
@@ -110,7 +122,8 @@ def summary(spec, rows, info) -> str:
         _pct_row("settling time into the paper's bound [s]", settle, ".3f"),
         _pct_row("max \\|e_i\\| over the last 5 s", _values(rows, TAIL), ".3g"),
         _pct_row("max \\|e_i\\| after 3.124 s", _values(rows, AFTER), ".3g"),
-        _pct_row("largest voltage jump per step after 1 s [V]", _values(rows, "max_u_jump_after_1s"), ".3g"), "",
+        _pct_row("largest voltage jump per step after 1 s [V]", _values(rows, "max_u_jump_after_1s"), ".3g"),
+        _pct_row("max \\|u\\| [V]", _values(rows, U), ".3g"), "",
     ]
     worst = sorted(ok, key=lambda r: -(r[TAIL] if r.get(TAIL) is not None else math.inf))[:5]
     if worst:
@@ -137,12 +150,12 @@ def plots(spec, rows, out_dir) -> list:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
 
     written = []
-    metrics = [(SETTLE, "settling time into the paper's bound [s]"), (TAIL, "max |e_i| over the last 5 s")]
     if spec.kind == "monte_carlo":
-        fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
-        for ax, (key, label) in zip(axes, metrics):
+        fig, axes = plt.subplots(1, 3, figsize=(14, 3.8))
+        for ax, (key, label) in zip(axes, SHOWN):
             v = _values(rows, key)
             if v.size:
                 ax.hist(v, bins=min(40, max(5, v.size // 5)))
@@ -154,17 +167,20 @@ def plots(spec, rows, out_dir) -> list:
         path = os.path.join(out_dir, "histograms.png")
     elif len(spec.grid) == 2:
         (xn, xs), (yn, ys) = list(spec.grid.items())
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
-        for ax, (key, label) in zip(axes, metrics):
+        fig, axes = plt.subplots(1, 3, figsize=(16, 4.4))
+        for ax, (key, label) in zip(axes, SHOWN):
             z = np.full((len(ys), len(xs)), np.nan)
             for r in rows:
                 if r["status"] == "ok" and r.get(key) is not None:
                     z[ys.index(r[yn]), xs.index(r[xn])] = r[key]
-            im = ax.imshow(z, origin="lower", aspect="auto", cmap="viridis")
-            ax.set_xticks(range(len(xs)), [_cell(x) for x in xs])
-            ax.set_yticks(range(len(ys)), [_cell(y) for y in ys])
+            # The tail error spans decades over a gain grid: a log scale keeps the good corner legible.
+            norm = LogNorm() if key == TAIL and np.isfinite(z).any() and np.nanmin(z) > 0 else None
+            im = ax.imshow(z, origin="lower", aspect="auto", cmap="viridis", norm=norm)
+            ax.set_xticks(range(len(xs)), [format(x, "g") if isinstance(x, float) else _cell(x) for x in xs],
+                          rotation=90 if len(xs) > 8 else 0)
+            ax.set_yticks(range(len(ys)), [format(y, "g") if isinstance(y, float) else _cell(y) for y in ys])
             ax.set(xlabel=xn, ylabel=yn, title=label)
-            for (i, j), val in np.ndenumerate(z):
+            for (i, j), val in np.ndenumerate(z if z.size <= 100 else np.empty((0, 0))):
                 ax.text(j, i, "-" if np.isnan(val) else f"{val:.3g}", ha="center", va="center", fontsize=7, color="w")
             fig.colorbar(im, ax=ax)
         fig.suptitle("blank: the run did not finish, or never settled", fontsize=9)
