@@ -35,6 +35,8 @@ pub struct Instance<M: Model> {
     /// The model's variable table, indexed by value reference. Owned by the instance (not a
     /// static cache), so nothing of it outlives fmi2FreeInstance.
     pub(crate) table: Arc<[Variable]>,
+    /// The value references of the outputs, checked after every calculation.
+    pub(crate) outputs: Box<[usize]>,
     /// Every variable's value (parameters and inputs as set, outputs as last calculated).
     pub(crate) vars: M::Vars,
     /// Pre-allocated copy of `vars`, to undo a calculation whose outputs are not finite.
@@ -57,6 +59,10 @@ pub struct Instance<M: Model> {
 impl<M: Model> Instance<M> {
     pub fn new(log: Logger, guid: String) -> Self {
         let info = M::info();
+        let table: Arc<[Variable]> = fmu_decl::build_table::<M::Vars>().into();
+        let outputs = (0..table.len())
+            .filter(|&i| table[i].causality == fmu_decl::Causality::Output)
+            .collect();
         let mut i = Self {
             log,
             state: Instantiated,
@@ -64,7 +70,8 @@ impl<M: Model> Instance<M> {
             start_time: 0.0,
             stop_time: None,
             time: 0.0,
-            table: fmu_decl::build_table::<M::Vars>().into(),
+            table,
+            outputs,
             vars: M::Vars::default(),
             saved_vars: M::Vars::default(),
             model: None,
@@ -235,7 +242,11 @@ impl<M: Model> Instance<M> {
             (self.config_dirty, self.outputs_dirty) = flags;
             return s;
         }
-        self.backup = self.model.clone();
+        self.backup = if M::RESTORES_FAILED_STEPS {
+            None
+        } else {
+            self.model.clone()
+        };
         self.state = StepComplete;
         self.time = self.start_time;
         self.last_successful_time = self.start_time;
@@ -298,7 +309,8 @@ impl<M: Model> Instance<M> {
         };
         self.saved_vars.clone_from(&self.vars);
         model.calculate(&mut self.vars);
-        if let Some(msg) = crate::io::non_finite_output::<M>(&self.table, &self.vars) {
+        if let Some(msg) = crate::io::non_finite_output::<M>(&self.table, &self.outputs, &self.vars)
+        {
             self.vars.clone_from(&self.saved_vars);
             if let Some(previous) = previous {
                 self.model = previous;
@@ -360,18 +372,30 @@ impl<M: Model> Instance<M> {
             return self.fail(Status::Error, F.name(), &why);
         }
         self.maybe_panic(F);
-        let (Some(model), Some(backup)) = (self.model.as_mut(), self.backup.as_mut()) else {
+        let Some(model) = self.model.as_mut() else {
             return self.fail(
                 Status::Error,
                 F.name(),
                 "the instance has no initialised model",
             );
         };
-        backup.clone_from(model);
-        let outcome = model.do_step(&self.vars, t, h).and_then(|report| {
-            model.health().map_err(StepError::Diverged)?;
-            Ok(report)
-        });
+        let outcome = if M::RESTORES_FAILED_STEPS {
+            model.do_step(&self.vars, t, h)
+        } else {
+            let Some(backup) = self.backup.as_mut() else {
+                return self.fail(Status::Error, F.name(), "the instance has no step backup");
+            };
+            backup.clone_from(model);
+            let outcome = model.do_step(&self.vars, t, h).and_then(|report| {
+                model.health().map_err(StepError::Diverged)?;
+                Ok(report)
+            });
+            if outcome.is_err() {
+                // Roll back: the state is exactly what it was before the call.
+                model.clone_from(backup);
+            }
+            outcome
+        };
         let n = fmu_decl::number;
         match outcome {
             Ok(report) => {
@@ -387,8 +411,6 @@ impl<M: Model> Instance<M> {
                 }
             }
             Err(e) => {
-                // Roll back: the state is exactly what it was before the call.
-                model.clone_from(backup);
                 let msg = match e {
                     StepError::Rejected(why) => format!(
                         "step from t = {} by h = {} not taken: {why}; the instance stays at t = {} and can go on with a shorter step",

@@ -13,10 +13,14 @@ use crate::states::{FmiState, Function};
 use crate::types::Status;
 
 /// The message for the first output of `vars` that is a non-finite Real, if any.
-pub(crate) fn non_finite_output<M: Model>(table: &[Variable], vars: &M::Vars) -> Option<String> {
-    table.iter().enumerate().find_map(|(i, v)| {
-        let bad = v.causality == Causality::Output
-            && matches!(vars.get(i), Some(Value::Real(x)) if !x.is_finite());
+pub(crate) fn non_finite_output<M: Model>(
+    table: &[Variable],
+    outputs: &[usize],
+    vars: &M::Vars,
+) -> Option<String> {
+    outputs.iter().find_map(|&i| {
+        let v = &table[i];
+        let bad = matches!(vars.get(i), Some(Value::Real(x)) if !x.is_finite());
         bad.then(|| {
             format!(
                 "output `{}` evaluated to {} for the present inputs; not handed on",

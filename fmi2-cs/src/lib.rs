@@ -21,6 +21,7 @@ pub mod description;
 pub mod export;
 pub mod ffi;
 pub mod ffi_state;
+pub mod idle;
 pub mod instance;
 pub mod io;
 pub mod logger;

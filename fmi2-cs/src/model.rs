@@ -109,12 +109,19 @@ pub trait Model: Clone + Send + Sized + 'static {
     fn do_step(&mut self, vars: &Self::Vars, t: f64, h: f64) -> Result<StepReport, StepError>;
 
     /// `Err(reason)` when the state is no longer finite or has left its physical range. Checked
-    /// after every step; a failed step is rolled back.
+    /// after every step (by `do_step` itself if [`Model::RESTORES_FAILED_STEPS`]); a failed
+    /// step is rolled back.
     fn health(&self) -> Result<(), String>;
 
     /// The version of the record [`Model::save_state`] writes; a buffer of another version is
     /// refused.
     const STATE_VERSION: u32;
+
+    /// Whether `do_step` leaves the model exactly as it was when it fails, having checked its
+    /// own [`Model::health`] (a diverged state is `StepError::Diverged`, already undone). Then
+    /// the layer keeps no copy of the model for the rollback of a failed step. By default the
+    /// layer copies the model before every step and restores the copy when the step fails.
+    const RESTORES_FAILED_STEPS: bool = false;
 
     /// Writes the dynamic state (everything [`Model::configure`] does not rebuild).
     fn save_state(&self, w: &mut StateWriter);

@@ -299,9 +299,13 @@ impl<M: Model> Instance<M> {
             (Some(dst), Some(src)) => dst.as_mut().clone_from(src),
             (dst, src) => *dst = src.clone().map(Box::new),
         }
-        match (&mut self.backup, &self.model) {
-            (Some(_), Some(_)) => {}
-            (b, m) => *b = m.clone(),
+        if M::RESTORES_FAILED_STEPS {
+            self.backup = None;
+        } else {
+            match (&mut self.backup, &self.model) {
+                (Some(_), Some(_)) => {}
+                (b, m) => *b = m.clone(),
+            }
         }
         self.outputs_dirty = true;
         self.config_dirty = self.state == FmiState::InitializationMode;

@@ -152,6 +152,9 @@ pub struct WmrController {
 impl Model for WmrController {
     type Vars = ControllerVars;
     const STATE_VERSION: u32 = 2;
+    // do_step undoes a step that diverges itself (Controller::try_step_applied), so the layer
+    // does not copy the ~10 KB of fuzzy parameters before every step.
+    const RESTORES_FAILED_STEPS: bool = true;
 
     fn info() -> &'static ModelInfo {
         &INFO
@@ -198,19 +201,22 @@ impl Model for WmrController {
                 number(limit)
             )));
         }
-        if self.ctrl.time() != t {
-            self.ctrl.set_time(t);
-        }
         let pose = [v.x, v.y, v.phi];
+        let diverged = |why: &str| StepError::Diverged(why.to_string());
         match self.timing {
             OutputTiming::Feedthrough => {
-                self.ctrl.step_applied(pose, h, self.handed_out);
+                self.ctrl
+                    .try_step_applied(t, pose, h, self.handed_out)
+                    .map_err(diverged)?;
             }
             OutputTiming::Delayed => {
                 // The plant holds the voltages shown since the last step; the new ones, from
                 // the pose at this step's start, are shown from the end of this step on.
                 let d2_hat = self.ctrl.state().d2_hat;
-                let ev = self.ctrl.step_applied(pose, h, Some(self.held.0.u));
+                let ev = self
+                    .ctrl
+                    .try_step_applied(t, pose, h, Some(self.held.0.u))
+                    .map_err(diverged)?;
                 self.held = (ev, d2_hat);
             }
         }
@@ -234,7 +240,7 @@ impl Model for WmrController {
     fn save_state(&self, w: &mut StateWriter) {
         w.bool(self.warned_long_step);
         let mut values = Vec::with_capacity(STATE_LEN);
-        self.ctrl.state().to_values(&mut values);
+        self.ctrl.state().to_values(self.ctrl.rules(), &mut values);
         w.f64s(&values);
         w.bool(self.handed_out.is_some());
         w.f64s(&self.handed_out.unwrap_or_default());
@@ -247,13 +253,13 @@ impl Model for WmrController {
     fn load_state(&mut self, r: &mut StateReader) -> Result<(), ModelError> {
         let warned = r.bool("long-step warning flag")?;
         let values = r.f64s(STATE_LEN, "controller state")?;
-        let state = ControllerState::from_values(&values)
+        let (state, rules) = ControllerState::from_values(&values)
             .ok_or_else(|| ModelError::new("controller state is malformed"))?;
         let has_handed_out = r.bool("handed-out flag")?;
         let handed_out = r.f64s(2, "voltages handed out")?;
         let held = r.f64s(EVALUATION_LEN + 2, "held evaluation")?;
         self.warned_long_step = warned;
-        self.ctrl.set_state(state);
+        self.ctrl.set_state(state, rules);
         self.handed_out = has_handed_out.then(|| [handed_out[0], handed_out[1]]);
         let ev = Evaluation::from_values(&held[..EVALUATION_LEN]).expect("checked length");
         self.held = (ev, [held[EVALUATION_LEN], held[EVALUATION_LEN + 1]]);
@@ -273,7 +279,10 @@ impl Model for WmrController {
     }
 }
 
+#[cfg(not(feature = "idle"))]
 fmi2_cs::export_fmi2!(WmrController);
+#[cfg(feature = "idle")]
+fmi2_cs::export_fmi2!(fmi2_cs::idle::Idle<WmrController>);
 
 #[cfg(test)]
 mod tests {

@@ -143,7 +143,10 @@ impl Model for WmrPlant {
     }
 }
 
+#[cfg(not(feature = "idle"))]
 fmi2_cs::export_fmi2!(WmrPlant);
+#[cfg(feature = "idle")]
+fmi2_cs::export_fmi2!(fmi2_cs::idle::Idle<WmrPlant>);
 
 #[cfg(test)]
 mod tests {

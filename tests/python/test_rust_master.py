@@ -64,6 +64,20 @@ def test_rust_master_runs_the_ssp_as_it_runs_the_system_description(tmp_path, pa
     assert (tmp_path / "toml" / "signals.csv").read_bytes() == (tmp_path / "ssp" / "signals.csv").read_bytes()
 
 
+@pytest.mark.parametrize("parameter_set", ["proposed", "hgo"])
+def test_the_baseline_and_the_avx2_rule_pass_give_the_same_signals(tmp_path, parameter_set):
+    # WMR_SIMD=baseline makes the controller take its baseline (SSE2) path; without it, an AVX2
+    # host takes the AVX2 path. The FMUs' signals must not depend on the host.
+    runs = {}
+    for path, env in (("detected", {}), ("baseline", {"WMR_SIMD": "baseline"})):
+        out = tmp_path / path
+        r = subprocess.run([BIN, "--fmu-dir", FMU_DIR, "--stop", "5", "--config", parameter_set, "--out", str(out)],
+                           capture_output=True, text=True, cwd=ROOT, env=dict(os.environ, **env))
+        assert r.returncode == 0, r.stderr
+        runs[path] = (out / "signals.csv").read_bytes()
+    assert runs["detected"] == runs["baseline"]
+
+
 def test_rust_master_refuses_an_unknown_parameter_set_of_an_ssp(tmp_path):
     ssp = os.path.join(FMU_DIR, "wmr_closed_loop.ssp")
     r = rust("--ssp", ssp, "--parameter-set", "fast", "--out", str(tmp_path / "x"))

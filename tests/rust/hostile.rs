@@ -750,6 +750,52 @@ fn divergence_is_caught_before_any_output_turns_non_finite() {
     unsafe { (plant.free_instance)(p) };
 }
 
+/// A controller step that would leave its state out of range (a pose 1e10 m from the estimate)
+/// is undone by the controller itself (it keeps no copy of its fuzzy parameters for this):
+/// fmi2Discard, and the serialized FMU state byte for byte what it was before the call but for
+/// the fmi2Terminated flag.
+#[test]
+fn a_diverging_controller_step_is_undone_to_the_byte() {
+    let ctrl = Api::of("wmr_controller");
+    let cmd = description("wmr_controller");
+    let log = Log::default();
+    let cb = log.callbacks();
+    let c = ctrl.new_instance(c"controller", &cb, false);
+    let pose: Vec<Vr> = ["x", "y", "phi"].iter().map(|n| vr(&cmd, n)).collect();
+    ctrl.enter_init(c);
+    unsafe { assert_eq!((ctrl.exit_initialization_mode)(c), OK) };
+    let mut t = 0.0;
+    for k in 0..50 {
+        assert_eq!(ctrl.set(c, &pose, &[0.1 + 1e-3 * k as f64, 0.2, 0.01]), OK);
+        assert_eq!(ctrl.get(c, &[vr(&cmd, "u1")]).0, OK);
+        assert_eq!(ctrl.step(c, t, 1e-3), OK);
+        t += 1e-3;
+    }
+    assert_eq!(ctrl.set(c, &pose, &[1e10, 0.2, 0.01]), OK);
+    let before = ctrl.serialized(c).expect("a state");
+    assert_eq!(ctrl.step(c, t, 1e-3), DISCARD);
+    assert!(log.take().iter().any(|l| l.contains("diverged")));
+    let after = ctrl.serialized(c).expect("a state");
+    // Only the instance's fmi2Terminated flag (a byte of the header, 0 -> 1) and the buffer's
+    // closing 8-byte checksum change; every byte of the model's state is as before.
+    assert_eq!(after.len(), before.len());
+    let differ: Vec<usize> = (0..before.len())
+        .filter(|&i| before[i] != after[i])
+        .collect();
+    let flag = differ[0];
+    assert!(
+        flag < 64 && (before[flag], after[flag]) == (0, 1),
+        "{differ:?}"
+    );
+    let checksum = before.len() - 8;
+    assert!(
+        differ[1..].iter().all(|&i| i >= checksum),
+        "bytes {differ:?} of {} differ",
+        before.len()
+    );
+    unsafe { (ctrl.free_instance)(c) };
+}
+
 /// 8 closed loops (8 plant and 8 controller instances) in 8 threads at once, each bit-identical
 /// to a solo run: no process-global mutable state.
 #[test]

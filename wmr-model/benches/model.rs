@@ -1,11 +1,12 @@
 //! The mathematics alone (no FMI): one plant step of 1 ms, one controller sample, and the fuzzy
-//! part of a sample (basis (8), g_hat (12), adaptation (19)). `cargo bench -p wmr-model`
+//! part of a sample (basis (8), g_hat (12), adaptation (19)) on each path the host has.
+//! `cargo bench -p wmr-model`
 use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use wmr_model::controller::{Controller, ControllerParams};
-use wmr_model::fuzzy::{Basis, FuzzySets, RULES5, RULES6};
+use wmr_model::fuzzy::{FuzzySets, Path, RuleBase};
 use wmr_model::plant::{Plant, PlantParams};
 
 fn benches(c: &mut Criterion) {
@@ -33,22 +34,23 @@ fn benches(c: &mut Criterion) {
     );
 
     let sets = FuzzySets::default();
-    let mut basis = Basis::default();
-    let mut theta1 = [0.01; RULES6];
-    let mut theta2 = [0.01; RULES5];
     let inputs = [0.3, -0.7, 5.1, 0.5, 1.0, 0.01];
-    c.bench_function(
-        "rust/fuzzy basis + g_hat + adaptation (729 + 243 rules)",
-        |b| {
-            b.iter(|| {
-                basis.evaluate(&sets, black_box(&inputs));
-                let g = basis.dot6(&theta1) + basis.dot5(&theta2);
-                basis.adapt6(&mut theta1, 1e-3, 0.5, 0.1, 0.5);
-                basis.adapt5(&mut theta2, 1e-3, 0.5, 0.1, 1.0);
-                black_box(g)
-            })
-        },
-    );
+    for path in [Path::Baseline, Path::Avx2] {
+        if !path.available() {
+            continue;
+        }
+        let mut rules = RuleBase::new(0.01);
+        c.bench_function(
+            &format!("rust/fuzzy basis + g_hat + adaptation (729 + 243 rules), {path:?} path"),
+            |b| {
+                b.iter(|| {
+                    let g = rules.evaluate_on(path, &sets, black_box(&inputs));
+                    rules.schedule(1e-3, [0.5; 2], [0.1; 2], [0.5, 1.0]);
+                    black_box(g)
+                })
+            },
+        );
+    }
 }
 
 criterion_group! {

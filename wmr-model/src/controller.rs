@@ -14,7 +14,7 @@
 //!   1), control law (31), robust term (32) with adaptation (33) (or the boundary layer of
 //!   Remark 4), voltages (34).
 
-use crate::fuzzy::{Basis, RULES5, RULES6};
+use crate::fuzzy::RuleBase;
 use crate::params::{ParamError, check};
 use crate::{sig_pow, sign};
 
@@ -31,9 +31,10 @@ pub struct Controller {
     a21: f64,
     t0: f64,
     state: ControllerState,
-    basis: Basis,
+    /// The fuzzy systems (12) and their parameters (19).
+    rules: RuleBase,
     /// The last evaluation and the measurement and time it was made for.
-    cache: Option<([f64; 3], f64, Evaluation)>,
+    cache: Option<([f64; 3], f64, Evaluation, Trig)>,
 }
 
 impl Clone for Controller {
@@ -44,7 +45,7 @@ impl Clone for Controller {
             a21: self.a21,
             t0: self.t0,
             state: self.state,
-            basis: self.basis,
+            rules: self.rules,
             cache: self.cache,
         }
     }
@@ -56,7 +57,7 @@ impl Clone for Controller {
         self.a21 = src.a21;
         self.t0 = src.t0;
         self.state = src.state;
-        self.basis = src.basis;
+        self.rules = src.rules;
         self.cache = src.cache;
     }
 }
@@ -73,6 +74,16 @@ struct Kinematic {
     pose_r: [f64; 3],
     e: [f64; 3],
     vel_c: [f64; 2],
+    /// (sin e3, cos e3).
+    trig3: (f64, f64),
+}
+
+/// The sines and cosines an evaluation computed, for the step that follows it:
+/// (sin phi, cos phi) of the measured heading and (sin e3, cos e3).
+#[derive(Debug, Clone, Copy)]
+struct Trig {
+    phi: (f64, f64),
+    e3: (f64, f64),
 }
 
 impl Controller {
@@ -92,8 +103,6 @@ impl Controller {
         state.t_prev = t0;
         state.pose_hat = p.observer_pose0;
         state.hgo_p = p.observer_pose0;
-        state.theta1 = [p.theta0; RULES6];
-        state.theta2 = [p.theta0; RULES5];
         state.d2_hat = [p.d2_hat0; 2];
         let mut ctrl = Self {
             p,
@@ -101,13 +110,14 @@ impl Controller {
             a21: c.a21,
             t0,
             state,
-            basis: Basis::default(),
+            rules: RuleBase::new(p.theta0),
             cache: None,
         };
-        let tilde = ctrl.observe(pose).tilde;
+        let trig = pose[2].sin_cos();
+        let tilde = ctrl.observe(pose, trig).tilde;
         ctrl.state.z = [-p.l2 * tilde[0], -p.l2 * tilde[2]];
-        let vel_hat = ctrl.observe(pose).vel_hat;
-        let kin = ctrl.kinematic(pose);
+        let vel_hat = ctrl.observe(pose, trig).vel_hat;
+        let kin = ctrl.kinematic(pose, trig);
         ctrl.state.filt = kin.vel_c;
         ctrl.state.e_theta0 = [kin.vel_c[0] - vel_hat[0], kin.vel_c[1] - vel_hat[1]];
         Ok(ctrl)
@@ -122,8 +132,14 @@ impl Controller {
     }
 
     /// Replaces the dynamic state (e.g. from a deserialised snapshot).
-    pub fn set_state(&mut self, s: ControllerState) {
+    /// The fuzzy systems and their parameters.
+    pub fn rules(&self) -> &RuleBase {
+        &self.rules
+    }
+
+    pub fn set_state(&mut self, s: ControllerState, rules: RuleBase) {
         self.state = s;
+        self.rules = rules;
         self.cache = None;
     }
 
@@ -149,9 +165,9 @@ impl Controller {
         h
     }
 
-    fn observe(&self, pose: [f64; 3]) -> Observed {
+    /// `trig` = (sin phi, cos phi) of the measured heading.
+    fn observe(&self, pose: [f64; 3], (sp, cp): (f64, f64)) -> Observed {
         let [x, y, phi] = pose;
-        let (sp, cp) = phi.sin_cos();
         let s = &self.state;
         let pose_hat = match self.p.observer {
             ObserverKind::AdaptiveFuzzy => s.pose_hat,
@@ -173,12 +189,11 @@ impl Controller {
         }
     }
 
-    fn kinematic(&self, pose: [f64; 3]) -> Kinematic {
+    fn kinematic(&self, pose: [f64; 3], (sp, cp): (f64, f64)) -> Kinematic {
         let [x, y, phi] = pose;
         let d = self.p.robot.d;
         let r = &self.p.reference;
         let pose_r = r.pose(self.state.t - self.t0, d);
-        let (sp, cp) = phi.sin_cos();
         let (dx, dy) = (pose_r[0] - x, pose_r[1] - y);
         // Eq. (14).
         let e = [dx * cp + dy * sp, -dx * sp + dy * cp, pose_r[2] - phi];
@@ -188,7 +203,12 @@ impl Controller {
             r.v_r * c3 + self.p.k1 * (e[0] + d - d * c3),
             r.omega_r + self.p.k3 * r.v_r * (e[1] - d * s3) + self.p.k2 * s3,
         ];
-        Kinematic { pose_r, e, vel_c }
+        Kinematic {
+            pose_r,
+            e,
+            vel_c,
+            trig3: (s3, c3),
+        }
     }
 
     /// k_i2 |s|^rho sign(s) of (31), optionally smoothed inside |s| < s0.
@@ -220,26 +240,31 @@ impl Controller {
     /// Everything at the current sample instant for the measurement `pose`: the voltages (34) and
     /// every output. Repeated calls with the same measurement reuse the result.
     pub fn evaluate(&mut self, pose: [f64; 3]) -> Evaluation {
-        if let Some((q, t, ev)) = &self.cache
+        self.evaluated(pose).0
+    }
+
+    /// The evaluation for `pose` at the current instant and the sines and cosines it used.
+    fn evaluated(&mut self, pose: [f64; 3]) -> (Evaluation, Trig) {
+        if let Some((q, t, ev, trig)) = &self.cache
             && *q == pose
             && *t == self.state.t
         {
-            return *ev;
+            return (*ev, *trig);
         }
-        let ev = self.compute(pose);
-        self.cache = Some((pose, self.state.t, ev));
-        ev
+        let (ev, trig) = self.compute(pose);
+        self.cache = Some((pose, self.state.t, ev, trig));
+        (ev, trig)
     }
 
-    fn compute(&mut self, pose: [f64; 3]) -> Evaluation {
+    fn compute(&mut self, pose: [f64; 3]) -> (Evaluation, Trig) {
         let p = self.p;
-        let obs = self.observe(pose);
-        let kin = self.kinematic(pose);
+        let trig_phi = pose[2].sin_cos();
+        let obs = self.observe(pose, trig_phi);
+        let kin = self.kinematic(pose, trig_phi);
         let d = p.robot.d;
         let [xt, yt, pt] = obs.tilde;
-        let [e1, e2, e3] = kin.e;
-        let _ = e2;
-        let (s3, c3) = e3.sin_cos();
+        let e1 = kin.e[0];
+        let (s3, c3) = kin.trig3;
         let e_theta = [kin.vel_c[0] - obs.vel_hat[0], kin.vel_c[1] - obs.vel_hat[1]];
         let e_pow = match p.sliding_surface {
             SlidingSurface::IntegralTerminal => [
@@ -253,12 +278,11 @@ impl Controller {
             .map(|i| e_theta[i] - self.state.e_theta0[i] + p.beta[i] * self.state.integral[i]);
         // Fuzzy approximations (12) on Y_hat_1 = [x_hat, y_hat, phi_hat, v_hat, omega_hat, y_tilde].
         let [xh, yh, ph] = obs.pose_hat;
-        self.basis
+        // One pass over the rules: the last sample's adaptation step (19) applied, the basis
+        // (8)-(9) at this sample, and g_hat = theta' xi.
+        let g_hat = self
+            .rules
             .evaluate(&p.sets, &[xh, yh, ph, obs.vel_hat[0], obs.vel_hat[1], yt]);
-        let g_hat = [
-            self.basis.dot6(&self.state.theta1),
-            self.basis.dot5(&self.state.theta2),
-        ];
         // Derivatives of v_c, omega_c from the filter (57) (Remark 6).
         let vel_c_dot = [0, 1].map(|i| (kin.vel_c[i] - self.state.filt[i]) / p.alpha[i]);
         // Eq. (31).
@@ -275,7 +299,7 @@ impl Controller {
             + self.power_term(1, s[1])
             + self.robust(1, s[1]))
             / self.a21;
-        Evaluation {
+        let ev = Evaluation {
             // Eq. (34).
             u: [0.5 * (big_u1 + big_u2), 0.5 * (big_u1 - big_u2)],
             pose_r: kin.pose_r,
@@ -288,7 +312,12 @@ impl Controller {
             g_hat,
             big_u: [big_u1, big_u2],
             e_pow,
-        }
+        };
+        let trig = Trig {
+            phi: trig_phi,
+            e3: kin.trig3,
+        };
+        (ev, trig)
     }
 
     /// One sample: evaluates at the current instant with the measurement `pose`, then advances
@@ -296,6 +325,37 @@ impl Controller {
     /// Returns the evaluation the held voltages came from.
     pub fn step(&mut self, pose: [f64; 3], h: f64) -> Evaluation {
         self.step_applied(pose, h, None)
+    }
+
+    /// [`Controller::step_applied`] for a master at time `t` (the controller's clock moves to it
+    /// first), undone if it leaves a state out of range: then `Err` with the reason
+    /// [`Controller::health`] gives, and the controller exactly as it was before the call (the
+    /// evaluation's pass over the rules may have applied the last sample's adaptation step,
+    /// which changes how the parameters are stored, not their values).
+    pub fn try_step_applied(
+        &mut self,
+        t: f64,
+        pose: [f64; 3],
+        h: f64,
+        applied: Option<[f64; 2]>,
+    ) -> Result<Evaluation, &'static str> {
+        let before = self.state;
+        if self.state.t != t {
+            self.set_time(t);
+        }
+        self.evaluate(pose);
+        let mark = self
+            .rules
+            .mark()
+            .expect("an evaluation leaves no step pending");
+        let ev = self.step_applied(pose, h, applied);
+        if let Err(why) = self.health() {
+            self.state = before;
+            self.rules.undo_schedule(mark);
+            self.cache = None;
+            return Err(why);
+        }
+        Ok(ev)
     }
 
     /// [`Controller::step`] when the plant holds other voltages over this step than the ones
@@ -309,7 +369,7 @@ impl Controller {
         h: f64,
         applied: Option<[f64; 2]>,
     ) -> Evaluation {
-        let ev = self.evaluate(pose);
+        let (ev, trig) = self.evaluated(pose);
         let big_u = match applied {
             Some(u) if u != ev.u => [u[0] + u[1], u[0] - u[1]],
             _ => ev.big_u,
@@ -317,10 +377,10 @@ impl Controller {
         let p = self.p;
         let d = p.robot.d;
         let [x, y, phi] = pose;
-        let (sp, cp) = phi.sin_cos();
+        let (sp, cp) = trig.phi;
         let [xt, yt, pt] = ev.tilde;
         let [vh, wh] = [ev.estimate[3], ev.estimate[4]];
-        let (s3, c3) = ev.e[2].sin_cos();
+        let (s3, c3) = trig.e3;
         let st = &mut self.state;
         match p.observer {
             ObserverKind::AdaptiveFuzzy => {
@@ -349,11 +409,9 @@ impl Controller {
                 }
             }
         }
-        // Adaptation law (19), driven by v_hat and omega_hat.
-        self.basis
-            .adapt6(&mut st.theta1, h, p.mu[0], p.sigma[0], vh);
-        self.basis
-            .adapt5(&mut st.theta2, h, p.mu[1], p.sigma[1], wh);
+        // Adaptation law (19), driven by v_hat and omega_hat, with this sample's basis; the
+        // next evaluation applies it in its pass over the rules.
+        self.rules.schedule(h, p.mu, p.sigma, [vh, wh]);
         for i in 0..2 {
             // Integral of (29).
             st.integral[i] += h * ev.e_pow[i];
@@ -405,10 +463,7 @@ impl Controller {
             .chain(&s.d2_hat)
             .chain(&s.filt)
             .all(|v| v.abs() <= 1e9);
-        // No short-circuit: a branch-free fold over the 972 parameters vectorises.
-        let within = |a: &[f64]| a.iter().fold(true, |ok, v| ok & (v.abs() <= 1e9));
-        let thetas = within(&s.theta1) & within(&s.theta2);
-        if small && thetas {
+        if small && self.rules.within(1e9) {
             Ok(())
         } else {
             Err("a controller state is not finite or exceeds 1e9 in magnitude (the loop diverged)")
@@ -459,10 +514,10 @@ mod tests {
             c.step([0.1 + 1e-3 * k as f64, 0.2, 0.01 * k as f64], 1e-3);
         }
         let mut v = Vec::new();
-        c.state().to_values(&mut v);
+        c.state().to_values(c.rules(), &mut v);
         assert_eq!(v.len(), STATE_LEN);
-        let back = ControllerState::from_values(&v).unwrap();
-        assert_eq!(&back, c.state());
+        let (back, rules) = ControllerState::from_values(&v).unwrap();
+        assert_eq!((&back, &rules), (c.state(), c.rules()));
         assert!(ControllerState::from_values(&v[1..]).is_none());
         v[7] = f64::NAN;
         assert!(ControllerState::from_values(&v).is_none());

@@ -1,7 +1,7 @@
 //! What the controller computes at one sample ([`Evaluation`]) and what it carries from one
 //! sample to the next ([`ControllerState`]), with their flat numeric forms for FMU states.
 
-use crate::fuzzy::{RULES5, RULES6};
+use crate::fuzzy::{RULES5, RULES6, RuleBase};
 
 /// Everything the controller computes at one sample instant. Public fields are the FMU's
 /// outputs; the rest feeds the Euler update.
@@ -40,9 +40,6 @@ pub struct ControllerState {
     /// Fuzzy observer: [x_hat, y_hat, phi_hat] and [z1, z2] of (10).
     pub pose_hat: [f64; 3],
     pub z: [f64; 2],
-    /// Fuzzy parameters theta_1 (729 rules), theta_2 (243 rules), eq. (19).
-    pub theta1: [f64; RULES6],
-    pub theta2: [f64; RULES5],
     /// integral of |e_theta_i|^gamma_i sign(e_theta_i) in (29).
     pub integral: [f64; 2],
     /// e_theta_i(0) in (29).
@@ -63,13 +60,16 @@ pub struct ControllerState {
 pub const STATE_LEN: usize = 1 + 3 + 2 + RULES6 + RULES5 + 2 * 5 + 1 + 6;
 
 impl ControllerState {
-    /// The state as a flat, pointer-free list of numbers (for serialisation), in a fixed order.
-    pub fn to_values(&self, out: &mut Vec<f64>) {
+    /// The state and the fuzzy parameters `rules` (theta_1, theta_2 of eq. 19, in rule order)
+    /// as a flat, pointer-free list of numbers (for serialisation), in a fixed order.
+    pub fn to_values(&self, rules: &RuleBase, out: &mut Vec<f64>) {
         out.push(self.t);
         out.extend_from_slice(&self.pose_hat);
         out.extend_from_slice(&self.z);
-        out.extend_from_slice(&self.theta1);
-        out.extend_from_slice(&self.theta2);
+        let (mut theta1, mut theta2) = ([0.0; RULES6], [0.0; RULES5]);
+        rules.write_theta(&mut theta1, &mut theta2);
+        out.extend_from_slice(&theta1);
+        out.extend_from_slice(&theta2);
         for pair in [
             &self.integral,
             &self.e_theta0,
@@ -85,7 +85,7 @@ impl ControllerState {
     }
 
     /// The inverse of [`Self::to_values`]; `None` if the length is wrong or a value is not finite.
-    pub fn from_values(v: &[f64]) -> Option<Self> {
+    pub fn from_values(v: &[f64]) -> Option<(Self, RuleBase)> {
         if v.len() != STATE_LEN || v.iter().any(|x| !x.is_finite()) {
             return None;
         }
@@ -97,8 +97,10 @@ impl ControllerState {
         s.t = t[0];
         take(&mut s.pose_hat);
         take(&mut s.z);
-        take(&mut s.theta1);
-        take(&mut s.theta2);
+        let (mut theta1, mut theta2) = ([0.0; RULES6], [0.0; RULES5]);
+        take(&mut theta1);
+        take(&mut theta2);
+        let rules = RuleBase::from_theta(&theta1, &theta2);
         take(&mut s.integral);
         take(&mut s.e_theta0);
         take(&mut s.d2_hat);
@@ -108,7 +110,7 @@ impl ControllerState {
         s.t_prev = t[0];
         take(&mut s.hgo_p);
         take(&mut s.hgo_q);
-        Some(s)
+        Some((s, rules))
     }
 
     pub(crate) fn zeroed() -> Self {
@@ -116,8 +118,6 @@ impl ControllerState {
             t: 0.0,
             pose_hat: [0.0; 3],
             z: [0.0; 2],
-            theta1: [0.0; RULES6],
-            theta2: [0.0; RULES5],
             integral: [0.0; 2],
             e_theta0: [0.0; 2],
             d2_hat: [0.0; 2],

@@ -1,0 +1,508 @@
+//! The fuzzy logic system (8)-(9) with singleton fuzzifier, product inference and centre-average
+//! defuzzifier, on a full grid of three Gaussian sets per input.
+//!
+//! Eq. (8) divides a product of memberships by the sum of all such products. With an unbounded
+//! input (phi_hat grows with time) every membership underflows and (8) becomes 0/0
+//! (docs/paper-notes.md, item 6). On a full grid the denominator factorises,
+//! sum_l prod_i mu_{i,l_i}(x_i) = prod_i sum_j mu_{i,j}(x_i), so each basis function is a product
+//! of per-input normalised memberships. Those are computed as a softmax of the exponents, which
+//! is exact and never underflows to 0/0.
+
+use fmu_decl::Declared;
+
+mod simd;
+pub use simd::Path;
+use simd::{LANES, Pass, Step};
+
+/// Fuzzy sets per input.
+pub const SETS: usize = 3;
+/// Rules of the 5-input system g2 (3^5).
+pub const RULES5: usize = 243;
+/// Rules of the 6-input system g1 (3^6).
+pub const RULES6: usize = 729;
+
+/// Gaussian membership functions mu_j(x) = exp(-((x - c_j) / width)^2 / 2) of section V
+/// (centres -1.25, 0, 1.25 and width 0.6).
+#[derive(Debug, Clone, Copy, PartialEq, Declared)]
+pub struct FuzzySets {
+    #[var(name = "fuzzy_c1", start = -1.25, description = "Centre of the first Gaussian fuzzy set (section V)")]
+    #[var(
+        name = "fuzzy_c2",
+        start = 0.0,
+        description = "Centre of the second Gaussian fuzzy set (section V)"
+    )]
+    #[var(
+        name = "fuzzy_c3",
+        start = 1.25,
+        description = "Centre of the third Gaussian fuzzy set (section V)"
+    )]
+    pub centres: [f64; SETS],
+    /// Width of the Gaussian fuzzy sets (section V)
+    #[var(name = "fuzzy_width", start = 0.6, min = crate::params::POSITIVE)]
+    pub width: f64,
+}
+
+impl FuzzySets {
+    /// The raw memberships mu_j(x) (they underflow for large |x|; used by tests and docs).
+    pub fn memberships(&self, x: f64) -> [f64; SETS] {
+        self.centres
+            .map(|c| (-0.5 * ((x - c) / self.width).powi(2)).exp())
+    }
+
+    /// mu_j(x) / sum_k mu_k(x), computed from the exponents relative to their maximum, so the
+    /// largest term is exp(0) = 1 (set without calling `exp`) and the sum is at least 1.
+    pub fn normalised(&self, x: f64) -> [f64; SETS] {
+        let a = self.centres.map(|c| -0.5 * ((x - c) / self.width).powi(2));
+        let max = a[0].max(a[1]).max(a[2]);
+        let e = a.map(|ai| if ai == max { 1.0 } else { (ai - max).exp() });
+        let inv = 1.0 / (e[0] + e[1] + e[2]);
+        e.map(|ei| ei * inv)
+    }
+}
+
+/// Rules of the first four inputs (3^4): the basis of the five-input system is
+/// xi_2[3 i + l5] = p4[i] n5[l5], with p4[i] the product of the first four inputs' memberships.
+const RULES4: usize = 81;
+/// RULES4 padded to whole chunks of lanes.
+const PADDED: usize = RULES4.div_ceil(LANES) * LANES;
+/// One value per rule of the first four inputs, padded with zeros.
+type Block = [f64; PADDED];
+
+/// One pending forward-Euler step of the adaptation law (19) for one fuzzy system,
+/// theta' = mu y (xi - sigma sign(y) theta), as theta <- theta keep + gain xi with
+/// gain = h mu y and keep = 1 - gain sigma sign(y).
+fn update(h: f64, mu: f64, sigma: f64, y: f64) -> (f64, f64) {
+    let gain = h * mu * y;
+    (1.0 - gain * sigma * crate::sign(y), gain)
+}
+
+/// The two fuzzy systems of (12): the parameters theta_1 (729 rules) and theta_2 (243 rules),
+/// the basis of the last evaluation, and the adaptation step (19) not yet applied.
+///
+/// Rule order (the paper's, and that of [`RuleBase::write_theta`]): l = (((l1 3 + l2) 3 + l3)
+/// 3 + l4) 3 + l5 for the five-input system, and 3 l + l6 for the six-input one. The basis is
+/// kept as its factors: p4 (the products of the first four inputs' memberships, 81 values),
+/// n5 and n6, so xi_2[3 i + l5] = p4[i] n5[l5] and xi_1[3 (3 i + l5) + l6] = xi_2[3 i + l5] n6[l6].
+/// The parameters are kept in blocks by (l6, l5) of 81 values over i, so every block and p4 are
+/// contiguous streams for wide vector units.
+///
+/// One sample makes one pass over the rules: [`RuleBase::evaluate`] applies the adaptation
+/// step scheduled by the last sample ([`RuleBase::schedule`], with that sample's basis) while
+/// it forms the new basis and its dot products g_hat = theta' xi (9).
+#[derive(Debug, Clone, Copy)]
+pub struct RuleBase {
+    /// theta_1 at rule 3 (3 i + l5) + l6 is theta1[l6][l5][i].
+    theta1: [[Block; SETS]; SETS],
+    /// theta_2 at rule 3 i + l5 is theta2[l5][i].
+    theta2: [Block; SETS],
+    p4: Block,
+    n5: [f64; SETS],
+    n6: [f64; SETS],
+    pending: Option<Step>,
+    /// An upper bound of |theta| over both systems (the health check reads it instead of the
+    /// 972 values; see [`RuleBase::within`]).
+    bound: f64,
+}
+
+/// A rule base's state before [`RuleBase::schedule`] ([`RuleBase::mark`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Mark {
+    bound: f64,
+}
+
+impl PartialEq for RuleBase {
+    /// The same parameters (with any pending step applied): the basis is scratch.
+    fn eq(&self, other: &Self) -> bool {
+        let (mut a1, mut a2) = ([0.0; RULES6], [0.0; RULES5]);
+        let (mut b1, mut b2) = ([0.0; RULES6], [0.0; RULES5]);
+        self.write_theta(&mut a1, &mut a2);
+        other.write_theta(&mut b1, &mut b2);
+        a1 == b1 && a2 == b2
+    }
+}
+
+impl RuleBase {
+    /// Every parameter theta0 (section V), no basis yet.
+    pub fn new(theta0: f64) -> Self {
+        let mut block = [0.0; PADDED];
+        block[..RULES4].fill(theta0);
+        Self {
+            theta1: [[block; SETS]; SETS],
+            theta2: [block; SETS],
+            p4: [0.0; PADDED],
+            n5: [0.0; SETS],
+            n6: [0.0; SETS],
+            pending: None,
+            bound: theta0.abs(),
+        }
+    }
+
+    /// The parameters from theta_1 and theta_2 in rule order (as [`RuleBase::write_theta`]
+    /// writes them).
+    pub fn from_theta(theta1: &[f64; RULES6], theta2: &[f64; RULES5]) -> Self {
+        let mut r = Self::new(0.0);
+        for i in 0..RULES4 {
+            for l5 in 0..SETS {
+                let j = SETS * i + l5;
+                for l6 in 0..SETS {
+                    r.theta1[l6][l5][i] = theta1[SETS * j + l6];
+                }
+                r.theta2[l5][i] = theta2[j];
+            }
+        }
+        r.bound = r.max_abs();
+        r
+    }
+
+    /// theta_1 and theta_2 in rule order, with the pending adaptation step applied (the same
+    /// arithmetic as the next evaluation applies it, so the values are those it will use).
+    pub fn write_theta(&self, theta1: &mut [f64; RULES6], theta2: &mut [f64; RULES5]) {
+        for i in 0..RULES4 {
+            for l5 in 0..SETS {
+                let j = SETS * i + l5;
+                let xi = self.p4[i] * self.n5[l5];
+                for l6 in 0..SETS {
+                    let t = self.theta1[l6][l5][i];
+                    theta1[SETS * j + l6] = match self.pending {
+                        Some(s) => t * s.keep[0] + s.gain[0] * (xi * self.n6[l6]),
+                        None => t,
+                    };
+                }
+                let t = self.theta2[l5][i];
+                theta2[j] = match self.pending {
+                    Some(s) => t * s.keep[1] + s.gain[1] * xi,
+                    None => t,
+                };
+            }
+        }
+    }
+
+    /// The largest |theta| (the pending step applied); NaN if a parameter is NaN.
+    pub fn max_abs(&self) -> f64 {
+        let (mut t1, mut t2) = ([0.0; RULES6], [0.0; RULES5]);
+        self.write_theta(&mut t1, &mut t2);
+        t1.iter().chain(&t2).fold(0.0, |m: f64, t| {
+            if m.is_nan() || t.is_nan() {
+                f64::NAN
+            } else {
+                m.max(t.abs())
+            }
+        })
+    }
+
+    /// Whether every |theta| <= `limit` (and none is NaN). Reads the bound kept by
+    /// [`RuleBase::schedule`]; only when it exceeds `limit` are the values themselves checked.
+    pub fn within(&self, limit: f64) -> bool {
+        self.bound <= limit || self.max_abs() <= limit
+    }
+
+    /// xi_2 of the last evaluation, in rule order.
+    pub fn xi5(&self) -> [f64; RULES5] {
+        std::array::from_fn(|j| self.p4[j / SETS] * self.n5[j % SETS])
+    }
+
+    /// xi_1 at rule l of the 6-input system, for the last evaluation.
+    pub fn xi6(&self, l: usize) -> f64 {
+        let j = l / SETS;
+        self.p4[j / SETS] * self.n5[j % SETS] * self.n6[l % SETS]
+    }
+
+    /// What [`RuleBase::schedule`] changes, to undo it with [`RuleBase::undo_schedule`]; `None`
+    /// while a step is pending (a schedule would apply it first, which cannot be undone this way).
+    pub fn mark(&self) -> Option<Mark> {
+        self.pending.is_none().then_some(Mark { bound: self.bound })
+    }
+
+    /// Back to the `mark`: the scheduled step dropped, the bound as it was.
+    pub fn undo_schedule(&mut self, mark: Mark) {
+        self.pending = None;
+        self.bound = mark.bound;
+    }
+
+    /// Schedules one forward-Euler step of the adaptation law (19) over h, driven by
+    /// y = [v_hat, omega_hat], with the basis of the last evaluation as xi; it is applied by
+    /// the next evaluation (or by [`RuleBase::write_theta`]).
+    pub fn schedule(&mut self, h: f64, mu: [f64; 2], sigma: [f64; 2], y: [f64; 2]) {
+        if self.pending.is_some() {
+            // Two steps with no evaluation between them: apply the first before the second.
+            let (mut t1, mut t2) = ([0.0; RULES6], [0.0; RULES5]);
+            self.write_theta(&mut t1, &mut t2);
+            let basis = (self.p4, self.n5, self.n6);
+            *self = Self::from_theta(&t1, &t2);
+            (self.p4, self.n5, self.n6) = basis;
+        }
+        let [(k1, g1), (k2, g2)] = [0, 1].map(|i| update(h, mu[i], sigma[i], y[i]));
+        // |theta keep + gain xi| <= |theta| |keep| + |gain|, since 0 <= xi <= 1; the factor
+        // covers the roundings of both expressions. A NaN makes the bound NaN (f64::max would
+        // drop it), so the check looks at the values.
+        let grown = [(k1, g1), (k2, g2)].iter().fold(0.0, |b: f64, (k, g)| {
+            let next = self.bound * k.abs() + g.abs();
+            if b.is_nan() || next.is_nan() {
+                f64::NAN
+            } else {
+                b.max(next)
+            }
+        });
+        self.bound = grown * (1.0 + 1e-14);
+        self.pending = Some(Step {
+            keep: [k1, k2],
+            gain: [g1, g2],
+        });
+    }
+
+    /// The basis at `inputs` = [x1..x6] (section V: x_hat, y_hat, phi_hat, v_hat, omega_hat,
+    /// y_tilde; xi_2 uses the first five), the pending adaptation step applied, and
+    /// [g_hat_1, g_hat_2] = [theta_1' xi_1, theta_2' xi_2] (eq. 9, 12), on the detected path.
+    pub fn evaluate(&mut self, sets: &FuzzySets, inputs: &[f64; 6]) -> [f64; 2] {
+        self.evaluate_on(Path::detected(), sets, inputs)
+    }
+
+    /// [`RuleBase::evaluate`] on the given path (the baseline path if the host lacks it).
+    pub fn evaluate_on(&mut self, path: Path, sets: &FuzzySets, inputs: &[f64; 6]) -> [f64; 2] {
+        self.evaluate_with(sets, inputs, |p, step| simd::pass(path, p, step))
+    }
+
+    fn evaluate_with(
+        &mut self,
+        sets: &FuzzySets,
+        inputs: &[f64; 6],
+        pass: impl FnOnce(Pass, Option<Step>) -> [f64; 4],
+    ) -> [f64; 2] {
+        // p4 at the new point, expanded from the front input on, so each value is
+        // ((n1 n2) n3) n4 (and xi_2 = p4 n5, in the pass).
+        let mut p4 = [0.0; PADDED];
+        p4[0] = 1.0;
+        let mut len = 1;
+        for &x in &inputs[..4] {
+            let n = sets.normalised(x);
+            for idx in (0..len).rev() {
+                let b = p4[idx];
+                for j in (0..SETS).rev() {
+                    p4[idx * SETS + j] = b * n[j];
+                }
+            }
+            len *= SETS;
+        }
+        let n5 = sets.normalised(inputs[4]);
+        let n6 = sets.normalised(inputs[5]);
+        let rules = Pass {
+            theta1: &mut self.theta1,
+            theta2: &mut self.theta2,
+            old: (&self.p4, self.n5, self.n6),
+            new: (&p4, n5),
+        };
+        let sums = pass(rules, self.pending.take());
+        (self.p4, self.n5, self.n6) = (p4, n5, n6);
+        [n6[0] * sums[0] + n6[1] * sums[1] + n6[2] * sums[2], sums[3]]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Eq. (8) evaluated literally: products of raw memberships over their sum.
+    fn literal_basis(sets: &FuzzySets, inputs: &[f64], rules: usize) -> Vec<f64> {
+        let mu: Vec<[f64; SETS]> = inputs.iter().map(|&x| sets.memberships(x)).collect();
+        let products: Vec<f64> = (0..rules)
+            .map(|l| {
+                let mut rest = l;
+                let mut p = 1.0;
+                for i in (0..inputs.len()).rev() {
+                    p *= mu[i][rest % SETS];
+                    rest /= SETS;
+                }
+                p
+            })
+            .collect();
+        let sum: f64 = products.iter().sum();
+        products.iter().map(|p| p / sum).collect()
+    }
+
+    const POINTS: [[f64; 6]; 4] = [
+        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.3, -0.7, 1.1, 0.5, -1.9, 0.05],
+        [2.5, 1.0, -2.0, 0.1, 0.9, -0.4],
+        [-1.25, 1.25, 0.0, 3.0, -3.0, 1.0],
+    ];
+
+    /// A rule base evaluated at `p` (no pending step).
+    fn evaluated(p: &[f64; 6]) -> (RuleBase, [f64; 2]) {
+        let mut r = RuleBase::new(0.0);
+        let g = r.evaluate(&FuzzySets::default(), p);
+        (r, g)
+    }
+
+    #[test]
+    fn basis_equals_literal_eq8_and_sums_to_one() {
+        let sets = FuzzySets::default();
+        for p in POINTS {
+            let (b, _) = evaluated(&p);
+            let lit6 = literal_basis(&sets, &p, RULES6);
+            let lit5 = literal_basis(&sets, &p[..5], RULES5);
+            for (l, lit) in lit6.iter().enumerate() {
+                assert!((b.xi6(l) - lit).abs() < 1e-14, "xi1[{l}] at {p:?}");
+            }
+            for (l, lit) in lit5.iter().enumerate() {
+                assert!((b.xi5()[l] - lit).abs() < 1e-14, "xi2[{l}] at {p:?}");
+            }
+            let s6: f64 = (0..RULES6).map(|l| b.xi6(l)).sum();
+            let s5: f64 = b.xi5().iter().sum();
+            assert!((s6 - 1.0).abs() < 1e-12 && (s5 - 1.0).abs() < 1e-12);
+        }
+    }
+
+    /// Where the literal form underflows to 0/0 (phi_hat = 40 rad), the factorised basis is
+    /// finite and still sums to 1.
+    #[test]
+    fn basis_survives_where_eq8_underflows() {
+        let sets = FuzzySets::default();
+        let p = [0.0, 0.0, 40.0, 0.0, 0.0, 0.0];
+        let lit = literal_basis(&sets, &p, RULES6);
+        assert!(
+            lit.iter().all(|x| x.is_nan()),
+            "literal eq. (8) should be 0/0 here"
+        );
+        let (b, _) = evaluated(&p);
+        let s6: f64 = (0..RULES6).map(|l| b.xi6(l)).sum();
+        assert!((s6 - 1.0).abs() < 1e-12);
+        assert!(b.xi5().iter().all(|x| x.is_finite() && *x >= 0.0));
+    }
+
+    /// Parameters that differ per rule, so a rule mixed up with another shows.
+    fn varied() -> ([f64; RULES6], [f64; RULES5]) {
+        let mut t6 = [0.0; RULES6];
+        for (l, t) in t6.iter_mut().enumerate() {
+            *t = (l as f64 * 0.37).sin();
+        }
+        let mut t5 = [0.0; RULES5];
+        for (l, t) in t5.iter_mut().enumerate() {
+            *t = (l as f64 * 0.11).cos();
+        }
+        (t6, t5)
+    }
+
+    #[test]
+    fn theta_goes_in_and_out_in_rule_order() {
+        let (t6, t5) = varied();
+        let r = RuleBase::from_theta(&t6, &t5);
+        let (mut o6, mut o5) = ([0.0; RULES6], [0.0; RULES5]);
+        r.write_theta(&mut o6, &mut o5);
+        assert_eq!((o6, o5), (t6, t5));
+        assert_eq!(
+            r.max_abs(),
+            t6.iter().chain(&t5).fold(0.0, |m: f64, t| m.max(t.abs()))
+        );
+    }
+
+    #[test]
+    fn adaptation_is_one_euler_step_of_eq19() {
+        let (h, mu, sigma) = (1e-3, 0.5, 0.1);
+        for y in [0.7, -0.3, 0.0] {
+            let mut r = RuleBase::from_theta(&[0.01; RULES6], &[0.02; RULES5]);
+            r.evaluate(&FuzzySets::default(), &POINTS[2]);
+            r.schedule(h, [mu; 2], [sigma; 2], [y, y]);
+            let (mut t6, mut t5) = ([0.0; RULES6], [0.0; RULES5]);
+            r.write_theta(&mut t6, &mut t5);
+            let sgn = crate::sign(y);
+            for (l, th) in t6.iter().enumerate() {
+                let want = 0.01 + h * mu * y * (r.xi6(l) - sigma * sgn * 0.01);
+                assert!((th - want).abs() < 1e-16, "theta1[{l}] for y = {y}");
+            }
+            for (l, (th, xi)) in t5.iter().zip(r.xi5()).enumerate() {
+                let want = 0.02 + h * mu * y * (xi - sigma * sgn * 0.02);
+                assert!((th - want).abs() < 1e-16, "theta2[{l}] for y = {y}");
+            }
+            // The next evaluation applies exactly the step written out above.
+            r.evaluate(&FuzzySets::default(), &POINTS[1]);
+            let (mut a6, mut a5) = ([0.0; RULES6], [0.0; RULES5]);
+            r.write_theta(&mut a6, &mut a5);
+            assert_eq!((a6, a5), (t6, t5));
+        }
+    }
+
+    #[test]
+    fn g_hat_matches_explicit_sums() {
+        let (t6, t5) = varied();
+        let mut r = RuleBase::from_theta(&t6, &t5);
+        let g = r.evaluate(&FuzzySets::default(), &POINTS[1]);
+        let e6: f64 = (0..RULES6).map(|l| t6[l] * r.xi6(l)).sum();
+        let e5: f64 = (0..RULES5).map(|l| t5[l] * r.xi5()[l]).sum();
+        assert!((g[0] - e6).abs() < 1e-13 && (g[1] - e5).abs() < 1e-13);
+        // A constant theta gives that constant (the basis is a partition of unity).
+        let mut c = RuleBase::new(0.01);
+        let g = c.evaluate(&FuzzySets::default(), &POINTS[1]);
+        assert!((g[0] - 0.01).abs() < 1e-15 && (g[1] - 0.01).abs() < 1e-15);
+    }
+
+    /// Every path gives the same bits: g_hat and the parameters after many samples, from
+    /// parameters that differ per rule, with steps driven both ways.
+    #[test]
+    fn every_path_gives_the_same_bits() {
+        let sets = FuzzySets::default();
+        let (t6, t5) = varied();
+        // Each path the host has, and the plain lanes.
+        let paths: Vec<Option<Path>> = [Some(Path::Baseline), Some(Path::Avx2), None]
+            .into_iter()
+            .filter(|p| p.is_none_or(Path::available))
+            .collect();
+        let mut runs = paths
+            .iter()
+            .map(|_| RuleBase::from_theta(&t6, &t5))
+            .collect::<Vec<_>>();
+        for k in 0..200 {
+            let q = k as f64 * 0.05;
+            let inputs = [
+                q.sin(),
+                (1.3 * q).cos(),
+                q,
+                0.5 * q.cos(),
+                -(0.7 * q).sin(),
+                0.02 * q.sin(),
+            ];
+            let gs: Vec<[f64; 2]> = runs
+                .iter_mut()
+                .zip(&paths)
+                .map(|(r, p)| match p {
+                    Some(p) => r.evaluate_on(*p, &sets, &inputs),
+                    None => r.evaluate_with(&sets, &inputs, simd::pass_plain),
+                })
+                .collect();
+            for g in &gs {
+                assert_eq!(
+                    g.map(f64::to_bits),
+                    gs[0].map(f64::to_bits),
+                    "g_hat at sample {k}"
+                );
+            }
+            for r in &mut runs {
+                r.schedule(1e-3, [0.5, 0.7], [0.1, 0.2], [inputs[3], inputs[4]]);
+            }
+        }
+        let written: Vec<_> = runs
+            .iter()
+            .map(|r| {
+                let (mut a, mut b) = ([0.0; RULES6], [0.0; RULES5]);
+                r.write_theta(&mut a, &mut b);
+                (a.map(f64::to_bits), b.map(f64::to_bits))
+            })
+            .collect();
+        assert!(written.iter().all(|w| *w == written[0]));
+        eprintln!("paths compared: {paths:?}");
+    }
+
+    #[test]
+    fn the_bound_covers_every_parameter_and_a_nan_is_never_within() {
+        let (t6, t5) = varied();
+        let mut r = RuleBase::from_theta(&t6, &t5);
+        let sets = FuzzySets::default();
+        for k in 0..500 {
+            r.evaluate(&sets, &POINTS[k % 4]);
+            r.schedule(1e-3, [0.5; 2], [0.1; 2], [3.0, -2.0]);
+            assert!(r.max_abs() <= r.bound, "sample {k}");
+        }
+        assert!(r.within(1.0 + 1e-9) && !r.within(0.5));
+        r.schedule(1e-3, [0.5; 2], [0.1; 2], [f64::NAN, 0.0]);
+        assert!(!r.within(1e9));
+    }
+}
