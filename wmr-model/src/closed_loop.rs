@@ -90,12 +90,10 @@ pub fn run_points(
             controller: ev,
         });
         let Some(&h) = hs.get(k) else { break };
-        if ctrl.time() != t {
-            ctrl.set_time(t);
-        }
-        // The observer integrates the voltages the plant holds: those of the evaluation above
-        // (at the controller's own clock, which may differ from t in the last bits).
+        // The step continues from the evaluation above (at the controller's own clock, which
+        // may differ from t in the last bits), then the clock takes the master's t + h.
         ctrl.step_applied(pose, h, Some(ev.u));
+        ctrl.set_time(t + h);
         plant.set_time(t);
         plant.step(ev.u, h);
     }

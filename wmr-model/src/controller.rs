@@ -327,11 +327,15 @@ impl Controller {
         self.step_applied(pose, h, None)
     }
 
-    /// [`Controller::step_applied`] for a master at time `t` (the controller's clock moves to it
-    /// first), undone if it leaves a state out of range: then `Err` with the reason
-    /// [`Controller::health`] gives, and the controller exactly as it was before the call (the
-    /// evaluation's pass over the rules may have applied the last sample's adaptation step,
-    /// which changes how the parameters are stored, not their values).
+    /// [`Controller::step_applied`] for a master stepping from its time `t`, undone if it leaves
+    /// a state out of range: then `Err` with the reason [`Controller::health`] gives, and the
+    /// controller exactly as it was before the call (the evaluation's pass over the rules may
+    /// have applied the last sample's adaptation step, which changes how the parameters are
+    /// stored, not their values).
+    ///
+    /// The step continues from the evaluation at the controller's own clock (the one whose
+    /// outputs the master read; it may differ from `t` in the last bits when the master
+    /// computes its points as k h), and the clock then takes the master's `t + h`.
     pub fn try_step_applied(
         &mut self,
         t: f64,
@@ -340,9 +344,6 @@ impl Controller {
         applied: Option<[f64; 2]>,
     ) -> Result<Evaluation, &'static str> {
         let before = self.state;
-        if self.state.t != t {
-            self.set_time(t);
-        }
         self.evaluate(pose);
         let mark = self
             .rules
@@ -355,6 +356,7 @@ impl Controller {
             self.cache = None;
             return Err(why);
         }
+        self.state.t = t + h;
         Ok(ev)
     }
 
