@@ -88,7 +88,7 @@ def main(argv=None):
     r = sub.add_parser("run", help="run one system")
     r.add_argument("--stop", type=float, default=20.0, help="stop time [s]")
     r.add_argument("--step", type=float, default=1e-3, help="communication step [s]")
-    r.add_argument("--config", default="proposed", help="parameter set: proposed, ism or hgo (section V)")
+    r.add_argument("--config", default="proposed", help="parameter set: proposed, ism, hgo (section V) or output_error")
     r.add_argument("--set", action="append", default=[], metavar="COMPONENT.NAME=VALUE", help="override a parameter")
     r.add_argument("--system", default=CLOSED_LOOP, help="system description (TOML)")
     r.add_argument("--out", default="results/run", help="output folder")

@@ -9,6 +9,7 @@ from lxml import etree
 
 from conftest import FMU_DIR
 from wmrharness import master, metrics
+from wmrharness.system import System
 
 SENSOR = os.path.join(FMU_DIR, "wmr_sensor.fmu")
 PLANT = os.path.join(FMU_DIR, "wmr_plant.fmu")
@@ -151,7 +152,8 @@ def test_the_robustness_study_runs_in_its_quick_mode(tmp_path):
     quick = [("noise", [("1 mm / 1 mrad", {"sensor.sigma_xy": 1e-3, "sensor.sigma_phi": 1e-3})]),
              ("saturation", [("2 V", {"plant.saturate": "true", "plant.u_max": 2.0})])]
     rows = robustness.run_study(FMU_DIR, str(tmp_path / "rob"), stop=6.0, conditions=quick, with_plots=False)
-    assert len(rows) == 3 * 2 and all(r[-1] == "ok" for r in rows), rows
+    configurations = len(System.load().parameter_sets)
+    assert len(rows) == configurations * 2 and all(r[-1] == "ok" for r in rows), rows
     by = {(r[0], r[1]): r for r in rows}
     # Pose noise turns into voltage jumps of volts per step (9.3 V measured for 20 s).
     assert by[("proposed", "noise")][4] > 1.0

@@ -31,6 +31,17 @@ def test_the_papers_velocity_error_bound_is_not_met_as_documented():
     assert m["bias_v_hat_minus_v_last_5s"] > 5e-3 and m["bias_omega_hat_minus_omega_last_5s"] > 0.03, m
 
 
+def test_the_output_error_adaptation_law_removes_the_bias_and_meets_the_papers_bounds():
+    # Parameter set output_error (adaptation = 2, not in the paper): the targets of the "beyond
+    # the paper" work, through the real FMUs, 20 s at 1 ms.
+    m = metrics.compute(section_v("output_error"))
+    assert m["all_finite"]
+    assert abs(m["bias_v_hat_minus_v_last_5s"]) < 1e-3, m
+    assert abs(m["bias_omega_hat_minus_omega_last_5s"]) < 5e-3, m
+    assert m["max_e_theta_after_4.96s"] <= metrics.PAPER_E_THETA_BOUND, m
+    assert m["settle_e_paper_bound"] is not None and m["settle_e_paper_bound"] <= 3.2, m
+
+
 def test_itsm_converges_faster_than_conventional_ism():
     itsm = metrics.compute(section_v("proposed"))
     ism = metrics.compute(section_v("ism"))

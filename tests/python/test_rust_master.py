@@ -81,7 +81,7 @@ def test_the_baseline_and_the_avx2_rule_pass_give_the_same_signals(tmp_path, par
 def test_rust_master_refuses_an_unknown_parameter_set_of_an_ssp(tmp_path):
     ssp = os.path.join(FMU_DIR, "wmr_closed_loop.ssp")
     r = rust("--ssp", ssp, "--parameter-set", "fast", "--out", str(tmp_path / "x"))
-    assert r.returncode == 2 and "unknown parameter set \"fast\" (one of hgo, ism, proposed)" in r.stderr, r.stderr
+    assert r.returncode == 2 and "unknown parameter set \"fast\" (one of hgo, ism, output_error, proposed)" in r.stderr, r.stderr
 
 
 def test_realtime_pacing_keeps_to_the_wall_clock_without_drift(tmp_path):

@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use wmr_model::controller::{Controller, ControllerParams};
-use wmr_model::fuzzy::{FuzzySets, Path, RuleBase};
+use wmr_model::fuzzy::{FuzzySets, Law, Path, RuleBase};
 use wmr_model::plant::{Plant, PlantParams};
 
 fn benches(c: &mut Criterion) {
@@ -45,7 +45,7 @@ fn benches(c: &mut Criterion) {
             |b| {
                 b.iter(|| {
                     let g = rules.evaluate_on(path, &sets, black_box(&inputs));
-                    rules.schedule(1e-3, [0.5; 2], [0.1; 2], [0.5, 1.0]);
+                    rules.schedule(Law::Eq19, 1e-3, [0.5; 2], [0.1; 2], [0.5, 1.0]);
                     black_box(g)
                 })
             },

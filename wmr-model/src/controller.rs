@@ -14,11 +14,13 @@
 //!   1), control law (31), robust term (32) with adaptation (33) (or the boundary layer of
 //!   Remark 4), voltages (34).
 
-use crate::fuzzy::RuleBase;
+use crate::fuzzy::{Law, RuleBase};
 use crate::params::{ParamError, check};
 use crate::{sig_pow, sign};
 
-pub use crate::controller_params::{ControllerParams, ObserverKind, RobustTerm, SlidingSurface};
+pub use crate::controller_params::{
+    Adaptation, ControllerParams, ObserverKind, RobustTerm, SlidingSurface,
+};
 
 pub use crate::controller_state::{ControllerState, Evaluation, STATE_LEN};
 
@@ -411,9 +413,14 @@ impl Controller {
                 }
             }
         }
-        // Adaptation law (19), driven by v_hat and omega_hat, with this sample's basis; the
-        // next evaluation applies it in its pass over the rules.
-        self.rules.schedule(h, p.mu, p.sigma, [vh, wh]);
+        // The adaptation law, with this sample's basis; the next evaluation applies it in its
+        // pass over the rules. Eq. (19) is driven by v_hat and omega_hat; the output-error law
+        // by x_tilde and phi_tilde, the errors the observer (10) is corrected with.
+        let (law, y) = match p.adaptation {
+            Adaptation::PaperEq19 => (Law::Eq19, [vh, wh]),
+            Adaptation::OutputError => (Law::SigmaModification, [xt, pt]),
+        };
+        self.rules.schedule(law, h, p.mu, p.sigma, y);
         for i in 0..2 {
             // Integral of (29).
             st.integral[i] += h * ev.e_pow[i];

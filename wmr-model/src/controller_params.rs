@@ -44,6 +44,22 @@ pub enum RobustTerm {
     BoundaryLayer = 2,
 }
 
+/// Which adaptation law updates the fuzzy parameters theta_i.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Adaptation {
+    /// Eq. (19) as written: theta_i' = mu_i y_i (xi_i - sigma_i sign(y_i) theta_i), driven by
+    /// y = (v_hat, omega_hat).
+    PaperEq19 = 1,
+    /// Not in the paper: driven by the observer's output error, with sigma-modification,
+    /// theta_i' = mu_i (xi_i e_i - sigma_i theta_i), e = (x_tilde, phi_tilde) of eq. (10)
+    /// (docs/paper-notes.md, "An adaptation law driven by the output error").
+    OutputError = 2,
+}
+
+fmu_decl::integer_enum!(Adaptation {
+    PaperEq19 = 1,
+    OutputError = 2
+});
 fmu_decl::integer_enum!(SlidingSurface {
     IntegralTerminal = 1,
     ConventionalIntegral = 2
@@ -72,11 +88,11 @@ pub struct ControllerParams {
     /// Observer gain l2 (eq. 10), > 1/2 (Theorem 1)
     #[var(start = 50.0, min = 0.5)]
     pub l2: f64,
-    #[var(name = "mu1", start = 0.5, min = POSITIVE, description = "Adaptation gain mu1 (eq. 19)")]
-    #[var(name = "mu2", start = 0.5, min = POSITIVE, description = "Adaptation gain mu2 (eq. 19)")]
+    #[var(name = "mu1", start = 0.5, min = POSITIVE, description = "Adaptation gain mu1 (eq. 19, or of the law adaptation selects)")]
+    #[var(name = "mu2", start = 0.5, min = POSITIVE, description = "Adaptation gain mu2 (eq. 19, or of the law adaptation selects)")]
     pub mu: [f64; 2],
-    #[var(name = "sigma1", start = 0.1, min = POSITIVE, description = "Leakage sigma1 (eq. 19)")]
-    #[var(name = "sigma2", start = 0.1, min = POSITIVE, description = "Leakage sigma2 (eq. 19)")]
+    #[var(name = "sigma1", start = 0.1, min = POSITIVE, description = "Leakage sigma1 (eq. 19, or of the law adaptation selects)")]
+    #[var(name = "sigma2", start = 0.1, min = POSITIVE, description = "Leakage sigma2 (eq. 19, or of the law adaptation selects)")]
     pub sigma: [f64; 2],
     /// Kinematic gain k1 (eq. 16)
     #[var(start = 1.0, min = POSITIVE)]
@@ -164,6 +180,8 @@ pub struct ControllerParams {
     pub observer: ObserverKind,
     #[var(start = RobustTerm::Sign, min = 1, max = 2, description = "1 = sign law (eq. 32-33), 2 = boundary layer with the adaptation of Remark 4")]
     pub robust_term: RobustTerm,
+    #[var(start = Adaptation::PaperEq19, min = 1, max = 2, description = "1 = adaptation law (19) driven by v_hat, omega_hat; 2 = driven by the output error x_tilde, phi_tilde with sigma-modification (not in the paper; mu_i, sigma_i are its gain and leakage)")]
+    pub adaptation: Adaptation,
 }
 
 impl ControllerParams {

@@ -68,12 +68,25 @@ const PADDED: usize = RULES4.div_ceil(LANES) * LANES;
 /// One value per rule of the first four inputs, padded with zeros.
 type Block = [f64; PADDED];
 
-/// One pending forward-Euler step of the adaptation law (19) for one fuzzy system,
-/// theta' = mu y (xi - sigma sign(y) theta), as theta <- theta keep + gain xi with
-/// gain = h mu y and keep = 1 - gain sigma sign(y).
-fn update(h: f64, mu: f64, sigma: f64, y: f64) -> (f64, f64) {
+/// An adaptation law of the fuzzy parameters, by what drives it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Law {
+    /// theta' = mu y (xi - sigma sign(y) theta), eq. (19), driven by a velocity estimate y.
+    Eq19,
+    /// theta' = mu (xi e - sigma theta), driven by an output error e, with sigma-modification.
+    SigmaModification,
+}
+
+/// One pending forward-Euler step of the adaptation law for one fuzzy system, as
+/// theta <- theta keep + gain xi: gain = h mu y, and keep = 1 - gain sigma sign(y) (eq. 19) or
+/// 1 - h mu sigma (sigma-modification).
+fn update(law: Law, h: f64, mu: f64, sigma: f64, y: f64) -> (f64, f64) {
     let gain = h * mu * y;
-    (1.0 - gain * sigma * crate::sign(y), gain)
+    let keep = match law {
+        Law::Eq19 => 1.0 - gain * sigma * crate::sign(y),
+        Law::SigmaModification => 1.0 - h * mu * sigma,
+    };
+    (keep, gain)
 }
 
 /// The two fuzzy systems of (12): the parameters theta_1 (729 rules) and theta_2 (243 rules),
@@ -219,10 +232,10 @@ impl RuleBase {
         self.bound = mark.bound;
     }
 
-    /// Schedules one forward-Euler step of the adaptation law (19) over h, driven by
-    /// y = [v_hat, omega_hat], with the basis of the last evaluation as xi; it is applied by
-    /// the next evaluation (or by [`RuleBase::write_theta`]).
-    pub fn schedule(&mut self, h: f64, mu: [f64; 2], sigma: [f64; 2], y: [f64; 2]) {
+    /// Schedules one forward-Euler step of the adaptation `law` over h, driven by `y` (for
+    /// eq. 19 [v_hat, omega_hat]), with the basis of the last evaluation as xi; it is applied
+    /// by the next evaluation (or by [`RuleBase::write_theta`]).
+    pub fn schedule(&mut self, law: Law, h: f64, mu: [f64; 2], sigma: [f64; 2], y: [f64; 2]) {
         if self.pending.is_some() {
             // Two steps with no evaluation between them: apply the first before the second.
             let (mut t1, mut t2) = ([0.0; RULES6], [0.0; RULES5]);
@@ -231,7 +244,7 @@ impl RuleBase {
             *self = Self::from_theta(&t1, &t2);
             (self.p4, self.n5, self.n6) = basis;
         }
-        let [(k1, g1), (k2, g2)] = [0, 1].map(|i| update(h, mu[i], sigma[i], y[i]));
+        let [(k1, g1), (k2, g2)] = [0, 1].map(|i| update(law, h, mu[i], sigma[i], y[i]));
         // |theta keep + gain xi| <= |theta| |keep| + |gain|, since 0 <= xi <= 1; the factor
         // covers the roundings of both expressions. A NaN makes the bound NaN (f64::max would
         // drop it), so the check looks at the values.
@@ -401,7 +414,7 @@ mod tests {
         for y in [0.7, -0.3, 0.0] {
             let mut r = RuleBase::from_theta(&[0.01; RULES6], &[0.02; RULES5]);
             r.evaluate(&FuzzySets::default(), &POINTS[2]);
-            r.schedule(h, [mu; 2], [sigma; 2], [y, y]);
+            r.schedule(Law::Eq19, h, [mu; 2], [sigma; 2], [y, y]);
             let (mut t6, mut t5) = ([0.0; RULES6], [0.0; RULES5]);
             r.write_theta(&mut t6, &mut t5);
             let sgn = crate::sign(y);
@@ -476,7 +489,13 @@ mod tests {
                 );
             }
             for r in &mut runs {
-                r.schedule(1e-3, [0.5, 0.7], [0.1, 0.2], [inputs[3], inputs[4]]);
+                r.schedule(
+                    Law::Eq19,
+                    1e-3,
+                    [0.5, 0.7],
+                    [0.1, 0.2],
+                    [inputs[3], inputs[4]],
+                );
             }
         }
         let written: Vec<_> = runs
@@ -498,11 +517,11 @@ mod tests {
         let sets = FuzzySets::default();
         for k in 0..500 {
             r.evaluate(&sets, &POINTS[k % 4]);
-            r.schedule(1e-3, [0.5; 2], [0.1; 2], [3.0, -2.0]);
+            r.schedule(Law::Eq19, 1e-3, [0.5; 2], [0.1; 2], [3.0, -2.0]);
             assert!(r.max_abs() <= r.bound, "sample {k}");
         }
         assert!(r.within(1.0 + 1e-9) && !r.within(0.5));
-        r.schedule(1e-3, [0.5; 2], [0.1; 2], [f64::NAN, 0.0]);
+        r.schedule(Law::Eq19, 1e-3, [0.5; 2], [0.1; 2], [f64::NAN, 0.0]);
         assert!(!r.within(1e9));
     }
 }
