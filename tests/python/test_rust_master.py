@@ -78,10 +78,25 @@ def test_the_baseline_and_the_avx2_rule_pass_give_the_same_signals(tmp_path, par
     assert runs["detected"] == runs["baseline"]
 
 
+@pytest.mark.parametrize("step", ["5e-3", "1e-2"])
+def test_the_long_step_set_does_not_chatter_at_5_and_10_ms(tmp_path, step):
+    # Parameter set long_step (s0 = 0.05, not in the paper): the largest voltage jump per step
+    # after 1 s below 0.01 V and max |e_i| over the last 5 s at most 0.03, where the paper's
+    # law jumps by volts (1.35 V at 5 ms, 2.0 V at 10 ms).
+    runs = {}
+    for config in ("proposed", "long_step"):
+        r = rust("--stop", "20", "--step", step, "--config", config, "--out", str(tmp_path / config))
+        assert r.returncode == 0, r.stderr
+        runs[config] = json.loads((tmp_path / config / "metrics.json").read_text())
+    m = runs["long_step"]
+    assert m["max_u_jump_after_1s"] < 0.01 and m["max_e_last_5s"] <= 0.03, m
+    assert runs["proposed"]["max_u_jump_after_1s"] > 1.0, runs["proposed"]
+
+
 def test_rust_master_refuses_an_unknown_parameter_set_of_an_ssp(tmp_path):
     ssp = os.path.join(FMU_DIR, "wmr_closed_loop.ssp")
     r = rust("--ssp", ssp, "--parameter-set", "fast", "--out", str(tmp_path / "x"))
-    assert r.returncode == 2 and "unknown parameter set \"fast\" (one of hgo, ism, output_error, proposed)" in r.stderr, r.stderr
+    assert r.returncode == 2 and "unknown parameter set \"fast\" (one of hgo, ism, long_step, output_error, proposed)" in r.stderr, r.stderr
 
 
 def test_realtime_pacing_keeps_to_the_wall_clock_without_drift(tmp_path):

@@ -244,7 +244,10 @@ mod tests {
         assert_eq!(s.components.len(), 2);
         assert_eq!(s.connections.len(), 5);
         let names: Vec<_> = s.parameter_sets.iter().map(|p| p.name.as_str()).collect();
-        assert_eq!(names, ["proposed", "ism", "hgo", "output_error"]);
+        assert_eq!(
+            names,
+            ["proposed", "ism", "hgo", "output_error", "long_step"]
+        );
         let b = s.bindings("ism", &["controller.l2=40".into()]).unwrap();
         assert_eq!(b[0].name, "sliding_surface");
         assert_eq!(b[0].value, Literal::Integer(2));
