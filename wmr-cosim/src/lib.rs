@@ -7,20 +7,22 @@
 //! the inputs fed by later components are set; then every component steps from t_k by h.
 //! An FMU's refusal becomes a [`UsageError`] carrying the FMU's own logged reason.
 
-use std::collections::BTreeMap;
 use std::path::Path;
 
 pub mod batch;
+mod fmu_log;
 mod output;
 pub mod pacing;
 pub mod ssp;
-use std::sync::Mutex;
 
 use fmi::fmi2::Fmi2Error;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use model_description::{ModelDescription, VariableKind};
 use wmr_system::{Binding, Literal, Scheme, Slave, System, Wiring};
+
+pub use fmu_log::capture_fmu_log;
+use fmu_log::{fmi_error, fmu_message};
 
 /// A one-line error for the user (exit code 2).
 #[derive(Debug)]
@@ -29,57 +31,6 @@ pub struct UsageError(pub String);
 impl std::fmt::Display for UsageError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(&self.0)
-    }
-}
-
-/// The FMUs' log messages: the `fmi` crate hands each to the `log` crate with the instance
-/// name as target. Warnings go to stderr at once; errors and discards are kept, per instance,
-/// for the error that follows them.
-struct FmuLog {
-    last: Mutex<BTreeMap<String, String>>,
-}
-
-static FMU_LOG: FmuLog = FmuLog {
-    last: Mutex::new(BTreeMap::new()),
-};
-
-impl log::Log for FmuLog {
-    fn enabled(&self, m: &log::Metadata) -> bool {
-        m.level() != log::Level::Info && m.level() != log::Level::Debug
-    }
-    fn log(&self, r: &log::Record) {
-        if r.module_path() != Some("logger") || !self.enabled(r.metadata()) {
-            return;
-        }
-        let msg = r.args().to_string();
-        if r.level() == log::Level::Warn {
-            eprintln!("warning: {}: {msg}", r.target());
-        } else if let Ok(mut m) = self.last.lock() {
-            m.insert(r.target().to_string(), msg);
-        }
-    }
-    fn flush(&self) {}
-}
-
-/// Routes the FMUs' log messages into the errors of this master (call once; later calls and
-/// a logger installed by the host are left alone).
-pub fn capture_fmu_log() {
-    if log::set_logger(&FMU_LOG).is_ok() {
-        // The fmi crate hands FMU messages to `log::logger()` directly, whatever the level;
-        // the level only filters its own trace lines, which cost time in the loop.
-        log::set_max_level(log::LevelFilter::Warn);
-    }
-}
-
-fn fmu_message(instance: &str) -> Option<String> {
-    FMU_LOG.last.lock().ok()?.remove(instance)
-}
-
-/// The error of `call` on `instance`: the FMU's logged reason if it gave one.
-fn fmi_error(instance: &str, call: &str, e: impl std::fmt::Display) -> UsageError {
-    match fmu_message(instance) {
-        Some(m) => UsageError(format!("{instance}: {m}")),
-        None => UsageError(format!("{instance}: {call} returned {e}")),
     }
 }
 

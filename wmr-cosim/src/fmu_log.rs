@@ -1,0 +1,58 @@
+//! The FMUs' log, routed into this master's errors: the `fmi` crate hands every FMU message to
+//! the `log` crate with the instance name as target.
+
+use std::collections::BTreeMap;
+use std::sync::Mutex;
+
+use crate::UsageError;
+
+/// The FMUs' log messages: the `fmi` crate hands each to the `log` crate with the instance
+/// name as target. Warnings go to stderr at once; errors and discards are kept, per instance,
+/// for the error that follows them.
+struct FmuLog {
+    last: Mutex<BTreeMap<String, String>>,
+}
+
+static FMU_LOG: FmuLog = FmuLog {
+    last: Mutex::new(BTreeMap::new()),
+};
+
+impl log::Log for FmuLog {
+    fn enabled(&self, m: &log::Metadata) -> bool {
+        m.level() != log::Level::Info && m.level() != log::Level::Debug
+    }
+    fn log(&self, r: &log::Record) {
+        if r.module_path() != Some("logger") || !self.enabled(r.metadata()) {
+            return;
+        }
+        let msg = r.args().to_string();
+        if r.level() == log::Level::Warn {
+            eprintln!("warning: {}: {msg}", r.target());
+        } else if let Ok(mut m) = self.last.lock() {
+            m.insert(r.target().to_string(), msg);
+        }
+    }
+    fn flush(&self) {}
+}
+
+/// Routes the FMUs' log messages into the errors of this master (call once; later calls and
+/// a logger installed by the host are left alone).
+pub fn capture_fmu_log() {
+    if log::set_logger(&FMU_LOG).is_ok() {
+        // The fmi crate hands FMU messages to `log::logger()` directly, whatever the level;
+        // the level only filters its own trace lines, which cost time in the loop.
+        log::set_max_level(log::LevelFilter::Warn);
+    }
+}
+
+pub(crate) fn fmu_message(instance: &str) -> Option<String> {
+    FMU_LOG.last.lock().ok()?.remove(instance)
+}
+
+/// The error of `call` on `instance`: the FMU's logged reason if it gave one.
+pub(crate) fn fmi_error(instance: &str, call: &str, e: impl std::fmt::Display) -> UsageError {
+    match fmu_message(instance) {
+        Some(m) => UsageError(format!("{instance}: {m}")),
+        None => UsageError(format!("{instance}: {call} returned {e}")),
+    }
+}
