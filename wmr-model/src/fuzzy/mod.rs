@@ -68,6 +68,15 @@ const PADDED: usize = RULES4.div_ceil(LANES) * LANES;
 /// One value per rule of the first four inputs, padded with zeros.
 type Block = [f64; PADDED];
 
+/// The larger of `a` and `b`, or NaN if either is (`f64::max` would drop a NaN).
+fn max_or_nan(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
 /// An adaptation law of the fuzzy parameters, by what drives it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Law {
@@ -194,13 +203,9 @@ impl RuleBase {
     pub fn max_abs(&self) -> f64 {
         let (mut t1, mut t2) = ([0.0; RULES6], [0.0; RULES5]);
         self.write_theta(&mut t1, &mut t2);
-        t1.iter().chain(&t2).fold(0.0, |m: f64, t| {
-            if m.is_nan() || t.is_nan() {
-                f64::NAN
-            } else {
-                m.max(t.abs())
-            }
-        })
+        t1.iter()
+            .chain(&t2)
+            .fold(0.0, |m, t| max_or_nan(m, t.abs()))
     }
 
     /// Whether every |theta| <= `limit` (and none is NaN). Reads the bound kept by
@@ -248,13 +253,8 @@ impl RuleBase {
         // |theta keep + gain xi| <= |theta| |keep| + |gain|, since 0 <= xi <= 1; the factor
         // covers the roundings of both expressions. A NaN makes the bound NaN (f64::max would
         // drop it), so the check looks at the values.
-        let grown = [(k1, g1), (k2, g2)].iter().fold(0.0, |b: f64, (k, g)| {
-            let next = self.bound * k.abs() + g.abs();
-            if b.is_nan() || next.is_nan() {
-                f64::NAN
-            } else {
-                b.max(next)
-            }
+        let grown = [(k1, g1), (k2, g2)].iter().fold(0.0, |b, (k, g)| {
+            max_or_nan(b, self.bound * k.abs() + g.abs())
         });
         self.bound = grown * (1.0 + 1e-14);
         self.pending = Some(Step {
