@@ -36,7 +36,7 @@ def test_run_writes_csv_metrics_and_figures(tmp_path):
         (["--set", "plant.m=-40"], "`m` = -40 is outside its range (0, inf)"),
         (["--set", "controller.gamma1=1.5"], "parameter `gamma1` = 1.5: must satisfy 0 < value < 1"),
         (["--step", "-0.001"], "positive"),
-        (["--config", "fast"], "unknown parameter set 'fast' (one of proposed, ism, hgo, output_error, long_step)"),
+        (["--config", "fast"], "unknown parameter set 'fast' (one of proposed, ism, hgo, output_error, long_step, pose_noise)"),
     ],
 )
 def test_bad_input_is_named_exit_2_and_nothing_written(tmp_path, args, needle):

@@ -93,10 +93,32 @@ def test_the_long_step_set_does_not_chatter_at_5_and_10_ms(tmp_path, step):
     assert runs["proposed"]["max_u_jump_after_1s"] > 1.0, runs["proposed"]
 
 
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_the_pose_noise_set_keeps_the_voltages_calm_under_1_mm_noise(tmp_path, seed):
+    # The bench loop (plant -> sensor -> controller) with 1 mm / 1 mrad white noise at 1 ms, the
+    # controller settings of parameter set pose_noise (prefilter, s0; not in the paper) against
+    # the paper's: the largest voltage jump per step after 1 s at most 0.5 V and max |e_i| over
+    # the last 5 s at most 0.03, where the paper's controller jumps by volts (9.3 V).
+    from wmrharness.system import System
+
+    hil = os.path.join(ROOT, "systems", "wmr_hil_loop.toml")
+    noise = ["--set", "sensor.sigma_xy=1e-3", "--set", "sensor.sigma_phi=1e-3", "--set", f"sensor.seed={seed}"]
+    settings = System.load().parameter_sets["pose_noise"]["values"]
+    runs = {}
+    for config, items in (("paper", []), ("pose_noise", [f"{k}={v}" for k, v in settings.items()])):
+        sets = [a for item in items for a in ("--set", item)]
+        r = rust("--system", hil, "--config", "bench_ideal", *noise, *sets, "--out", str(tmp_path / config))
+        assert r.returncode == 0, r.stderr
+        runs[config] = json.loads((tmp_path / config / "metrics.json").read_text())
+    m = runs["pose_noise"]
+    assert m["max_u_jump_after_1s"] <= 0.5 and m["max_e_last_5s"] <= 0.03, m
+    assert runs["paper"]["max_u_jump_after_1s"] > 5.0, runs["paper"]
+
+
 def test_rust_master_refuses_an_unknown_parameter_set_of_an_ssp(tmp_path):
     ssp = os.path.join(FMU_DIR, "wmr_closed_loop.ssp")
     r = rust("--ssp", ssp, "--parameter-set", "fast", "--out", str(tmp_path / "x"))
-    assert r.returncode == 2 and "unknown parameter set \"fast\" (one of hgo, ism, long_step, output_error, proposed)" in r.stderr, r.stderr
+    assert r.returncode == 2 and "unknown parameter set \"fast\" (one of hgo, ism, long_step, output_error, pose_noise, proposed)" in r.stderr, r.stderr
 
 
 def test_realtime_pacing_keeps_to_the_wall_clock_without_drift(tmp_path):

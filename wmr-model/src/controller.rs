@@ -12,10 +12,13 @@
 //!   (Remark 6);
 //! * integral terminal sliding surface (29) (or the conventional integral surface of comparison
 //!   1), control law (31), robust term (32) with adaptation (33) (or the boundary layer of
-//!   Remark 4), voltages (34).
+//!   Remark 4), voltages (34);
+//! * not in the paper, off by default: a prefilter on the measured pose ([`crate::prefilter`]),
+//!   whose output every piece above then uses in place of the measurement.
 
 use crate::fuzzy::{Law, RuleBase};
 use crate::params::{ParamError, check};
+use crate::prefilter;
 use crate::{sig_pow, sign};
 
 pub use crate::controller_params::{
@@ -36,7 +39,7 @@ pub struct Controller {
     /// The fuzzy systems (12) and their parameters (19).
     rules: RuleBase,
     /// The last evaluation and the measurement and time it was made for.
-    cache: Option<([f64; 3], f64, Evaluation, Trig)>,
+    cache: Option<([f64; 3], f64, Evaluation, Sample)>,
 }
 
 impl Clone for Controller {
@@ -80,10 +83,13 @@ struct Kinematic {
     trig3: (f64, f64),
 }
 
-/// The sines and cosines an evaluation computed, for the step that follows it:
-/// (sin phi, cos phi) of the measured heading and (sin e3, cos e3).
+/// What an evaluation computed for the step that follows it: the pose the controller used (the
+/// measurement, or the prefilter's output), the prefilter's sample, and the sines and cosines
+/// (sin phi, cos phi) of that pose's heading and (sin e3, cos e3).
 #[derive(Debug, Clone, Copy)]
-struct Trig {
+struct Sample {
+    pose: [f64; 3],
+    prefiltered: Option<prefilter::Sample>,
     phi: (f64, f64),
     e3: (f64, f64),
 }
@@ -106,6 +112,7 @@ impl Controller {
         state.pose_hat = p.observer_pose0;
         state.hgo_p = p.observer_pose0;
         state.d2_hat = [p.d2_hat0; 2];
+        state.pf_pose = pose;
         let mut ctrl = Self {
             p,
             a11: c.a11,
@@ -246,20 +253,31 @@ impl Controller {
     }
 
     /// The evaluation for `pose` at the current instant and the sines and cosines it used.
-    fn evaluated(&mut self, pose: [f64; 3]) -> (Evaluation, Trig) {
+    fn evaluated(&mut self, pose: [f64; 3]) -> (Evaluation, Sample) {
         if let Some((q, t, ev, trig)) = &self.cache
             && *q == pose
             && *t == self.state.t
         {
             return (*ev, *trig);
         }
-        let (ev, trig) = self.compute(pose);
-        self.cache = Some((pose, self.state.t, ev, trig));
-        (ev, trig)
+        let (ev, sample) = self.compute(pose);
+        self.cache = Some((pose, self.state.t, ev, sample));
+        (ev, sample)
     }
 
-    fn compute(&mut self, pose: [f64; 3]) -> (Evaluation, Trig) {
+    fn compute(&mut self, measured: [f64; 3]) -> (Evaluation, Sample) {
         let p = self.p;
+        let prefiltered = (p.prefilter > 0.0).then(|| {
+            let st = &self.state;
+            prefilter::sample(
+                p.prefilter,
+                st.t - st.t_prev,
+                st.pf_pose,
+                st.pf_rate,
+                measured,
+            )
+        });
+        let pose = prefiltered.map_or(measured, |f| f.pose);
         let trig_phi = pose[2].sin_cos();
         let obs = self.observe(pose, trig_phi);
         let kin = self.kinematic(pose, trig_phi);
@@ -315,11 +333,13 @@ impl Controller {
             big_u: [big_u1, big_u2],
             e_pow,
         };
-        let trig = Trig {
+        let sample = Sample {
+            pose,
+            prefiltered,
             phi: trig_phi,
             e3: kin.trig3,
         };
-        (ev, trig)
+        (ev, sample)
     }
 
     /// One sample: evaluates at the current instant with the measurement `pose`, then advances
@@ -373,19 +393,23 @@ impl Controller {
         h: f64,
         applied: Option<[f64; 2]>,
     ) -> Evaluation {
-        let (ev, trig) = self.evaluated(pose);
+        let (ev, sample) = self.evaluated(pose);
         let big_u = match applied {
             Some(u) if u != ev.u => [u[0] + u[1], u[0] - u[1]],
             _ => ev.big_u,
         };
         let p = self.p;
         let d = p.robot.d;
-        let [x, y, phi] = pose;
-        let (sp, cp) = trig.phi;
+        let [x, y, phi] = sample.pose;
+        let (sp, cp) = sample.phi;
         let [xt, yt, pt] = ev.tilde;
         let [vh, wh] = [ev.estimate[3], ev.estimate[4]];
-        let (s3, c3) = trig.e3;
+        let (s3, c3) = sample.e3;
         let st = &mut self.state;
+        if let Some(f) = sample.prefiltered {
+            st.pf_pose = f.pose;
+            st.pf_rate = f.rate;
+        }
         match p.observer {
             ObserverKind::AdaptiveFuzzy => {
                 // Eq. (10) with phi_1, phi_2 of (18).
@@ -464,7 +488,7 @@ impl Controller {
     /// (|value| > 1e9): the loop has diverged.
     pub fn health(&self) -> Result<(), &'static str> {
         let s = &self.state;
-        let small = [s.pose_hat, s.hgo_p, s.hgo_q]
+        let small = [s.pose_hat, s.hgo_p, s.hgo_q, s.pf_pose, s.pf_rate]
             .iter()
             .flatten()
             .chain(&s.z)

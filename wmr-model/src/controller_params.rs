@@ -174,6 +174,18 @@ pub struct ControllerParams {
         description = "Half-width of a linear zone replacing |s|^rho near 0 (not in the paper; 0 = off)"
     )]
     pub s0: f64,
+    /// Bandwidth of the measurement prefilter (not in the paper; 0 = off)
+    ///
+    /// When positive, the measured pose passes a critically damped alpha-beta tracking filter of
+    /// this bandwidth before the observer and the kinematic controller use it
+    /// ([`crate::prefilter`]; docs/paper-notes.md, "A prefilter for a noisy pose").
+    #[var(
+        unit = "rad/s",
+        start = 0.0,
+        min = 0.0,
+        description = "Bandwidth of a critically damped alpha-beta prefilter on the measured pose (not in the paper; 0 = off)"
+    )]
+    pub prefilter: f64,
     #[var(start = SlidingSurface::IntegralTerminal, min = 1, max = 2, description = "1 = integral terminal sliding surface (eq. 29), 2 = conventional integral sliding surface (section V, comparison 1)")]
     pub sliding_surface: SlidingSurface,
     #[var(start = ObserverKind::AdaptiveFuzzy, min = 1, max = 2, description = "1 = adaptive fuzzy observer (eq. 10), 2 = high-gain observer (section V, comparison 2)")]
@@ -239,6 +251,7 @@ impl ControllerParams {
             finite(name, v)?;
         }
         positive(n.hgo_eps, self.hgo_eps)?;
-        non_negative(n.s0, self.s0)
+        non_negative(n.s0, self.s0)?;
+        non_negative(n.prefilter, self.prefilter)
     }
 }

@@ -54,10 +54,13 @@ pub struct ControllerState {
     /// High-gain observer positions p and rates q for x, y, phi.
     pub hgo_p: [f64; 3],
     pub hgo_q: [f64; 3],
+    /// Measurement prefilter: the filtered pose and its rate at the last sample.
+    pub pf_pose: [f64; 3],
+    pub pf_rate: [f64; 3],
 }
 
 /// Number of f64 values in [`ControllerState::to_values`].
-pub const STATE_LEN: usize = 1 + 3 + 2 + RULES6 + RULES5 + 2 * 5 + 1 + 6;
+pub const STATE_LEN: usize = 1 + 3 + 2 + RULES6 + RULES5 + 2 * 5 + 1 + 6 + 6;
 
 impl ControllerState {
     /// The state and the fuzzy parameters `rules` (theta_1, theta_2 of eq. 19, in rule order)
@@ -82,6 +85,8 @@ impl ControllerState {
         out.push(self.t_prev);
         out.extend_from_slice(&self.hgo_p);
         out.extend_from_slice(&self.hgo_q);
+        out.extend_from_slice(&self.pf_pose);
+        out.extend_from_slice(&self.pf_rate);
     }
 
     /// The inverse of [`Self::to_values`]; `None` if the length is wrong or a value is not finite.
@@ -110,6 +115,8 @@ impl ControllerState {
         s.t_prev = t[0];
         take(&mut s.hgo_p);
         take(&mut s.hgo_q);
+        take(&mut s.pf_pose);
+        take(&mut s.pf_rate);
         Some((s, rules))
     }
 
@@ -126,6 +133,8 @@ impl ControllerState {
             t_prev: 0.0,
             hgo_p: [0.0; 3],
             hgo_q: [0.0; 3],
+            pf_pose: [0.0; 3],
+            pf_rate: [0.0; 3],
         }
     }
 }

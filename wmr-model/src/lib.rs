@@ -19,6 +19,7 @@ pub mod controller_state;
 pub mod fuzzy;
 pub mod params;
 pub mod plant;
+pub mod prefilter;
 pub mod reference;
 pub mod sensor;
 

@@ -246,7 +246,14 @@ mod tests {
         let names: Vec<_> = s.parameter_sets.iter().map(|p| p.name.as_str()).collect();
         assert_eq!(
             names,
-            ["proposed", "ism", "hgo", "output_error", "long_step"]
+            [
+                "proposed",
+                "ism",
+                "hgo",
+                "output_error",
+                "long_step",
+                "pose_noise"
+            ]
         );
         let b = s.bindings("ism", &["controller.l2=40".into()]).unwrap();
         assert_eq!(b[0].name, "sliding_surface");
