@@ -1,6 +1,6 @@
 """Command line of the co-simulation harness.
 
-    python -m wmrharness run [--stop 20] [--step 1e-3] [--config proposed|ism|hgo]
+    python -m wmrharness run [--stop 20] [--step 1e-3] [--config PARAMETER_SET]
                              [--set COMPONENT.NAME=VALUE ...] [--out DIR] [--no-figures]
                              [--system systems/wmr_closed_loop.toml]
     python -m wmrharness reproduce [--out results]
@@ -9,6 +9,8 @@
     python -m wmrharness robustness [--out results/robustness] [--stop 20]   (the bench study)
     python -m wmrharness sweep --spec SPEC.toml --out DIR [--scheduler tcp://HOST:PORT]
                                [--workers N] [--batch K]   (grids and Monte Carlo on Dask)
+    python -m wmrharness beyond [--out results/beyond] [--stop 20] [--mc-runs N] [--mc-stop S]
+                                (the paper's controller against the options of results/BEYOND.md)
 
 `--config` names a parameter set of the system. Bad input (an option, a system file, a value
 an FMU refuses) gets a one-line error naming it and exit code 2; nothing is written then. The
@@ -79,6 +81,13 @@ def cmd_sweep(args):
     print(open(os.path.join(args.out, "summary.md")).read(), end="")
 
 
+def cmd_beyond(args):
+    from .beyond import run_study
+
+    run_study(args.fmu_dir, args.out, stop=args.stop, mc_runs=args.mc_runs, mc_stop=args.mc_stop, workers=args.workers)
+    print(open(os.path.join(args.out, "BEYOND.md")).read(), end="")
+
+
 def main(argv=None):
     from .system import CLOSED_LOOP, MasterError
 
@@ -102,6 +111,12 @@ def main(argv=None):
     rb = sub.add_parser("robustness", help="the controller on a bench: noise, delay, resolution, saturation")
     rb.add_argument("--out", default="results/robustness")
     rb.add_argument("--stop", type=float, default=20.0)
+    by = sub.add_parser("beyond", help="the paper's controller against the options that fix its shortcomings, BEYOND.md")
+    by.add_argument("--out", default="results/beyond")
+    by.add_argument("--stop", type=float, default=20.0)
+    by.add_argument("--mc-runs", type=int, help="plants per Monte-Carlo sweep (default: the example's; 0: no sweeps)")
+    by.add_argument("--mc-stop", type=float, help="stop time of the Monte-Carlo runs (default: the example's)")
+    by.add_argument("--workers", type=int, help="workers of the local cluster (default: one per core)")
     sw = sub.add_parser("sweep", help="a grid or Monte-Carlo study on Dask (examples/README.md)")
     sw.add_argument("--spec", required=True, help="sweep specification (TOML)")
     sw.add_argument("--out", required=True, help="output folder: runs.csv, summary.md, plots")
@@ -115,7 +130,7 @@ def main(argv=None):
             p.error(f"--{flag} must be at least 1")
     try:
         {"run": cmd_run, "reproduce": cmd_reproduce, "interface": cmd_interface, "schemes": cmd_schemes,
-         "robustness": cmd_robustness, "sweep": cmd_sweep}[args.cmd](args)
+         "robustness": cmd_robustness, "sweep": cmd_sweep, "beyond": cmd_beyond}[args.cmd](args)
     except MasterError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

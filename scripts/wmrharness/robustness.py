@@ -33,7 +33,7 @@ def study(fmu_dir, stop=20.0, step=1e-3, conditions=CONDITIONS):
     rows = []
     for config in closed.parameter_sets:
         # The configuration's controller settings, applied on the bench loop.
-        config_items = [f"{k}={v}" for k, v in closed.parameter_sets[config]["values"].items()]
+        config_items = closed.items(config)
         for condition, levels in conditions:
             for label, overrides in levels:
                 try:

@@ -94,6 +94,13 @@ class System:
             raise MasterError(f"{key!r}: no component {comp!r} (components: {self.component_names()})")
         return i, var
 
+    def items(self, set_name: str) -> list:
+        """The values of parameter set `set_name` as COMPONENT.NAME=VALUE items (to apply them on
+        another system with the same component names, e.g. the bench loop)."""
+        if set_name not in self.parameter_sets:
+            raise MasterError(f"unknown parameter set {set_name!r} (one of {', '.join(self.parameter_sets)})")
+        return [f"{k}={show(v)}" for k, v in self.parameter_sets[set_name]["values"].items()]
+
     def bindings(self, set_name: str, items=()):
         """The values of parameter set `set_name`, then of the COMPONENT.NAME=VALUE items (a later
         value of the same variable replaces an earlier one in place)."""

@@ -103,9 +103,8 @@ def test_the_pose_noise_set_keeps_the_voltages_calm_under_1_mm_noise(tmp_path, s
 
     hil = os.path.join(ROOT, "systems", "wmr_hil_loop.toml")
     noise = ["--set", "sensor.sigma_xy=1e-3", "--set", "sensor.sigma_phi=1e-3", "--set", f"sensor.seed={seed}"]
-    settings = System.load().parameter_sets["pose_noise"]["values"]
     runs = {}
-    for config, items in (("paper", []), ("pose_noise", [f"{k}={v}" for k, v in settings.items()])):
+    for config, items in (("paper", []), ("pose_noise", System.load().items("pose_noise"))):
         sets = [a for item in items for a in ("--set", item)]
         r = rust("--system", hil, "--config", "bench_ideal", *noise, *sets, "--out", str(tmp_path / config))
         assert r.returncode == 0, r.stderr

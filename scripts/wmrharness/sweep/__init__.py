@@ -14,12 +14,13 @@ from __future__ import annotations
 
 import os
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 from ..system import MasterError
 from . import engine, report, spec as specs
 
-__all__ = ["sweep", "Outcome"]
+__all__ = ["sweep", "run", "connect", "Outcome"]
 
 # Tasks whose worker died are re-run; after this many deaths one task is given up (the
 # scheduler's allowed-failures then decides too).
@@ -30,20 +31,36 @@ def _batches(requests, size):
     return [requests[i:i + size] for i in range(0, len(requests), size)]
 
 
-def _cluster(scheduler, workers):
-    """(client, cluster or None): the cluster at `scheduler`, or a local one."""
+@contextmanager
+def connect(scheduler=None, workers=None):
+    """(client, number of workers) of the cluster at `scheduler`, or of a LocalCluster of
+    `workers` processes (one per core by default), closed on leaving."""
     from distributed import Client, LocalCluster
 
+    cluster = None
     if scheduler:
         try:
             client = Client(scheduler, timeout="20s")
         except (OSError, TimeoutError) as e:
             raise MasterError(f"--scheduler {scheduler}: cannot connect ({e})") from None
-        return client, None
-    n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", silence_logs=40)
-    return Client(cluster), cluster
+    else:
+        n = workers or os.cpu_count() or 1
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=":0", silence_logs=40)
+        client = Client(cluster)
+    try:
+        if scheduler:
+            n_workers = len(client.scheduler_info(n_workers=-1)["workers"])
+            if n_workers == 0:
+                client.wait_for_workers(1, timeout=60)
+                n_workers = len(client.scheduler_info(n_workers=-1)["workers"])
+        else:
+            n_workers = workers or os.cpu_count() or 1
+        yield client, n_workers
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 @dataclass
@@ -56,56 +73,55 @@ def sweep(spec_path, out, fmu_dir, scheduler=None, workers=None, batch=None, pro
     """Runs the sweep of `spec_path` and writes runs.csv, summary.md and plots into `out` (in
     full or not at all); returns an Outcome. `progress`: a tqdm bar when true, or a
     function called with (runs done, runs in all) as batches come back."""
+    spec = specs.load(spec_path)
+    specs.check_parameters(spec, fmu_dir)  # a misspelt name fails before a cluster is started
+    with connect(scheduler, workers) as (client, n_workers):
+        return run(client, n_workers, spec, out, fmu_dir, batch, progress, scheduler or "local")
+
+
+def run(client, n_workers, spec, out, fmu_dir, batch=None, progress=True, scheduler="local"):
+    """[`sweep`] of a parsed spec on a connected client ([`connect`]), so that several sweeps
+    share one cluster."""
     from distributed import as_completed
 
     from ..output import Staged
 
-    spec = specs.load(spec_path)
     specs.check_parameters(spec, fmu_dir)
     runs = spec.runs()
     fmus = [os.path.join(fmu_dir, f"{c.fmu}.fmu") for c in spec.system.components]
     package = engine.Package.of(spec.system_path, fmus)
     requests = [spec.request(r) for r in runs]
-    client, cluster = _cluster(scheduler, workers)
     started = time.perf_counter()
+    size = batch or max(1, min(50, len(requests) // (4 * max(1, n_workers)) or 1))
+    pkg = client.submit(engine.hold, package, key=f"wmr-package-{package.digest[:16]}", pure=False)
+    futures = [client.submit(engine.run_batch, pkg, chunk, retries=RETRIES, pure=False,
+                             key=f"wmr-runs-{package.digest[:12]}-{chunk[0]['id']}-{chunk[-1]['id']}")
+               for chunk in _batches(requests, size)]
+    answers = {}
+    bar = None
+    if progress is True:
+        from tqdm import tqdm
+        bar = tqdm(total=len(requests), unit="run", mininterval=0.5)
     try:
-        n_workers = len(client.scheduler_info(n_workers=-1)["workers"]) if scheduler else workers or os.cpu_count()
-        if scheduler and n_workers == 0:
-            client.wait_for_workers(1, timeout=60)
-            n_workers = len(client.scheduler_info(n_workers=-1)["workers"])
-        size = batch or max(1, min(50, len(requests) // (4 * max(1, n_workers)) or 1))
-        pkg = client.submit(engine.hold, package, key=f"wmr-package-{package.digest[:16]}", pure=False)
-        futures = [client.submit(engine.run_batch, pkg, chunk, retries=RETRIES, pure=False,
-                                 key=f"wmr-runs-{package.digest[:12]}-{chunk[0]['id']}-{chunk[-1]['id']}")
-                   for chunk in _batches(requests, size)]
-        answers = {}
-        bar = None
-        if progress is True:
-            from tqdm import tqdm
-            bar = tqdm(total=len(requests), unit="run", mininterval=0.5)
-        try:
-            for fut in as_completed(futures):
-                try:
-                    chunk = fut.result()
-                except Exception as e:  # the engine could not run at all, or the task was given up
-                    raise MasterError(f"a batch of runs failed on its worker: {e}") from None
-                for a in chunk:
-                    answers[a["id"]] = a
-                fut.release()
-                if bar is not None:
-                    bar.update(len(chunk))
-                elif callable(progress):
-                    progress(len(answers), len(requests))
-        finally:
+        for fut in as_completed(futures):
+            try:
+                chunk = fut.result()
+            except Exception as e:  # the engine could not run at all, or the task was given up
+                raise MasterError(f"a batch of runs failed on its worker: {e}") from None
+            for a in chunk:
+                answers[a["id"]] = a
+            fut.release()
             if bar is not None:
-                bar.close()
-        wall = time.perf_counter() - started
+                bar.update(len(chunk))
+            elif callable(progress):
+                progress(len(answers), len(requests))
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        if bar is not None:
+            bar.close()
+    pkg.release()
+    wall = time.perf_counter() - started
     rows = [report.row(spec, r, answers[r.index]) for r in runs]
-    info = {"wall": wall, "workers": n_workers, "batch": size, "scheduler": scheduler or "local"}
+    info = {"wall": wall, "workers": n_workers, "batch": size, "scheduler": scheduler}
     with Staged(out) as tmp:
         report.write(spec, rows, tmp, info)
     return Outcome(rows, info)

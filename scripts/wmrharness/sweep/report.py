@@ -73,10 +73,16 @@ def write_csv(spec, rows, path):
             w.writerow([_cell(r.get(c)) for c in cols])
 
 
-def _values(rows, key):
+def values(rows, key):
     """The finite values of `key` over the runs that finished."""
     return np.array([r[key] for r in rows if r["status"] == "ok" and r.get(key) is not None
                      and math.isfinite(r[key])], dtype=float)
+
+
+def bound_held(rows) -> tuple:
+    """(runs where max |e_i| <= the paper's bound after 3.124 s, finished runs)."""
+    ok = [r for r in rows if r["status"] == "ok"]
+    return sum(1 for r in ok if r.get(AFTER) is not None and r[AFTER] <= PAPER_E_BOUND), len(ok)
 
 
 def _pct_row(label, v, fmt):
@@ -112,18 +118,18 @@ def summary(spec, rows, info) -> str:
         "| status | runs |", "|---|---|",
         *[f"| {k} | {v} |" for k, v in sorted(counts.items())], "",
     ]
-    settle = _values(rows, SETTLE)
+    settle = values(rows, SETTLE)
     never = sum(1 for r in ok if r.get(SETTLE) is None)
-    held = sum(1 for r in ok if r.get(AFTER) is not None and r[AFTER] <= PAPER_E_BOUND)
+    held, _ = bound_held(rows)
     lines += [
         f"The paper's bound: max |e_i| <= {PAPER_E_BOUND} after 3.124 s holds in {held} of {len(ok)} finished runs"
         + (f" ({100 * held / len(ok):.1f} %)" if ok else "") + f"; {never} finished run(s) never stay within it.", "",
         "| over the finished runs | n | min | 5 % | median | 95 % | max |", "|---|---|---|---|---|---|---|",
         _pct_row("settling time into the paper's bound [s]", settle, ".3f"),
-        _pct_row("max \\|e_i\\| over the last 5 s", _values(rows, TAIL), ".3g"),
-        _pct_row("max \\|e_i\\| after 3.124 s", _values(rows, AFTER), ".3g"),
-        _pct_row("largest voltage jump per step after 1 s [V]", _values(rows, "max_u_jump_after_1s"), ".3g"),
-        _pct_row("max \\|u\\| [V]", _values(rows, U), ".3g"), "",
+        _pct_row("max \\|e_i\\| over the last 5 s", values(rows, TAIL), ".3g"),
+        _pct_row("max \\|e_i\\| after 3.124 s", values(rows, AFTER), ".3g"),
+        _pct_row("largest voltage jump per step after 1 s [V]", values(rows, "max_u_jump_after_1s"), ".3g"),
+        _pct_row("max \\|u\\| [V]", values(rows, U), ".3g"), "",
     ]
     worst = sorted(ok, key=lambda r: -(r[TAIL] if r.get(TAIL) is not None else math.inf))[:5]
     if worst:
@@ -156,7 +162,7 @@ def plots(spec, rows, out_dir) -> list:
     if spec.kind == "monte_carlo":
         fig, axes = plt.subplots(1, 3, figsize=(14, 3.8))
         for ax, (key, label) in zip(axes, SHOWN):
-            v = _values(rows, key)
+            v = values(rows, key)
             if v.size:
                 ax.hist(v, bins=min(40, max(5, v.size // 5)))
             ax.set(xlabel=label, ylabel="runs")

@@ -88,3 +88,36 @@ fn every_rule_rejects_its_bad_value() {
     assert!(e.contains("`observer`"), "{e}");
     assert_eq!(p, ControllerParams::default());
 }
+
+/// With `prefilter` > 0 a change of the measurement reaches the tracking errors (14) multiplied
+/// by the filter's gain g = 1 - theta^2; with 0 the measurement enters unfiltered.
+#[test]
+fn the_prefilter_passes_a_fraction_g_of_a_measurement_change() {
+    let h = 1e-3;
+    let e1_change = |prefilter: f64| {
+        let p = ControllerParams {
+            prefilter,
+            ..ControllerParams::default()
+        };
+        let mut c = Controller::new(p, 0.0, [0.0, 0.0, 0.0]).unwrap();
+        for k in 0..200 {
+            c.step([0.5 * h * k as f64, 0.0, 0.0], h);
+        }
+        let pose = [0.5 * h * 200.0, 0.0, 0.0];
+        let a = c.evaluate(pose).e[0];
+        let b = c.evaluate([pose[0] + 1e-6, pose[1], pose[2]]).e[0];
+        (b - a) / 1e-6
+    };
+    let raw = e1_change(0.0);
+    assert!(
+        (raw + 1.0).abs() < 1e-6,
+        "e1 = (x_r - x) cos phi + ...: {raw}"
+    );
+    let theta = (-10.0 * h).exp();
+    let g = 1.0 - theta * theta;
+    let filtered = e1_change(10.0);
+    assert!(
+        (filtered / raw - g).abs() < 1e-6 * g,
+        "{filtered} vs g = {g}"
+    );
+}
