@@ -40,11 +40,7 @@ fn scalar(v: &Variable, vr: u32) -> md::ScalarVariable {
             },
         }),
     };
-    let initial = match v.causality {
-        Causality::Parameter => Some("exact"),
-        Causality::Input => None,
-        Causality::Output => Some("calculated"),
-    };
+    let initial = initial(v.causality);
     md::ScalarVariable {
         name: v.name.to_string(),
         value_reference: vr,
@@ -61,7 +57,7 @@ pub fn check<M: Model>() -> Result<(), String> {
     check_table::<M>(&fmu_decl::build_table::<M::Vars>())
 }
 
-fn check_table<M: Model>(table: &[Variable]) -> Result<(), String> {
+pub fn check_table<M: Model>(table: &[Variable]) -> Result<(), String> {
     fmu_decl::check_table(table)?;
     let info = M::info();
     for v in table {
@@ -75,6 +71,58 @@ fn check_table<M: Model>(table: &[Variable]) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// The unit definitions of the units `table` uses (None if it uses none). Shared by every FMI
+/// version's description.
+pub fn unit_definitions(info: &ModelInfo, table: &[Variable]) -> Option<md::UnitDefinitions> {
+    let units: Vec<md::Unit> = info
+        .units
+        .iter()
+        .filter(|u| table.iter().any(|v| v.unit == Some(u.name)))
+        .map(|u| md::Unit {
+            name: u.name.to_string(),
+            base_unit: md::BaseUnit {
+                kg: u.kg,
+                m: u.m,
+                s: u.s,
+                a: u.a,
+                rad: u.rad,
+            },
+        })
+        .collect();
+    (!units.is_empty()).then_some(md::UnitDefinitions { units })
+}
+
+/// The log categories every description declares.
+pub fn log_categories() -> md::LogCategories {
+    md::LogCategories {
+        categories: LogCategory::ALL
+            .iter()
+            .map(|c| md::Category {
+                name: c.name().into(),
+                description: Some(c.description().into()),
+            })
+            .collect(),
+    }
+}
+
+pub fn default_experiment(info: &ModelInfo) -> md::DefaultExperiment {
+    md::DefaultExperiment {
+        start_time: Some(info.default_experiment.start),
+        stop_time: Some(info.default_experiment.stop),
+        tolerance: None,
+        step_size: Some(info.default_experiment.step),
+    }
+}
+
+/// The `initial` attribute of a variable of `causality` (both versions use the same rule).
+pub fn initial(causality: Causality) -> Option<&'static str> {
+    match causality {
+        Causality::Parameter => Some("exact"),
+        Causality::Input => None,
+        Causality::Output => Some("calculated"),
+    }
 }
 
 /// The full model description with its content-derived GUID.
@@ -95,21 +143,6 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
         .iter()
         .enumerate()
         .map(|(i, v)| scalar(v, i as u32))
-        .collect();
-    let units: Vec<md::Unit> = info
-        .units
-        .iter()
-        .filter(|u| table.iter().any(|v| v.unit == Some(u.name)))
-        .map(|u| md::Unit {
-            name: u.name.to_string(),
-            base_unit: md::BaseUnit {
-                kg: u.kg,
-                m: u.m,
-                s: u.s,
-                a: u.a,
-                rad: u.rad,
-            },
-        })
         .collect();
     let mut outputs = Vec::new();
     let mut initial_unknowns = Vec::new();
@@ -154,22 +187,9 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
             can_serialize_fmu_state: caps.serialize_state,
             provides_directional_derivative: false,
         },
-        unit_definitions: (!units.is_empty()).then_some(md::UnitDefinitions { units }),
-        log_categories: Some(md::LogCategories {
-            categories: LogCategory::ALL
-                .iter()
-                .map(|c| md::Category {
-                    name: c.name().into(),
-                    description: Some(c.description().into()),
-                })
-                .collect(),
-        }),
-        default_experiment: Some(md::DefaultExperiment {
-            start_time: Some(info.default_experiment.start),
-            stop_time: Some(info.default_experiment.stop),
-            tolerance: None,
-            step_size: Some(info.default_experiment.step),
-        }),
+        unit_definitions: unit_definitions(info, table),
+        log_categories: Some(log_categories()),
+        default_experiment: Some(default_experiment(info)),
         model_variables: md::ModelVariables { variables },
         model_structure: md::ModelStructure {
             outputs: (!outputs.is_empty()).then_some(md::Unknowns { unknowns: outputs }),

@@ -51,7 +51,7 @@ fn panic_message(p: &(dyn Any + Send)) -> String {
         .unwrap_or_else(|| "unknown panic payload".into())
 }
 
-pub(crate) unsafe fn cstr<'a>(p: *const c_char) -> Option<&'a str> {
+pub unsafe fn cstr<'a>(p: *const c_char) -> Option<&'a str> {
     if p.is_null() {
         None
     } else {
@@ -74,19 +74,33 @@ pub unsafe fn with<M: Model>(
     func: Function,
     f: impl FnOnce(&mut Instance<M>) -> Status,
 ) -> c_int {
+    unsafe { with_named::<M>(c, |inst| inst.name(func), f) }
+}
+
+/// [`with`] for a function the table does not hold (one a version adds that this layer does
+/// not provide): `name` gives its C name for the panic message.
+pub unsafe fn with_named<M: Model>(
+    c: Fmi2Component,
+    name: impl FnOnce(&Instance<M>) -> &'static str,
+    f: impl FnOnce(&mut Instance<M>) -> Status,
+) -> c_int {
     let Some(h) = (unsafe { instance::<M>(c) }) else {
         return Status::Error as c_int;
     };
     let inst: *mut Instance<M> = &mut h.instance;
     match catch_unwind(AssertUnwindSafe(|| f(unsafe { &mut *inst }))) {
         Ok(s) => s as c_int,
-        Err(p) => unsafe { &mut *inst }.on_panic(func.name(), &panic_message(&*p)) as c_int,
+        Err(p) => {
+            let inst = unsafe { &mut *inst };
+            let name = name(inst);
+            inst.on_panic(name, &panic_message(&*p)) as c_int
+        }
     }
 }
 
 /// A slice from a C array, empty when `n` is 0 (the pointer may then be NULL); `None` when the
 /// pointer is NULL for a non-empty array.
-pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+pub unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     if n == 0 {
         Some(&[])
     } else if p.is_null() || !(p as usize).is_multiple_of(std::mem::align_of::<T>()) {
@@ -96,7 +110,7 @@ pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     }
 }
 
-pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     if n == 0 {
         Some(&mut [])
     } else if p.is_null() || !(p as usize).is_multiple_of(std::mem::align_of::<T>()) {
@@ -106,8 +120,8 @@ pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]
     }
 }
 
-pub(crate) fn null_arg<M: Model>(inst: &mut Instance<M>, func: Function, what: &str) -> Status {
-    inst.fail(Status::Error, func.name(), &format!("{what} is NULL"))
+pub fn null_arg<M: Model>(inst: &mut Instance<M>, func: Function, what: &str) -> Status {
+    inst.fail(Status::Error, inst.name(func), &format!("{what} is NULL"))
 }
 
 pub fn get_types_platform() -> *const c_char {
@@ -183,12 +197,17 @@ pub unsafe fn instantiate<M: Model>(
             )),
             None => inst.event("no resource location given (this FMU needs none)"),
         }
-        Box::into_raw(Box::new(Handle {
-            tag: tag_of::<M>(0),
-            instance: inst,
-        })) as Fmi2Component
+        into_component(inst)
     };
     catch_unwind(AssertUnwindSafe(body)).unwrap_or(std::ptr::null_mut())
+}
+
+/// The component handle of a new instance (freed by [`free_instance`]).
+pub fn into_component<M: Model>(instance: Instance<M>) -> Fmi2Component {
+    Box::into_raw(Box::new(Handle {
+        tag: tag_of::<M>(0),
+        instance,
+    })) as Fmi2Component
 }
 
 pub unsafe fn free_instance<M: Model>(c: Fmi2Component) {

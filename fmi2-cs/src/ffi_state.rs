@@ -31,7 +31,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState
             if !(*state).is_null() {
                 return inst.fail(
                     Status::Error,
-                    F.name(),
+                    inst.name(F),
                     "*FMUstate is neither NULL nor a state of this model",
                 );
             }
@@ -64,7 +64,7 @@ pub unsafe fn set_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuState) -> 
             Some(h) => inst.restore(&h.snapshot),
             None => inst.fail(
                 Status::Error,
-                F.name(),
+                inst.name(F),
                 "FMUstate is NULL or not a state of this model",
             ),
         })
@@ -93,7 +93,7 @@ pub unsafe fn free_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuStat
                 }
                 None => inst.fail(
                     Status::Error,
-                    F.name(),
+                    inst.name(F),
                     "*FMUstate is not a state of this model",
                 ),
             }
@@ -119,7 +119,7 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
                 },
                 _ => inst.fail(
                     Status::Error,
-                    F.name(),
+                    inst.name(F),
                     "FMUstate is not a state of this model, or size is NULL",
                 ),
             }
@@ -139,7 +139,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
             let Some(h) = state_handle::<M>(state) else {
                 return inst.fail(
                     Status::Error,
-                    F.name(),
+                    inst.name(F),
                     "FMUstate is not a state of this model",
                 );
             };
@@ -149,10 +149,11 @@ pub unsafe fn serialize_fmu_state<M: Model>(
             };
             if bytes.len() > size {
                 let msg = format!(
-                    "buffer of {size} bytes is too small; fmi2SerializedFMUstateSize says {}",
+                    "buffer of {size} bytes is too small; {} says {}",
+                    inst.name(Function::SerializedFMUstateSize),
                     bytes.len()
                 );
-                return inst.fail(Status::Error, F.name(), &msg);
+                return inst.fail(Status::Error, inst.name(F), &msg);
             }
             match slice_mut(out as *mut u8, bytes.len()) {
                 Some(dst) => {

@@ -15,7 +15,7 @@ use fmu_decl::Variable;
 
 use crate::logger::Logger;
 use crate::model::{Model, StepError};
-use crate::states::{FmiState, Function};
+use crate::states::{FmiState, Function, Version};
 use crate::types::Status;
 use FmiState::*;
 
@@ -27,6 +27,8 @@ pub fn time_tolerance(t: f64) -> f64 {
 
 pub struct Instance<M: Model> {
     pub(crate) log: Logger,
+    /// The FMI version whose functions created the instance (names in messages, state table).
+    pub(crate) version: Version,
     pub(crate) state: FmiState,
     pub(crate) guid: String,
     pub(crate) start_time: f64,
@@ -57,7 +59,14 @@ pub struct Instance<M: Model> {
 }
 
 impl<M: Model> Instance<M> {
+    /// An FMI 2.0 instance.
     pub fn new(log: Logger, guid: String) -> Self {
+        Self::new_in(Version::Fmi2, log, guid)
+    }
+
+    /// An instance created through the functions of FMI version `version`; `guid` is the
+    /// GUID (FMI 2.0) or instantiation token (FMI 3.0) its snapshots carry.
+    pub fn new_in(version: Version, log: Logger, guid: String) -> Self {
         let info = M::info();
         let table: Arc<[Variable]> = fmu_decl::build_table::<M::Vars>().into();
         let outputs = (0..table.len())
@@ -65,6 +74,7 @@ impl<M: Model> Instance<M> {
             .collect();
         let mut i = Self {
             log,
+            version,
             state: Instantiated,
             guid,
             start_time: 0.0,
@@ -94,6 +104,30 @@ impl<M: Model> Instance<M> {
         self.state
     }
 
+    pub fn version(&self) -> Version {
+        self.version
+    }
+
+    /// True once a step diverged: the instance cannot go on with these parameters.
+    pub fn terminated(&self) -> bool {
+        self.terminated
+    }
+
+    /// The end of the last step taken (the start time before the first).
+    pub fn last_successful_time(&self) -> f64 {
+        self.last_successful_time
+    }
+
+    /// The number of declared variables (value references 0 to len - 1).
+    pub fn variable_count(&self) -> usize {
+        self.table.len()
+    }
+
+    /// The C name of `f` in this instance's FMI version.
+    pub fn name(&self, f: Function) -> &'static str {
+        f.name_in(self.version)
+    }
+
     pub fn time(&self) -> f64 {
         self.time
     }
@@ -114,19 +148,27 @@ impl<M: Model> Instance<M> {
         status
     }
 
-    /// Err(fmi2Error) with "illegal call sequence" unless the table allows `f` in this state.
+    /// Err(Error) with "illegal call sequence" unless the table allows `f` in this state.
     pub fn require(&mut self, f: Function) -> Result<(), Status> {
-        let allowed = f.allowed();
+        self.require_in(f.allowed_in(self.version), self.name(f))
+    }
+
+    /// [`Instance::require`] for a function `name` allowed in the states `allowed`.
+    pub fn require_in(&mut self, allowed: &[FmiState], name: &str) -> Result<(), Status> {
         if allowed.contains(&self.state) {
             return Ok(());
         }
+        let v = self.version;
         let msg = if self.state == Fatal {
-            "illegal call sequence: the instance is in state Fatal after an internal error; only fmi2FreeInstance is allowed".to_string()
+            format!(
+                "illegal call sequence: the instance is in state Fatal after an internal error; only {}FreeInstance is allowed",
+                v.prefix()
+            )
         } else {
-            let names: Vec<_> = allowed.iter().map(|s| s.name()).collect();
+            let names: Vec<_> = allowed.iter().map(|s| s.name_in(v)).collect();
             format!(
                 "illegal call sequence: not allowed in state {} (allowed in: {})",
-                self.state.name(),
+                self.state.name_in(v),
                 if names.is_empty() {
                     "none: this FMU never steps asynchronously".to_string()
                 } else {
@@ -134,13 +176,13 @@ impl<M: Model> Instance<M> {
                 }
             )
         };
-        Err(self.fail(Status::Error, f.name(), &msg))
+        Err(self.fail(Status::Error, name, &msg))
     }
 
     /// The test feature's injected fault, if the model asks for one in `f`.
     pub(crate) fn maybe_panic(&self, f: Function) {
         if M::injected_panic(&self.vars, f.name()) {
-            panic!("injected fault in {} (test feature)", f.name());
+            panic!("injected fault in {} (test feature)", self.name(f));
         }
     }
 
@@ -164,7 +206,7 @@ impl<M: Model> Instance<M> {
         }
         match self.log.set_categories(on, categories) {
             Ok(()) => Status::Ok,
-            Err(why) => self.fail(Status::Error, Function::SetDebugLogging.name(), &why),
+            Err(why) => self.fail(Status::Error, self.name(Function::SetDebugLogging), &why),
         }
     }
 
@@ -193,7 +235,7 @@ impl<M: Model> Instance<M> {
                 .map(|t| format!("tolerance = {} must be a positive number", n(t)))
         };
         if let Some(why) = why {
-            return self.fail(Status::Error, F.name(), &why);
+            return self.fail(Status::Error, self.name(F), &why);
         }
         self.start_time = start;
         self.stop_time = stop;
@@ -218,7 +260,7 @@ impl<M: Model> Instance<M> {
     pub(crate) fn configured(&mut self, f: Function) -> Result<Box<M>, Status> {
         match M::configure(&self.vars, self.start_time) {
             Ok(m) => Ok(Box::new(m)),
-            Err(e) => Err(self.fail(Status::Error, f.name(), &e.0)),
+            Err(e) => Err(self.fail(Status::Error, self.name(f), &e.0)),
         }
     }
 
@@ -303,7 +345,7 @@ impl<M: Model> Instance<M> {
         let Some(model) = self.model.as_mut() else {
             return Err(self.fail(
                 Status::Error,
-                f.name(),
+                self.name(f),
                 "outputs are not available before initialisation",
             ));
         };
@@ -315,7 +357,7 @@ impl<M: Model> Instance<M> {
             if let Some(previous) = previous {
                 self.model = previous;
             }
-            return Err(self.fail(Status::Error, f.name(), &msg));
+            return Err(self.fail(Status::Error, self.name(f), &msg));
         }
         if reconfigure {
             self.config_dirty = false;
@@ -337,9 +379,10 @@ impl<M: Model> Instance<M> {
         }
         if (t - self.time).abs() > time_tolerance(self.time) {
             return Some(format!(
-                "currentCommunicationPoint = {} does not match the FMU's time {} (steps must be contiguous; use fmi2SetFMUstate to go back)",
+                "currentCommunicationPoint = {} does not match the FMU's time {} (steps must be contiguous; use {} to go back)",
                 n(t),
-                n(self.time)
+                n(self.time),
+                self.name(Function::SetFMUstate)
             ));
         }
         if let Some(stop) = self.stop_time
@@ -369,13 +412,13 @@ impl<M: Model> Instance<M> {
             return s;
         }
         if let Some(why) = self.step_refusal(t, h) {
-            return self.fail(Status::Error, F.name(), &why);
+            return self.fail(Status::Error, self.name(F), &why);
         }
         self.maybe_panic(F);
         let Some(model) = self.model.as_mut() else {
             return self.fail(
                 Status::Error,
-                F.name(),
+                self.name(F),
                 "the instance has no initialised model",
             );
         };
@@ -383,7 +426,11 @@ impl<M: Model> Instance<M> {
             model.do_step(&self.vars, t, h)
         } else {
             let Some(backup) = self.backup.as_mut() else {
-                return self.fail(Status::Error, F.name(), "the instance has no step backup");
+                return self.fail(
+                    Status::Error,
+                    self.name(F),
+                    "the instance has no step backup",
+                );
             };
             backup.clone_from(model);
             let outcome = model.do_step(&self.vars, t, h).and_then(|report| {
@@ -407,7 +454,7 @@ impl<M: Model> Instance<M> {
                 }
                 match report.warning {
                     None => Status::Ok,
-                    Some(w) => self.fail(Status::Warning, F.name(), &w),
+                    Some(w) => self.fail(Status::Warning, self.name(F), &w),
                 }
             }
             Err(e) => {
@@ -429,7 +476,7 @@ impl<M: Model> Instance<M> {
                         )
                     }
                 };
-                self.fail(Status::Discard, F.name(), &msg)
+                self.fail(Status::Discard, self.name(F), &msg)
             }
         }
     }
@@ -446,7 +493,7 @@ impl<M: Model> Instance<M> {
         } else {
             self.fail(
                 Status::Discard,
-                F.name(),
+                self.name(F),
                 &format!("status kind {kind} is not provided (only fmi2LastSuccessfulTime)"),
             )
         }
@@ -464,7 +511,7 @@ impl<M: Model> Instance<M> {
         } else {
             self.fail(
                 Status::Discard,
-                F.name(),
+                self.name(F),
                 &format!("status kind {kind} is not provided (only fmi2Terminated)"),
             )
         }
@@ -478,7 +525,7 @@ impl<M: Model> Instance<M> {
         }
         self.fail(
             Status::Discard,
-            f.name(),
+            self.name(f),
             &format!("status kind {kind} is not provided (doStep is synchronous)"),
         )
     }
@@ -489,6 +536,6 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.require(f) {
             return s;
         }
-        self.fail(Status::Error, f.name(), why)
+        self.fail(Status::Error, self.name(f), why)
     }
 }

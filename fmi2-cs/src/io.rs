@@ -54,7 +54,7 @@ impl<M: Model> Instance<M> {
         for &vr in vrs {
             match row_of(vr, kind, &table) {
                 Ok(v) => needs_outputs |= v.causality == Causality::Output,
-                Err(msg) => return Err(self.fail(Status::Error, f.name(), &msg)),
+                Err(msg) => return Err(self.fail(Status::Error, self.name(f), &msg)),
             }
         }
         self.maybe_panic(f);
@@ -109,8 +109,10 @@ impl<M: Model> Instance<M> {
                     ) =>
             {
                 return Some(format!(
-                    "`{}` is a fixed parameter: set it before fmi2ExitInitializationMode (or after fmi2Reset)",
-                    var.name
+                    "`{}` is a fixed parameter: set it before {} (or after {})",
+                    var.name,
+                    self.name(Function::ExitInitializationMode),
+                    self.name(Function::Reset)
                 ));
             }
             _ => {}
@@ -138,7 +140,7 @@ impl<M: Model> Instance<M> {
                 }
             };
             if let Some(why) = why {
-                return Err(self.fail(Status::Error, f.name(), &why));
+                return Err(self.fail(Status::Error, self.name(f), &why));
             }
         }
         Ok(parameter)

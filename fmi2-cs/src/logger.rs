@@ -43,16 +43,16 @@ impl LogCategory {
                 "Life-cycle events: instantiation, initialisation, reset, termination, snapshots"
             }
             LogCategory::StatusWarning => {
-                "Calls that returned fmi2Warning (e.g. a step longer than the model recommends)"
+                "Calls that returned a warning (e.g. a step longer than the model recommends)"
             }
             LogCategory::StatusDiscard => {
-                "Calls that returned fmi2Discard (a step the model could not take, rolled back)"
+                "Calls that returned discard (a step the model could not take, rolled back)"
             }
             LogCategory::StatusError => {
-                "Calls that returned fmi2Error (bad input, illegal call sequence); always logged"
+                "Calls that returned an error (bad input, illegal call sequence); always logged"
             }
             LogCategory::StatusFatal => {
-                "Calls that returned fmi2Fatal (an internal error); always logged"
+                "Calls that returned fatal (an internal error); always logged"
             }
             LogCategory::All => "Every message of every category",
         }
@@ -79,9 +79,22 @@ pub enum LogSink {
         logger: CallbackLogger,
         env: *mut c_void,
     },
+    /// The importer's fmi3LogMessageCallback: (env, status, category, message), no format.
+    C3 {
+        logger: LogMessage3,
+        env: *mut c_void,
+    },
     /// A Rust closure (tests).
     Rust(RustLogger),
 }
+
+/// fmi3LogMessageCallback.
+pub type LogMessage3 = unsafe extern "C" fn(
+    *mut c_void,
+    std::ffi::c_int,
+    *const std::ffi::c_char,
+    *const std::ffi::c_char,
+);
 
 /// The logger of one instance with its enabled categories.
 pub struct Logger {
@@ -146,6 +159,11 @@ impl Logger {
         let category = LogCategory::of(status).name();
         match &mut self.sink {
             LogSink::Rust(f) => f(status, category, message),
+            LogSink::C3 { logger, env } => {
+                let msg = CString::new(message.replace('\0', "?")).unwrap_or_default();
+                let cat = CString::new(category).unwrap_or_default();
+                unsafe { logger(*env, status as i32, cat.as_ptr(), msg.as_ptr()) };
+            }
             LogSink::C { logger, env } => {
                 let msg = CString::new(message.replace('\0', "?")).unwrap_or_default();
                 let cat = CString::new(category).unwrap_or_default();

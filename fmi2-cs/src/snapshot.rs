@@ -129,7 +129,7 @@ impl<M: Model> Snapshot<M> {
         let g = r.bytes("GUID")?;
         if g != guid.as_bytes() {
             return Err(ModelError::new(format!(
-                "it belongs to the model with GUID {} (this one is {guid})",
+                "it belongs to the model with GUID (FMI 2.0) or instantiation token (FMI 3.0) {} (this one is {guid}): another model, build or FMI version",
                 String::from_utf8_lossy(g)
             )));
         }
@@ -234,7 +234,7 @@ impl<M: Model> Instance<M> {
         } else {
             Err(self.fail(
                 Status::Error,
-                f.name(),
+                self.name(f),
                 "not provided (canGetAndSetFMUstate / canSerializeFMUstate = false)",
             ))
         }
@@ -323,6 +323,6 @@ impl<M: Model> Instance<M> {
         const F: Function = Function::DeSerializeFMUstate;
         self.require_state_capability(F)?;
         Snapshot::deserialize(bytes, &self.guid, &self.table)
-            .map_err(|e| self.fail(Status::Error, F.name(), &e.0))
+            .map_err(|e| self.fail(Status::Error, self.name(F), &e.0))
     }
 }

@@ -1,11 +1,31 @@
-//! The FMI 2.0 Co-Simulation state machine as one table: per function, the states it may be
-//! called in (after the Reference FMUs' `MASK_fmi2<Function>`; FMI 2.0 section 4.2.4). The guard
-//! of every entry point and the hostile-importer tests read the same table.
+//! The Co-Simulation state machines of FMI 2.0 and FMI 3.0 as one table: per function, its C
+//! name and the states it may be called in, for each version (FMI 2.0 section 4.2.4, after the
+//! Reference FMUs' `MASK_fmi2<Function>`; FMI 3.0 section 4.2, after their `MASK_fmi3<Function>`,
+//! restricted to the states an FMU without event mode, clocks or early return has). The guard of
+//! every entry point and the hostile-importer tests read the same table.
+
+/// The FMI version an instance was created through: it names the functions and states in
+/// messages and chooses the column of the table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Version {
+    Fmi2,
+    Fmi3,
+}
+
+impl Version {
+    /// "fmi2" or "fmi3", the prefix of every C name.
+    pub fn prefix(self) -> &'static str {
+        match self {
+            Version::Fmi2 => "fmi2",
+            Version::Fmi3 => "fmi3",
+        }
+    }
+}
 
 /// The states an instance can be in. There is no Error state: a call refused for bad input
 /// changes nothing (the instance stays where it was), a diverged step is rolled back with
-/// fmi2Discard, and only a panic ends in Fatal. The numbers are the codes of the serialised
-/// format.
+/// Discard, and only a panic ends in Fatal. The numbers are the codes of the serialised
+/// format. FMI 3.0 calls StepComplete "Step Mode".
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FmiState {
     Instantiated = 0,
@@ -24,13 +44,19 @@ impl FmiState {
         FmiState::Terminated,
     ];
 
+    /// The FMI 2.0 name.
     pub fn name(self) -> &'static str {
-        match self {
-            FmiState::Instantiated => "Instantiated",
-            FmiState::InitializationMode => "InitializationMode",
-            FmiState::StepComplete => "StepComplete",
-            FmiState::Terminated => "Terminated",
-            FmiState::Fatal => "Fatal",
+        self.name_in(Version::Fmi2)
+    }
+
+    pub fn name_in(self, v: Version) -> &'static str {
+        match (self, v) {
+            (FmiState::Instantiated, _) => "Instantiated",
+            (FmiState::InitializationMode, _) => "InitializationMode",
+            (FmiState::StepComplete, Version::Fmi2) => "StepComplete",
+            (FmiState::StepComplete, Version::Fmi3) => "StepMode",
+            (FmiState::Terminated, _) => "Terminated",
+            (FmiState::Fatal, _) => "Fatal",
         }
     }
 
@@ -53,9 +79,13 @@ const STEPPING: &[FmiState] = &[StepComplete];
 /// fmi2CancelStep needs a step in progress, which a synchronous FMU never has.
 const NONE: &[FmiState] = &[];
 
+/// FMI 3.0 allows setting inputs and tunable values in Terminated too.
+const SETTABLE3: &[FmiState] = &[Instantiated, InitializationMode, StepComplete, Terminated];
+
 macro_rules! functions {
-    ($($f:ident = $name:literal, $allowed:expr;)+) => {
-        /// Every FMI 2.0 common and Co-Simulation function that takes an instance.
+    ($($f:ident = $name2:literal $allowed2:expr, $name3:literal $allowed3:expr;)+) => {
+        /// Every FMI 2.0 and FMI 3.0 Co-Simulation function that takes an instance and that
+        /// this layer implements (a name "" is a function the version does not have).
         #[derive(Debug, Clone, Copy, PartialEq, Eq)]
         pub enum Function {
             $($f,)+
@@ -64,59 +94,77 @@ macro_rules! functions {
         impl Function {
             pub const ALL: &'static [Function] = &[$(Function::$f,)+];
 
-            /// The C name, as it appears in log messages.
+            /// The FMI 2.0 C name, as it appears in log messages.
             pub fn name(self) -> &'static str {
-                match self {
-                    $(Function::$f => $name,)+
+                self.name_in(Version::Fmi2)
+            }
+
+            /// The C name in version `v` ("" if `v` has no such function).
+            pub fn name_in(self, v: Version) -> &'static str {
+                match (self, v) {
+                    $((Function::$f, Version::Fmi2) => $name2,
+                      (Function::$f, Version::Fmi3) => $name3,)+
                 }
             }
 
-            /// The states in which the standard allows this function.
+            /// The states in which FMI 2.0 allows this function.
             pub fn allowed(self) -> &'static [FmiState] {
-                match self {
-                    $(Function::$f => $allowed,)+
+                self.allowed_in(Version::Fmi2)
+            }
+
+            /// The states in which version `v` allows this function.
+            pub fn allowed_in(self, v: Version) -> &'static [FmiState] {
+                match (self, v) {
+                    $((Function::$f, Version::Fmi2) => $allowed2,
+                      (Function::$f, Version::Fmi3) => $allowed3,)+
                 }
             }
         }
     };
 }
 
+// FMI 3.0 has no fmi2SetupExperiment: fmi3EnterInitializationMode carries its arguments, so the
+// experiment's checks are named after it. fmi3GetOutputDerivatives replaces
+// fmi2GetRealOutputDerivatives; the status functions and fmi2CancelStep have no counterpart.
 functions! {
-    SetDebugLogging = "fmi2SetDebugLogging", LIVE;
-    SetupExperiment = "fmi2SetupExperiment", &[Instantiated];
-    EnterInitializationMode = "fmi2EnterInitializationMode", &[Instantiated];
-    ExitInitializationMode = "fmi2ExitInitializationMode", &[InitializationMode];
-    Terminate = "fmi2Terminate", STEPPING;
-    Reset = "fmi2Reset", LIVE;
-    GetReal = "fmi2GetReal", GETTABLE;
-    GetInteger = "fmi2GetInteger", GETTABLE;
-    GetBoolean = "fmi2GetBoolean", GETTABLE;
-    GetString = "fmi2GetString", GETTABLE;
-    SetReal = "fmi2SetReal", SETTABLE;
-    SetInteger = "fmi2SetInteger", SETTABLE;
-    SetBoolean = "fmi2SetBoolean", SETTABLE;
-    SetString = "fmi2SetString", SETTABLE;
-    GetFMUstate = "fmi2GetFMUstate", LIVE;
-    SetFMUstate = "fmi2SetFMUstate", LIVE;
-    FreeFMUstate = "fmi2FreeFMUstate", LIVE;
-    SerializedFMUstateSize = "fmi2SerializedFMUstateSize", LIVE;
-    SerializeFMUstate = "fmi2SerializeFMUstate", LIVE;
-    DeSerializeFMUstate = "fmi2DeSerializeFMUstate", LIVE;
-    GetDirectionalDerivative = "fmi2GetDirectionalDerivative", GETTABLE;
-    SetRealInputDerivatives = "fmi2SetRealInputDerivatives", SETTABLE;
-    GetRealOutputDerivatives = "fmi2GetRealOutputDerivatives", STATUS;
-    DoStep = "fmi2DoStep", STEPPING;
-    CancelStep = "fmi2CancelStep", NONE;
-    GetStatus = "fmi2GetStatus", STATUS;
-    GetRealStatus = "fmi2GetRealStatus", STATUS;
-    GetIntegerStatus = "fmi2GetIntegerStatus", STATUS;
-    GetBooleanStatus = "fmi2GetBooleanStatus", STATUS;
-    GetStringStatus = "fmi2GetStringStatus", STATUS;
+    SetDebugLogging = "fmi2SetDebugLogging" LIVE, "fmi3SetDebugLogging" LIVE;
+    SetupExperiment = "fmi2SetupExperiment" &[Instantiated], "fmi3EnterInitializationMode" &[Instantiated];
+    EnterInitializationMode = "fmi2EnterInitializationMode" &[Instantiated], "fmi3EnterInitializationMode" &[Instantiated];
+    ExitInitializationMode = "fmi2ExitInitializationMode" &[InitializationMode], "fmi3ExitInitializationMode" &[InitializationMode];
+    Terminate = "fmi2Terminate" STEPPING, "fmi3Terminate" STEPPING;
+    Reset = "fmi2Reset" LIVE, "fmi3Reset" LIVE;
+    GetReal = "fmi2GetReal" GETTABLE, "fmi3GetFloat64" GETTABLE;
+    GetInteger = "fmi2GetInteger" GETTABLE, "fmi3GetInt32" GETTABLE;
+    GetBoolean = "fmi2GetBoolean" GETTABLE, "fmi3GetBoolean" GETTABLE;
+    GetString = "fmi2GetString" GETTABLE, "fmi3GetString" GETTABLE;
+    SetReal = "fmi2SetReal" SETTABLE, "fmi3SetFloat64" SETTABLE3;
+    SetInteger = "fmi2SetInteger" SETTABLE, "fmi3SetInt32" SETTABLE3;
+    SetBoolean = "fmi2SetBoolean" SETTABLE, "fmi3SetBoolean" SETTABLE3;
+    SetString = "fmi2SetString" SETTABLE, "fmi3SetString" SETTABLE3;
+    GetFMUstate = "fmi2GetFMUstate" LIVE, "fmi3GetFMUState" LIVE;
+    SetFMUstate = "fmi2SetFMUstate" LIVE, "fmi3SetFMUState" LIVE;
+    FreeFMUstate = "fmi2FreeFMUstate" LIVE, "fmi3FreeFMUState" LIVE;
+    SerializedFMUstateSize = "fmi2SerializedFMUstateSize" LIVE, "fmi3SerializedFMUStateSize" LIVE;
+    SerializeFMUstate = "fmi2SerializeFMUstate" LIVE, "fmi3SerializeFMUState" LIVE;
+    DeSerializeFMUstate = "fmi2DeSerializeFMUstate" LIVE, "fmi3DeserializeFMUState" LIVE;
+    GetDirectionalDerivative = "fmi2GetDirectionalDerivative" GETTABLE, "fmi3GetDirectionalDerivative" GETTABLE;
+    SetRealInputDerivatives = "fmi2SetRealInputDerivatives" SETTABLE, "" NONE;
+    GetRealOutputDerivatives = "fmi2GetRealOutputDerivatives" STATUS, "fmi3GetOutputDerivatives" STATUS;
+    DoStep = "fmi2DoStep" STEPPING, "fmi3DoStep" STEPPING;
+    CancelStep = "fmi2CancelStep" NONE, "" NONE;
+    GetStatus = "fmi2GetStatus" STATUS, "" NONE;
+    GetRealStatus = "fmi2GetRealStatus" STATUS, "" NONE;
+    GetIntegerStatus = "fmi2GetIntegerStatus" STATUS, "" NONE;
+    GetBooleanStatus = "fmi2GetBooleanStatus" STATUS, "" NONE;
+    GetStringStatus = "fmi2GetStringStatus" STATUS, "" NONE;
 }
 
 impl Function {
-    /// The function called `name` (for tests and tools that hold C names).
+    /// The function called `name` in either version (for tests and tools that hold C names).
     pub fn by_name(name: &str) -> Option<Function> {
-        Self::ALL.iter().copied().find(|f| f.name() == name)
+        Self::ALL
+            .iter()
+            .copied()
+            .find(|f| !name.is_empty() && (f.name() == name || f.name_in(Version::Fmi3) == name))
     }
 }

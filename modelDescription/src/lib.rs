@@ -9,6 +9,8 @@
 
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
+pub mod fmi3;
+
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     #[error("cannot write modelDescription.xml: {0}")]
