@@ -282,6 +282,8 @@ impl Model for WmrController {
 
 #[cfg(not(feature = "idle"))]
 fmi2_cs::export_fmi2!(WmrController);
+#[cfg(not(feature = "idle"))]
+fmi3_cs::export_fmi3!(WmrController);
 #[cfg(feature = "idle")]
 fmi2_cs::export_fmi2!(fmi2_cs::idle::Idle<WmrController>);
 

@@ -145,6 +145,8 @@ impl Model for WmrPlant {
 
 #[cfg(not(feature = "idle"))]
 fmi2_cs::export_fmi2!(WmrPlant);
+#[cfg(not(feature = "idle"))]
+fmi3_cs::export_fmi3!(WmrPlant);
 #[cfg(feature = "idle")]
 fmi2_cs::export_fmi2!(fmi2_cs::idle::Idle<WmrPlant>);
 

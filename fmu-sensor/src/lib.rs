@@ -141,6 +141,7 @@ impl Model for WmrSensor {
 }
 
 fmi2_cs::export_fmi2!(WmrSensor);
+fmi3_cs::export_fmi3!(WmrSensor);
 
 #[cfg(test)]
 mod tests {

@@ -1,4 +1,4 @@
-//! Packs target/<profile>/libwmr_sensor.so into OUT_DIR/wmr_sensor.fmu (default target/fmu).
+//! Packs target/<profile>/libwmr_sensor.so into OUT_DIR/wmr_sensor.fmu (default target/fmu), and as FMI 3.0 into OUT_DIR/fmi3.
 fn main() -> std::process::ExitCode {
-    fmi2_cs::pack::pack_main::<wmr_sensor::WmrSensor>()
+    fmi3_cs::pack::pack_main::<wmr_sensor::WmrSensor>()
 }

@@ -1,0 +1,166 @@
+//! The FMI 3.0 `modelDescription.xml` of a model, generated from the same [`ModelInfo`] and
+//! declared variables ([`Model::Vars`]) as the FMI 2.0 one: the same names, value references,
+//! units, bounds, starts and dependencies, plus the independent variable `time` FMI 3.0
+//! requires, at the value reference after the declared ones. A Float64 variable's unit is given
+//! through a `Float64Type` of that unit named after it (`declaredType`), as the Reference FMUs
+//! do, rather than as a `unit` attribute on the variable.
+
+use fmi2_cs::description::{
+    check_table, default_experiment, initial, log_categories, unit_definitions,
+};
+use fmi2_cs::model::{Model, ModelInfo};
+use fmu_decl::{Causality, Kind, OwnedValue, Variable};
+use model_description::fmi3 as md;
+
+/// The value reference of the independent variable `time` for a model with `n` declared
+/// variables.
+pub fn time_reference(n: usize) -> u32 {
+    n as u32
+}
+
+fn number(x: f64) -> String {
+    format!("{x:?}")
+}
+
+fn var(v: &Variable, vr: u32) -> md::Variable {
+    let mut out = md::Var {
+        name: v.name.to_string(),
+        value_reference: vr,
+        description: Some(v.description.to_string()),
+        causality: v.causality.as_str().to_string(),
+        variability: v.variability.as_str().to_string(),
+        initial: initial(v.causality).map(str::to_string),
+        ..md::Var::default()
+    };
+    match v.kind {
+        Kind::Real => {
+            out.declared_type = v.unit.map(str::to_string);
+            out.min = v.min.map(number);
+            out.max = v.max.map(number);
+        }
+        Kind::Integer => {
+            out.min = v.min.map(|m| (m as i32).to_string());
+            out.max = v.max.map(|m| (m as i32).to_string());
+        }
+        Kind::Boolean | Kind::String => {}
+    }
+    // FMI 3.0: an output with initial = calculated has no start value.
+    let start = if v.causality == Causality::Output {
+        None
+    } else {
+        v.start.clone()
+    };
+    match start {
+        Some(OwnedValue::Real(x)) => out.start = Some(number(x)),
+        Some(OwnedValue::Integer(i)) => out.start = Some(i.to_string()),
+        Some(OwnedValue::Boolean(b)) => out.start = Some(b.to_string()),
+        Some(OwnedValue::String(s)) => out.start_element = Some(md::StringStart { value: s }),
+        None => {}
+    }
+    match v.kind {
+        Kind::Real => md::Variable::Float64(out),
+        Kind::Integer => md::Variable::Int32(out),
+        Kind::Boolean => md::Variable::Boolean(out),
+        Kind::String => md::Variable::String(out),
+    }
+}
+
+/// The FMI 3.0 model description with its content-derived instantiation token.
+pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
+    // Built here, not taken from a process-wide cache (see fmi2_cs::description).
+    let table = &fmu_decl::build_table::<M::Vars>();
+    check_table::<M>(table)?;
+    let info: &ModelInfo = M::info();
+    let reference_of = |name: &str| {
+        table
+            .iter()
+            .position(|v| v.name == name)
+            .map(|i| i as u32)
+            .ok_or_else(|| format!("unknown variable `{name}`"))
+    };
+    let units = unit_definitions(info, table);
+    let seconds = units
+        .as_ref()
+        .is_some_and(|u| u.units.iter().any(|u| u.name == "s"));
+    let mut variables = vec![md::Variable::Float64(md::Var {
+        name: "time".into(),
+        value_reference: time_reference(table.len()),
+        description: Some("Simulation time (the independent variable)".into()),
+        causality: "independent".into(),
+        variability: "continuous".into(),
+        declared_type: seconds.then(|| "s".to_string()),
+        ..md::Var::default()
+    })];
+    variables.extend(table.iter().enumerate().map(|(i, v)| var(v, i as u32)));
+    let mut outputs = Vec::new();
+    let mut initial_unknowns = Vec::new();
+    for (i, v) in table.iter().enumerate() {
+        if v.causality == Causality::Output {
+            let deps = v
+                .depends_on
+                .iter()
+                .map(|d| reference_of(d))
+                .collect::<Result<Vec<_>, _>>()?;
+            outputs.push(md::Unknown {
+                value_reference: i as u32,
+                dependencies: Some(deps),
+            });
+            initial_unknowns.push(md::Unknown {
+                value_reference: i as u32,
+                dependencies: None,
+            });
+        }
+    }
+    let caps = info.capabilities;
+    let d = md::ModelDescription {
+        fmi_version: "3.0".into(),
+        model_name: info.model_name.into(),
+        instantiation_token: String::new(),
+        description: Some(info.description.into()),
+        version: Some(info.version.into()),
+        generation_tool: Some(format!("fmi3-cs {}", env!("CARGO_PKG_VERSION"))),
+        variable_naming_convention: "flat".into(),
+        co_simulation: md::CoSimulation {
+            model_identifier: info.model_identifier.into(),
+            needs_execution_tool: false,
+            can_be_instantiated_only_once_per_process: false,
+            can_get_and_set_fmu_state: caps.get_set_state,
+            can_serialize_fmu_state: caps.serialize_state,
+            provides_directional_derivatives: false,
+            provides_adjoint_derivatives: false,
+            can_handle_variable_communication_step_size: caps.variable_step,
+            max_output_derivative_order: 0,
+            provides_intermediate_update: false,
+            might_return_early_from_do_step: false,
+            can_return_early_after_intermediate_update: false,
+            has_event_mode: false,
+            provides_evaluate_discrete_states: false,
+        },
+        type_definitions: units.as_ref().map(|u| md::TypeDefinitions {
+            float64: u
+                .units
+                .iter()
+                .map(|u| md::Float64Type {
+                    name: u.name.clone(),
+                    unit: u.name.clone(),
+                })
+                .collect(),
+        }),
+        unit_definitions: units,
+        log_categories: Some(log_categories()),
+        default_experiment: Some(default_experiment(info)),
+        model_variables: md::ModelVariables { variables },
+        model_structure: md::ModelStructure {
+            outputs,
+            initial_unknowns,
+        },
+    };
+    d.with_content_token().map_err(|e| e.to_string())
+}
+
+/// The XML text and the instantiation token of a model.
+pub fn model_description_xml<M: Model>() -> Result<(String, String), String> {
+    let d = model_description::<M>()?;
+    let xml = d.to_xml().map_err(|e| e.to_string())?;
+    Ok((xml, d.instantiation_token))
+}

@@ -1,0 +1,386 @@
+//! [`export_fmi3!`]: the `#[no_mangle] extern "C"` symbols of FMI 3.0 for one model type.
+//! Every function of `fmi3Functions.h` is exported: the Co-Simulation subset over the shared
+//! instance, the FMU-state functions of fmi2-cs, and the rest (Model Exchange, Scheduled
+//! Execution, event mode, clocks, configuration mode, derivatives) as fmi3Error with the reason.
+
+/// Emits all FMI 3.0 functions for one [`fmi2_cs::Model`] type. Invoke once, in the `cdylib`
+/// crate of the FMU, beside `fmi2_cs::export_fmi2!`: one library then serves both versions.
+#[macro_export]
+macro_rules! export_fmi3 {
+    ($model:ty) => {
+        mod __fmi3_exports {
+            #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
+            use super::*;
+            use std::ffi::{c_char, c_int, c_void};
+            use $crate::ffi::{self, Fmi3Bool, Fmi3Instance, Fmi3ValueReference};
+            use $crate::fmi2_cs::ffi as ffi2;
+            use $crate::fmi2_cs::logger::LogMessage3;
+            use $crate::fmi2_cs::states::Function;
+            type M = $model;
+            type Vr = *const Fmi3ValueReference;
+
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi3GetVersion() -> *const c_char {
+                ffi::get_version()
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetDebugLogging(
+                c: Fmi3Instance,
+                on: bool,
+                n: usize,
+                cats: *const *const c_char,
+            ) -> c_int {
+                unsafe { ffi2::set_debug_logging::<M>(c, on as c_int, n, cats) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3InstantiateModelExchange(
+                name: *const c_char,
+                _token: *const c_char,
+                _res: *const c_char,
+                _visible: bool,
+                _log: bool,
+                env: *mut c_void,
+                logger: Option<LogMessage3>,
+            ) -> Fmi3Instance {
+                unsafe { ffi::instantiate_other::<M>("ModelExchange", name, env, logger) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
+                name: *const c_char,
+                token: *const c_char,
+                res: *const c_char,
+                visible: bool,
+                log: bool,
+                event_mode_used: bool,
+                early_return_allowed: bool,
+                required: Vr,
+                n_required: usize,
+                env: *mut c_void,
+                logger: Option<LogMessage3>,
+                _intermediate_update: *const c_void,
+            ) -> Fmi3Instance {
+                unsafe {
+                    ffi::instantiate_co_simulation::<M>(
+                        name, token, res, visible, log, event_mode_used, early_return_allowed,
+                        required, n_required, env, logger,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
+                name: *const c_char,
+                _token: *const c_char,
+                _res: *const c_char,
+                _visible: bool,
+                _log: bool,
+                env: *mut c_void,
+                logger: Option<LogMessage3>,
+                _clock_update: *const c_void,
+                _lock: *const c_void,
+                _unlock: *const c_void,
+            ) -> Fmi3Instance {
+                unsafe { ffi::instantiate_other::<M>("ScheduledExecution", name, env, logger) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3FreeInstance(c: Fmi3Instance) {
+                unsafe { ffi2::free_instance::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EnterInitializationMode(
+                c: Fmi3Instance,
+                tol_defined: bool,
+                tol: f64,
+                start: f64,
+                stop_defined: bool,
+                stop: f64,
+            ) -> c_int {
+                unsafe {
+                    ffi::enter_initialization_mode::<M>(c, tol_defined, tol, start, stop_defined, stop)
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3ExitInitializationMode(c: Fmi3Instance) -> c_int {
+                unsafe { ffi2::exit_initialization_mode::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3Terminate(c: Fmi3Instance) -> c_int {
+                unsafe { ffi2::terminate::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3Reset(c: Fmi3Instance) -> c_int {
+                unsafe { ffi2::reset::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetFloat64(c: Fmi3Instance, vr: Vr, nvr: usize, v: *mut f64, nv: usize) -> c_int {
+                unsafe { ffi::get::<M, f64>(c, vr, nvr, v, nv) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetInt32(c: Fmi3Instance, vr: Vr, nvr: usize, v: *mut i32, nv: usize) -> c_int {
+                unsafe { ffi::get::<M, i32>(c, vr, nvr, v, nv) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetBoolean(c: Fmi3Instance, vr: Vr, nvr: usize, v: *mut bool, nv: usize) -> c_int {
+                unsafe { ffi::get::<M, Fmi3Bool>(c, vr, nvr, v as *mut Fmi3Bool, nv) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetString(c: Fmi3Instance, vr: Vr, nvr: usize, v: *mut *const c_char, nv: usize) -> c_int {
+                unsafe { ffi::get_string::<M>(c, vr, nvr, v, nv) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetFloat64(c: Fmi3Instance, vr: Vr, nvr: usize, v: *const f64, nv: usize) -> c_int {
+                unsafe { ffi::set::<M, f64>(c, vr, nvr, v, nv) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetInt32(c: Fmi3Instance, vr: Vr, nvr: usize, v: *const i32, nv: usize) -> c_int {
+                unsafe { ffi::set::<M, i32>(c, vr, nvr, v, nv) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetBoolean(c: Fmi3Instance, vr: Vr, nvr: usize, v: *const bool, nv: usize) -> c_int {
+                unsafe { ffi::set::<M, Fmi3Bool>(c, vr, nvr, v as *const Fmi3Bool, nv) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetString(c: Fmi3Instance, vr: Vr, nvr: usize, v: *const *const c_char, nv: usize) -> c_int {
+                unsafe { ffi::set_string::<M>(c, vr, nvr, v, nv) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetFloat32(c: Fmi3Instance, _vr: Vr, nvr: usize, _v: *mut f32, _nv: usize) -> c_int {
+                unsafe { ffi::no_such_type::<M>(c, "fmi3GetFloat32", Function::GetReal, nvr) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetFloat32(c: Fmi3Instance, _vr: Vr, nvr: usize, _v: *const f32, _nv: usize) -> c_int {
+                unsafe { ffi::no_such_type::<M>(c, "fmi3SetFloat32", Function::SetReal, nvr) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetInt8(c: Fmi3Instance, _vr: Vr, nvr: usize, _v: *mut i8, _nv: usize) -> c_int {
+                unsafe { ffi::no_such_type::<M>(c, "fmi3GetInt8", Function::GetInteger, nvr) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetInt8(c: Fmi3Instance, _vr: Vr, nvr: usize, _v: *const i8, _nv: usize) -> c_int {
+                unsafe { ffi::no_such_type::<M>(c, "fmi3SetInt8", Function::SetInteger, nvr) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetUInt8(c: Fmi3Instance, _vr: Vr, nvr: usize, _v: *mut u8, _nv: usize) -> c_int {
+                unsafe { ffi::no_such_type::<M>(c, "fmi3GetUInt8", Function::GetInteger, nvr) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetUInt8(c: Fmi3Instance, _vr: Vr, nvr: usize, _v: *const u8, _nv: usize) -> c_int {
+                unsafe { ffi::no_such_type::<M>(c, "fmi3SetUInt8", Function::SetInteger, nvr) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetInt16(c: Fmi3Instance, _vr: Vr, nvr: usize, _v: *mut i16, _nv: usize) -> c_int {
+                unsafe { ffi::no_such_type::<M>(c, "fmi3GetInt16", Function::GetInteger, nvr) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetInt16(c: Fmi3Instance, _vr: Vr, nvr: usize, _v: *const i16, _nv: usize) -> c_int {
+                unsafe { ffi::no_such_type::<M>(c, "fmi3SetInt16", Function::SetInteger, nvr) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetUInt16(c: Fmi3Instance, _vr: Vr, nvr: usize, _v: *mut u16, _nv: usize) -> c_int {
+                unsafe { ffi::no_such_type::<M>(c, "fmi3GetUInt16", Function::GetInteger, nvr) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetUInt16(c: Fmi3Instance, _vr: Vr, nvr: usize, _v: *const u16, _nv: usize) -> c_int {
+                unsafe { ffi::no_such_type::<M>(c, "fmi3SetUInt16", Function::SetInteger, nvr) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetUInt32(c: Fmi3Instance, _vr: Vr, nvr: usize, _v: *mut u32, _nv: usize) -> c_int {
+                unsafe { ffi::no_such_type::<M>(c, "fmi3GetUInt32", Function::GetInteger, nvr) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetUInt32(c: Fmi3Instance, _vr: Vr, nvr: usize, _v: *const u32, _nv: usize) -> c_int {
+                unsafe { ffi::no_such_type::<M>(c, "fmi3SetUInt32", Function::SetInteger, nvr) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetInt64(c: Fmi3Instance, _vr: Vr, nvr: usize, _v: *mut i64, _nv: usize) -> c_int {
+                unsafe { ffi::no_such_type::<M>(c, "fmi3GetInt64", Function::GetInteger, nvr) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetInt64(c: Fmi3Instance, _vr: Vr, nvr: usize, _v: *const i64, _nv: usize) -> c_int {
+                unsafe { ffi::no_such_type::<M>(c, "fmi3SetInt64", Function::SetInteger, nvr) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetUInt64(c: Fmi3Instance, _vr: Vr, nvr: usize, _v: *mut u64, _nv: usize) -> c_int {
+                unsafe { ffi::no_such_type::<M>(c, "fmi3GetUInt64", Function::GetInteger, nvr) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetUInt64(c: Fmi3Instance, _vr: Vr, nvr: usize, _v: *const u64, _nv: usize) -> c_int {
+                unsafe { ffi::no_such_type::<M>(c, "fmi3SetUInt64", Function::SetInteger, nvr) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetBinary(c: Fmi3Instance, _vr: Vr, nvr: usize, _sizes: *mut usize, _v: *mut *const u8, _nv: usize) -> c_int {
+                unsafe { ffi::no_such_type::<M>(c, "fmi3GetBinary", Function::GetString, nvr) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetBinary(c: Fmi3Instance, _vr: Vr, nvr: usize, _sizes: *const usize, _v: *const *const u8, _nv: usize) -> c_int {
+                unsafe { ffi::no_such_type::<M>(c, "fmi3SetBinary", Function::SetString, nvr) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetFMUState(c: Fmi3Instance, s: *mut *mut c_void) -> c_int {
+                unsafe { ffi2::get_fmu_state::<M>(c, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetFMUState(c: Fmi3Instance, s: *mut c_void) -> c_int {
+                unsafe { ffi2::set_fmu_state::<M>(c, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3FreeFMUState(c: Fmi3Instance, s: *mut *mut c_void) -> c_int {
+                unsafe { ffi2::free_fmu_state::<M>(c, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SerializedFMUStateSize(c: Fmi3Instance, s: *mut c_void, size: *mut usize) -> c_int {
+                unsafe { ffi2::serialized_fmu_state_size::<M>(c, s, size) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SerializeFMUState(c: Fmi3Instance, s: *mut c_void, out: *mut u8, size: usize) -> c_int {
+                unsafe { ffi2::serialize_fmu_state::<M>(c, s, out as *mut c_char, size) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3DeserializeFMUState(c: Fmi3Instance, data: *const u8, size: usize, s: *mut *mut c_void) -> c_int {
+                unsafe { ffi2::deserialize_fmu_state::<M>(c, data as *const c_char, size, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3DoStep(
+                c: Fmi3Instance,
+                t: f64,
+                h: f64,
+                no_set_prior: bool,
+                event_handling_needed: *mut bool,
+                terminate: *mut bool,
+                early_return: *mut bool,
+                last_successful_time: *mut f64,
+            ) -> c_int {
+                unsafe {
+                    ffi::do_step::<M>(c, t, h, no_set_prior, event_handling_needed, terminate, early_return, last_successful_time)
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EnterEventMode(c: Fmi3Instance) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3EnterEventMode", "this FMU has no event mode (hasEventMode = false)") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetClock(c: Fmi3Instance, _vr: Vr, _n: usize, _v: *mut bool) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3GetClock", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetClock(c: Fmi3Instance, _vr: Vr, _n: usize, _v: *const bool) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3SetClock", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(c: Fmi3Instance, _vr: Fmi3ValueReference, _n: *mut usize) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3GetNumberOfVariableDependencies", "not provided (providesPerElementDependencies = false): the ModelStructure of modelDescription.xml lists every dependency") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetVariableDependencies(c: Fmi3Instance, _dep: Fmi3ValueReference, _ei: *mut usize, _ind: *mut Fmi3ValueReference, _eii: *mut usize, _kinds: *mut c_int, _n: usize) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3GetVariableDependencies", "not provided (providesPerElementDependencies = false): the ModelStructure of modelDescription.xml lists every dependency") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetDirectionalDerivative(c: Fmi3Instance, _u: Vr, _nu: usize, _k: Vr, _nk: usize, _seed: *const f64, _ns: usize, _sens: *mut f64, _nsens: usize) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3GetDirectionalDerivative", "not provided (providesDirectionalDerivatives = false)") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetAdjointDerivative(c: Fmi3Instance, _u: Vr, _nu: usize, _k: Vr, _nk: usize, _seed: *const f64, _ns: usize, _sens: *mut f64, _nsens: usize) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3GetAdjointDerivative", "not provided (providesAdjointDerivatives = false)") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EnterConfigurationMode(c: Fmi3Instance) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3EnterConfigurationMode", "this FMU has no structural parameters") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3ExitConfigurationMode(c: Fmi3Instance) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3ExitConfigurationMode", "this FMU has no structural parameters") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetIntervalDecimal(c: Fmi3Instance, _vr: Vr, _n: usize, _i: *mut f64, _q: *mut c_int) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3GetIntervalDecimal", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetIntervalFraction(c: Fmi3Instance, _vr: Vr, _n: usize, _counters: *mut u64, _r: *mut u64, _q: *mut c_int) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3GetIntervalFraction", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetShiftDecimal(c: Fmi3Instance, _vr: Vr, _n: usize, _s: *mut f64) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3GetShiftDecimal", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetShiftFraction(c: Fmi3Instance, _vr: Vr, _n: usize, _counters: *mut u64, _r: *mut u64) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3GetShiftFraction", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetIntervalDecimal(c: Fmi3Instance, _vr: Vr, _n: usize, _i: *const f64) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3SetIntervalDecimal", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetIntervalFraction(c: Fmi3Instance, _vr: Vr, _n: usize, _counters: *const u64, _r: *const u64) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3SetIntervalFraction", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetShiftDecimal(c: Fmi3Instance, _vr: Vr, _n: usize, _s: *const f64) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3SetShiftDecimal", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetShiftFraction(c: Fmi3Instance, _vr: Vr, _n: usize, _counters: *const u64, _r: *const u64) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3SetShiftFraction", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(c: Fmi3Instance) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3EvaluateDiscreteStates", "this FMU has no event mode (hasEventMode = false)") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3UpdateDiscreteStates(c: Fmi3Instance, _a: *mut bool, _b: *mut bool, _nominals: *mut bool, _d: *mut bool, _e: *mut bool, _t: *mut f64) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3UpdateDiscreteStates", "this FMU has no event mode (hasEventMode = false)") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(c: Fmi3Instance) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3EnterContinuousTimeMode", "this FMU provides Co-Simulation only, not Model Exchange") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3CompletedIntegratorStep(c: Fmi3Instance, _no_prior: bool, _enter: *mut bool, _term: *mut bool) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3CompletedIntegratorStep", "this FMU provides Co-Simulation only, not Model Exchange") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetTime(c: Fmi3Instance, _t: f64) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3SetTime", "this FMU provides Co-Simulation only, not Model Exchange") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetContinuousStates(c: Fmi3Instance, _x: *const f64, _n: usize) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3SetContinuousStates", "this FMU provides Co-Simulation only, not Model Exchange") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(c: Fmi3Instance, _dx: *mut f64, _n: usize) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3GetContinuousStateDerivatives", "this FMU provides Co-Simulation only, not Model Exchange") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetEventIndicators(c: Fmi3Instance, _z: *mut f64, _n: usize) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3GetEventIndicators", "this FMU provides Co-Simulation only, not Model Exchange") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetContinuousStates(c: Fmi3Instance, _x: *mut f64, _n: usize) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3GetContinuousStates", "this FMU provides Co-Simulation only, not Model Exchange") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(c: Fmi3Instance, _x: *mut f64, _n: usize) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3GetNominalsOfContinuousStates", "this FMU provides Co-Simulation only, not Model Exchange") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(c: Fmi3Instance, _n: *mut usize) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3GetNumberOfEventIndicators", "this FMU provides Co-Simulation only, not Model Exchange") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(c: Fmi3Instance, _n: *mut usize) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3GetNumberOfContinuousStates", "this FMU provides Co-Simulation only, not Model Exchange") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EnterStepMode(c: Fmi3Instance) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3EnterStepMode", "not needed: without event mode the instance is in Step Mode from fmi3ExitInitializationMode on") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetOutputDerivatives(c: Fmi3Instance, _vr: Vr, _n: usize, _o: *const i32, _v: *mut f64, _nv: usize) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3GetOutputDerivatives", "not provided (maxOutputDerivativeOrder = 0)") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3ActivateModelPartition(c: Fmi3Instance, _clock: Fmi3ValueReference, _t: f64) -> c_int {
+                unsafe { ffi::unsupported::<M>(c, "fmi3ActivateModelPartition", "this FMU provides Co-Simulation only, not Scheduled Execution") }
+            }
+        }
+    };
+}
