@@ -32,10 +32,35 @@ def table(path: str) -> str:
     return "\n".join(lines)
 
 
+def fmi3_table(fmu_dir: str, system: System) -> str:
+    """The FMI 3.0 builds (fmu_dir/fmi3/): per FMU its variables by type, the value reference of
+    the independent variable `time`, and the capabilities that differ from FMI 2.0."""
+    lines = [
+        "### FMI 3.0 builds (`target/fmu/fmi3/`)",
+        "",
+        "The same variables as above, with the same names, value references, units and defaults, "
+        "typed `Float64`, `Int32` and `Boolean`; FMI 3.0 adds the independent variable `time`.",
+        "",
+        "| file | Float64 | Int32 | Boolean | `time` value reference | variable step | FMU state, serialised | event mode | early return |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for c in system.components:
+        md = read_model_description(os.path.join(fmu_dir, "fmi3", f"{c.fmu}.fmu"))
+        count = lambda t: sum(1 for v in md.modelVariables if v.type == t and v.causality != "independent")
+        time = next(v.valueReference for v in md.modelVariables if v.causality == "independent")
+        cs = md.coSimulation
+        yes = lambda b: "yes" if b else "no"
+        lines.append(f"| `fmi3/{c.fmu}.fmu` | {count('Float64')} | {count('Int32')} | {count('Boolean')} | {time} "
+                     f"| {yes(cs.canHandleVariableCommunicationStepSize)} | {yes(cs.canGetAndSetFMUstate)}, "
+                     f"{yes(cs.canSerializeFMUstate)} | {yes(cs.hasEventMode)} | {yes(cs.mightReturnEarlyFromDoStep)} |")
+    return "\n".join(lines)
+
+
 def tables(fmu_dir: str, system: System | None = None) -> str:
     """One table per FMU of the system (by default the bench loop, which has every FMU of the
-    project), in component order."""
+    project), in component order, then the table of their FMI 3.0 builds."""
     from .system import SYSTEMS_DIR
 
     system = system or System.load(os.path.join(SYSTEMS_DIR, "wmr_hil_loop.toml"))
-    return "\n\n".join(table(os.path.join(fmu_dir, f"{c.fmu}.fmu")) for c in system.components) + "\n"
+    parts = [table(os.path.join(fmu_dir, f"{c.fmu}.fmu")) for c in system.components]
+    return "\n\n".join(parts + [fmi3_table(fmu_dir, system)]) + "\n"

@@ -6,6 +6,9 @@ use std::path::PathBuf;
 
 use model_description::ModelDescription;
 
+pub mod abi;
+pub mod raw3;
+
 /// The model identifiers of the built FMUs.
 pub const IDS: [&str; 3] = ["wmr_plant", "wmr_controller", "wmr_sensor"];
 

@@ -1,14 +1,16 @@
 //! Hostile importers through the raw C ABI of every built FMU: random call sequences
-//! (proptest), odd instantiation arguments, diverging parameters, concurrency, and memory over
+//! (proptest, over the FMI 2.0 and the FMI 3.0 functions alike), odd instantiation arguments, diverging parameters, concurrency, and memory over
 //! 10,000 instance lifetimes. Every call in every state the standard forbids is in
 //! `state_machine.rs`.
 use std::ffi::{CStr, c_char, c_int};
 
 use proptest::prelude::*;
+use wmr_fmu_tests::abi::Abi;
 use wmr_fmu_tests::raw::{
     Api, Comp, DISCARD, ERROR, FATAL, Log, OK, State, Vr, WARNING, closed_loop,
 };
 use wmr_fmu_tests::raw::{St, instance_in};
+use wmr_fmu_tests::raw3::Api3;
 use wmr_fmu_tests::{IDS, description, vr};
 
 /// The calls a hostile importer makes, with hostile arguments.
@@ -173,8 +175,8 @@ fn real_vrs(vars: &[Var]) -> Vec<Vr> {
 }
 
 /// All Real values of the instance, if readable now.
-fn all_reals(api: &Api, c: Comp, vrs: &[Vr]) -> Option<Vec<f64>> {
-    match api.get(c, vrs) {
+fn all_reals<A: Abi>(api: &A, c: Comp, vrs: &[Vr]) -> Option<Vec<f64>> {
+    match api.get_reals(c, vrs) {
         (OK, v) => Some(v),
         _ => None,
     }
@@ -205,13 +207,15 @@ impl Oracle {
         }
     }
 
-    /// The status a set of value `x` on `vr` must return.
-    fn set(&self, vars: &[Var], vr: u32, x: f64, kind: Kind) -> c_int {
-        let ok = SETTABLE.contains(&self.st)
+    /// The status a set of value `x` on `vr` must return (`v3`: FMI 3.0, which also allows
+    /// setting in Terminated; a fixed parameter only before initialisation in both).
+    fn set(&self, vars: &[Var], vr: u32, x: f64, kind: Kind, v3: bool) -> c_int {
+        let settable = SETTABLE.contains(&self.st) || (v3 && self.st == St::Terminated);
+        let ok = settable
             && vars.get(vr as usize).is_some_and(|v| {
                 v.kind == kind
                     && v.causality != "output"
-                    && !(v.fixed && self.st == St::StepComplete)
+                    && !(v.fixed && matches!(self.st, St::StepComplete | St::Terminated))
                     && x.is_finite()
                     && x >= v.min
                     && x <= v.max
@@ -234,16 +238,19 @@ impl Oracle {
     }
 }
 
-fn run_sequence(api: &Api, id: &str, ops: &[Op]) -> Result<(), TestCaseError> {
+fn run_sequence<A: Abi>(api: &A, id: &str, ops: &[Op]) -> Result<(), TestCaseError> {
     let vars = variables(id);
     let reals = real_vrs(&vars);
-    let log = Log::default();
-    let cb = log.callbacks();
-    let c = api.new_instance(c"prop", &cb, false);
+    let v3 = A::VERSION == "fmi3";
+    let log = A::Log::default();
+    let c = api.create(&log);
     prop_assert!(!c.is_null());
     let mut states: Vec<(State, Oracle)> = Vec::new();
     let mut blobs: Vec<(Vec<u8>, Oracle)> = Vec::new();
     let mut o = Oracle::new();
+    // FMI 3.0 has no fmi2SetupExperiment: a Setup is remembered and given to the next
+    // fmi3EnterInitializationMode.
+    let mut experiment = (0.0, None);
     for op in ops {
         // Reading the values first: a read refreshes the cached outputs that a snapshot holds.
         let reals_before = all_reals(api, c, &reals);
@@ -259,240 +266,236 @@ fn run_sequence(api: &Api, id: &str, ops: &[Op]) -> Result<(), TestCaseError> {
         // The statuses this call may return, and the oracle after it (for each status).
         let mut expect: Vec<c_int> = vec![ERROR];
         let mut next = o;
-        let status = unsafe {
-            match op {
-                Op::Setup(start, stop) => {
-                    let ok = o.st == St::Instantiated
-                        && start.is_finite()
-                        && stop.is_none_or(|s| s.is_finite() && s >= *start);
-                    if ok {
+        let valid = |start: f64, stop: Option<f64>| {
+            start.is_finite() && stop.is_none_or(|s| s.is_finite() && s >= start)
+        };
+        let status = match op {
+            Op::Setup(start, stop) => match api.setup(c, *start, *stop) {
+                Some(status) => {
+                    if o.st == St::Instantiated && valid(*start, *stop) {
                         expect = vec![OK];
                         (next.start, next.stop) = (*start, *stop);
                     }
-                    (api.setup_experiment)(
-                        c,
-                        0,
-                        0.0,
-                        *start,
-                        stop.is_some() as c_int,
-                        stop.unwrap_or(0.0),
-                    )
+                    status
                 }
-                Op::EnterInit => {
-                    if o.st == St::Instantiated {
-                        expect = vec![OK];
-                        next.st = St::InitializationMode;
-                    }
-                    (api.enter_initialization_mode)(c)
-                }
-                Op::ExitInit => {
-                    if o.st == St::InitializationMode {
-                        expect = if o.touched { vec![OK, ERROR] } else { vec![OK] };
-                        next.st = St::StepComplete;
-                    }
-                    (api.exit_initialization_mode)(c)
-                }
-                Op::Terminate => {
-                    if o.st == St::StepComplete {
-                        expect = vec![OK];
-                        next.st = St::Terminated;
-                    }
-                    (api.terminate)(c)
-                }
-                Op::Reset => {
+                None => {
+                    experiment = (*start, *stop);
                     expect = vec![OK];
-                    next = Oracle::new();
-                    (api.reset)(c)
+                    OK
                 }
-                Op::SetReal(v, x) => {
-                    expect = vec![o.set(&vars, *v, *x, Kind::Real)];
-                    next.touched = true;
-                    api.set(c, &[*v], &[*x])
-                }
-                Op::GetReal(v) => {
-                    expect = o.get(&vars, *v, Kind::Real);
-                    let (s, out) = api.get(c, &[*v]);
-                    if s == OK {
-                        prop_assert!(
-                            out[0].is_finite(),
-                            "fmi2GetReal returned {} with fmi2OK",
-                            out[0]
-                        );
-                    }
-                    s
-                }
-                Op::SetInteger(v, x) => {
-                    expect = vec![o.set(&vars, *v, *x as f64, Kind::Integer)];
-                    next.touched = true;
-                    api.set_int(c, &[*v], &[*x])
-                }
-                Op::GetInteger(v) => {
-                    expect = o.get(&vars, *v, Kind::Integer);
-                    let mut x = 0;
-                    (api.get_integer)(c, v, 1, &mut x)
-                }
-                Op::GetBoolean(v) => {
-                    expect = o.get(&vars, *v, Kind::Boolean);
-                    let mut x = 0;
-                    (api.get_boolean)(c, v, 1, &mut x)
-                }
-                Op::DoStep(offset, h) => {
-                    let mut t = 0.0;
-                    (api.get_real_status)(c, 2, &mut t);
-                    let t_step = t + offset.unwrap_or(0.0);
-                    let tol = 1e-9 * (1.0 + t.abs());
-                    let legal = o.st == St::StepComplete
-                        && t_step.is_finite()
-                        && (t_step - t).abs() <= tol
-                        && h.is_finite()
-                        && *h > 0.0
-                        && o.stop
-                            .is_none_or(|s| t_step + h <= s + 1e-9 * (1.0 + s.abs()));
-                    if legal {
-                        // The model may warn (a long step) or not take it (fmi2Discard).
-                        expect = vec![OK, WARNING, DISCARD];
-                    }
-                    api.step(c, t_step, *h)
-                }
-                Op::GetState => {
+            },
+            Op::EnterInit => {
+                let (start, stop) = experiment;
+                if o.st == St::Instantiated && (!v3 || valid(start, stop)) {
                     expect = vec![OK];
+                    next.st = St::InitializationMode;
+                    if v3 {
+                        (next.start, next.stop) = (start, stop);
+                    }
+                }
+                api.enter_init(c, start, stop)
+            }
+            Op::ExitInit => {
+                if o.st == St::InitializationMode {
+                    expect = if o.touched { vec![OK, ERROR] } else { vec![OK] };
+                    next.st = St::StepComplete;
+                }
+                api.exit_init(c)
+            }
+            Op::Terminate => {
+                if o.st == St::StepComplete {
+                    expect = vec![OK];
+                    next.st = St::Terminated;
+                }
+                api.terminate(c)
+            }
+            Op::Reset => {
+                expect = vec![OK];
+                next = Oracle::new();
+                api.reset(c)
+            }
+            Op::SetReal(v, x) => {
+                expect = vec![o.set(&vars, *v, *x, Kind::Real, v3)];
+                next.touched = true;
+                api.set_real(c, *v, *x)
+            }
+            Op::GetReal(v) => {
+                expect = if v3 && *v as usize == vars.len() {
+                    // FMI 3.0's independent variable `time`, after the declared ones.
+                    vec![if GETTABLE.contains(&o.st) { OK } else { ERROR }]
+                } else {
+                    o.get(&vars, *v, Kind::Real)
+                };
+                let (s, out) = api.get_reals(c, &[*v]);
+                if s == OK {
+                    prop_assert!(
+                        out[0].is_finite(),
+                        "get of a Real returned {} with OK",
+                        out[0]
+                    );
+                }
+                s
+            }
+            Op::SetInteger(v, x) => {
+                expect = vec![o.set(&vars, *v, *x as f64, Kind::Integer, v3)];
+                next.touched = true;
+                api.set_int(c, *v, *x)
+            }
+            Op::GetInteger(v) => {
+                expect = o.get(&vars, *v, Kind::Integer);
+                api.get_int(c, *v)
+            }
+            Op::GetBoolean(v) => {
+                expect = o.get(&vars, *v, Kind::Boolean);
+                api.get_bool(c, *v)
+            }
+            Op::DoStep(offset, h) => {
+                let t = api.time(c, vars.len());
+                let t_step = t + offset.unwrap_or(0.0);
+                let tol = 1e-9 * (1.0 + t.abs());
+                let legal = o.st == St::StepComplete
+                    && t_step.is_finite()
+                    && (t_step - t).abs() <= tol
+                    && h.is_finite()
+                    && *h > 0.0
+                    && o.stop
+                        .is_none_or(|s| t_step + h <= s + 1e-9 * (1.0 + s.abs()));
+                if legal {
+                    // The model may warn (a long step) or not take it (Discard).
+                    expect = vec![OK, WARNING, DISCARD];
+                }
+                api.step(c, t_step, *h)
+            }
+            Op::GetState => {
+                expect = vec![OK];
+                let mut s: State = std::ptr::null_mut();
+                let st = api.get_state(c, &mut s);
+                if st == OK {
+                    states.push((s, o));
+                }
+                st
+            }
+            Op::SetState(i) => match states.get(*i) {
+                Some((s, saved)) => {
+                    expect = vec![OK];
+                    next = *saved;
+                    api.set_state(c, *s)
+                }
+                None => api.set_state(c, std::ptr::null_mut()),
+            },
+            Op::FreeState(i) => {
+                expect = vec![OK];
+                if *i < states.len() {
+                    let (mut s, _) = states.remove(*i);
+                    api.free_state(c, &mut s)
+                } else {
                     let mut s: State = std::ptr::null_mut();
-                    let st = (api.get_fmu_state)(c, &mut s);
-                    if st == OK {
-                        states.push((s, o));
-                    }
-                    st
+                    api.free_state(c, &mut s)
                 }
-                Op::SetState(i) => match states.get(*i) {
-                    Some((s, saved)) => {
-                        expect = vec![OK];
-                        next = *saved;
-                        (api.set_fmu_state)(c, *s)
-                    }
-                    None => (api.set_fmu_state)(c, std::ptr::null_mut()),
-                },
-                Op::FreeState(i) => {
+            }
+            Op::Serialize(i) => match states.get(*i).copied() {
+                Some((s, saved)) => {
                     expect = vec![OK];
-                    if *i < states.len() {
-                        let (mut s, _) = states.remove(*i);
-                        (api.free_fmu_state)(c, &mut s)
-                    } else {
-                        let mut s: State = std::ptr::null_mut();
-                        (api.free_fmu_state)(c, &mut s)
-                    }
-                }
-                Op::Serialize(i) => match states.get(*i).copied() {
-                    Some((s, saved)) => {
-                        expect = vec![OK];
-                        let mut n = 0usize;
-                        let st = (api.serialized_fmu_state_size)(c, s, &mut n);
+                    let mut n = 0usize;
+                    let st = api.state_size(c, s, &mut n);
+                    if st == OK {
+                        let mut buf = vec![0u8; n];
+                        // A too-small buffer first: refused.
+                        prop_assert_eq!(api.serialize(c, s, &mut buf, n.saturating_sub(1)), ERROR);
+                        let st = api.serialize(c, s, &mut buf, n);
                         if st == OK {
-                            let mut buf = vec![0u8; n];
-                            // A too-small buffer first: refused.
-                            prop_assert_eq!(
-                                (api.serialize_fmu_state)(
-                                    c,
-                                    s,
-                                    buf.as_mut_ptr() as *mut c_char,
-                                    n.saturating_sub(1)
-                                ),
-                                ERROR
-                            );
-                            let st =
-                                (api.serialize_fmu_state)(c, s, buf.as_mut_ptr() as *mut c_char, n);
-                            if st == OK {
-                                blobs.push((buf, saved));
-                            }
-                            st
-                        } else {
-                            st
-                        }
-                    }
-                    None => {
-                        expect = vec![OK];
-                        OK
-                    }
-                },
-                Op::Deserialize(i, trunc, flip) => match blobs.get(*i) {
-                    Some((b, saved)) => {
-                        let saved = *saved;
-                        let mut b = b.clone();
-                        let altered = trunc.is_some_and(|t| t < b.len())
-                            || flip.is_some_and(|(at, _)| at < b.len());
-                        if let Some(t) = trunc {
-                            b.truncate(*t);
-                        }
-                        if let Some((at, x)) = flip
-                            && let Some(byte) = b.get_mut(*at)
-                        {
-                            *byte ^= x;
-                        }
-                        let mut s: State = std::ptr::null_mut();
-                        let st = (api.deserialize_fmu_state)(
-                            c,
-                            b.as_ptr() as *const c_char,
-                            b.len(),
-                            &mut s,
-                        );
-                        expect = vec![if altered { ERROR } else { OK }];
-                        if st == OK {
-                            states.push((s, saved));
+                            blobs.push((buf, saved));
                         }
                         st
+                    } else {
+                        st
                     }
-                    None => {
-                        expect = vec![OK];
-                        OK
+                }
+                None => {
+                    expect = vec![OK];
+                    OK
+                }
+            },
+            Op::Deserialize(i, trunc, flip) => match blobs.get(*i) {
+                Some((b, saved)) => {
+                    let saved = *saved;
+                    let mut b = b.clone();
+                    let altered = trunc.is_some_and(|t| t < b.len())
+                        || flip.is_some_and(|(at, _)| at < b.len());
+                    if let Some(t) = trunc {
+                        b.truncate(*t);
                     }
-                },
-                Op::DeserializeGarbage(g) => {
+                    if let Some((at, x)) = flip
+                        && let Some(byte) = b.get_mut(*at)
+                    {
+                        *byte ^= x;
+                    }
                     let mut s: State = std::ptr::null_mut();
-                    let st = (api.deserialize_fmu_state)(
-                        c,
-                        g.as_ptr() as *const c_char,
-                        g.len(),
-                        &mut s,
-                    );
-                    prop_assert_eq!(st, ERROR, "garbage accepted as an FMU state");
+                    let st = api.deserialize(c, &b, &mut s);
+                    expect = vec![if altered { ERROR } else { OK }];
+                    if st == OK {
+                        states.push((s, saved));
+                    }
                     st
                 }
-                Op::RealStatus(k) => {
+                None => {
+                    expect = vec![OK];
+                    OK
+                }
+            },
+            Op::DeserializeGarbage(g) => {
+                let mut s: State = std::ptr::null_mut();
+                let st = api.deserialize(c, g, &mut s);
+                prop_assert_eq!(st, ERROR, "garbage accepted as an FMU state");
+                st
+            }
+            Op::RealStatus(k) => match api.real_status(c, *k) {
+                Some((st, x)) => {
                     if STATUS.contains(&o.st) {
                         expect = vec![if *k == 2 { OK } else { DISCARD }];
                     }
-                    let mut x = 0.0;
-                    let st = (api.get_real_status)(c, *k, &mut x);
                     if st == OK {
                         prop_assert!(x.is_finite());
                     }
                     st
                 }
-                Op::BooleanStatus(k) => {
+                None => {
+                    expect = vec![OK];
+                    OK
+                }
+            },
+            Op::BooleanStatus(k) => match api.boolean_status(c, *k) {
+                Some(st) => {
                     if STATUS.contains(&o.st) {
                         expect = vec![if *k == 3 { OK } else { DISCARD }];
                     }
-                    let mut x = 0;
-                    (api.get_boolean_status)(c, *k, &mut x)
+                    st
                 }
-                Op::DebugLogging(on) => {
+                None => {
                     expect = vec![OK];
-                    (api.set_debug_logging)(c, *on as c_int, 0, std::ptr::null())
+                    OK
                 }
+            },
+            Op::DebugLogging(on) => {
+                expect = vec![OK];
+                api.debug_logging(c, *on)
             }
         };
         prop_assert!(
             status != FATAL,
-            "{op:?} returned fmi2Fatal: {:?}",
-            log.take()
+            "{}: {op:?} returned Fatal: {:?}",
+            A::VERSION,
+            A::take(&log)
         );
         prop_assert!(
             expect.contains(&status),
-            "{:?} in {:?} returned {} where {:?} was due: {:?}",
+            "{}: {:?} in {:?} returned {} where {:?} was due: {:?}",
+            A::VERSION,
             op,
             o,
             status,
             expect,
-            log.take()
+            A::take(&log)
         );
         if status == OK || status == WARNING || status == DISCARD {
             o = next;
@@ -502,7 +505,8 @@ fn run_sequence(api: &Api, id: &str, ops: &[Op]) -> Result<(), TestCaseError> {
             prop_assert_eq!(
                 api.serialized(c),
                 before,
-                "{:?} returned fmi2Error but changed the instance",
+                "{}: {:?} returned Error but changed the instance",
+                A::VERSION,
                 op
             );
         }
@@ -510,17 +514,16 @@ fn run_sequence(api: &Api, id: &str, ops: &[Op]) -> Result<(), TestCaseError> {
             prop_assert_eq!(
                 all_reals(api, c, &reals),
                 reals_before,
-                "{:?} returned fmi2Discard but changed a value",
+                "{}: {:?} returned Discard but changed a value",
+                A::VERSION,
                 op
             );
         }
     }
-    unsafe {
-        for (mut s, _) in states {
-            prop_assert_eq!((api.free_fmu_state)(c, &mut s), OK);
-        }
-        (api.free_instance)(c);
+    for (mut s, _) in states {
+        prop_assert_eq!(api.free_state(c, &mut s), OK);
     }
+    api.free(c);
     Ok(())
 }
 
@@ -528,12 +531,20 @@ fn run_sequence(api: &Api, id: &str, ops: &[Op]) -> Result<(), TestCaseError> {
 /// call, finite values whenever fmi2OK, and every rejected call leaves the instance as it was.
 #[test]
 fn random_call_sequences_never_break_an_instance() {
+    let _alone = MEMORY.lock().unwrap_or_else(|e| e.into_inner());
     let cases: u32 = std::env::var("PROPTEST_CASES")
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(128);
     for id in IDS {
-        let api = Api::of(id);
+        sequences(&Api::of(id), id, cases);
+        sequences(&Api3::of(id), id, cases);
+    }
+}
+
+/// `cases` random sequences over the ABI `api` of model `id`.
+fn sequences<A: Abi>(api: &A, id: &str, cases: u32) {
+    {
         let vars = variables(id);
         let n = vars.len() as u32;
         let first_int = vars
@@ -574,8 +585,8 @@ fn random_call_sequences_never_break_an_instance() {
         let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &[seed; 32]);
         let mut runner = TestRunner::new_with_rng(config, rng);
         runner
-            .run(&strategy, |ops| run_sequence(&api, id, &ops))
-            .unwrap_or_else(|e| panic!("{id}: {e}"));
+            .run(&strategy, |ops| run_sequence(api, id, &ops))
+            .unwrap_or_else(|e| panic!("{id} ({}): {e}", A::VERSION));
     }
 }
 
@@ -814,6 +825,10 @@ fn eight_threads_give_bit_identical_results() {
     }
 }
 
+/// Held by the tests whose allocations (proptest's, and the libraries they load) would show in
+/// the process's resident memory while the memory test measures it.
+static MEMORY: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn resident_kib() -> u64 {
     let statm = std::fs::read_to_string("/proc/self/statm").unwrap();
     let pages: u64 = statm.split_whitespace().nth(1).unwrap().parse().unwrap();
@@ -823,6 +838,7 @@ fn resident_kib() -> u64 {
 /// Instantiate, initialise, step and free 10,000 times: resident memory does not grow.
 #[test]
 fn ten_thousand_instance_lifetimes_do_not_grow_memory() {
+    let _alone = MEMORY.lock().unwrap_or_else(|e| e.into_inner());
     for id in IDS {
         let api = Api::of(id);
         let log = Log::default();

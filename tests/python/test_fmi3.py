@@ -1,0 +1,244 @@
+"""The FMI 3.0 builds (target/fmu/fmi3/) through fmpy: validation, each FMU alone, the closed
+loop of section V against the FMI 2.0 pair bit for bit (and a mixed pair), FMU states, and the
+refusals of bad input an importer can provoke."""
+import os
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi3 import FMU3Slave
+from fmpy.validation import validate_fmu
+
+from conftest import FMU_DIR
+from wmrharness.system import System
+
+FMI3_DIR = os.path.join(FMU_DIR, "fmi3")
+NAMES = ("wmr_plant", "wmr_controller", "wmr_sensor")
+
+
+def fmi3(name):
+    return os.path.join(FMI3_DIR, f"{name}.fmu")
+
+
+def fmi2(name):
+    return os.path.join(FMU_DIR, f"{name}.fmu")
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_each_fmi3_fmu_validates_and_declares_the_same_variables(name):
+    assert validate_fmu(fmi3(name)) == []
+    md3, md2 = read_model_description(fmi3(name)), read_model_description(fmi2(name))
+    assert md3.fmiVersion == "3.0" and md3.coSimulation.modelIdentifier == name
+    v3 = {v.name: v for v in md3.modelVariables}
+    # The same names, value references, causalities and starts as the FMI 2.0 build, plus time.
+    assert set(v3) == {v.name for v in md2.modelVariables} | {"time"}
+    assert v3["time"].causality == "independent"
+    for v in md2.modelVariables:
+        w = v3[v.name]
+        assert (w.valueReference, w.causality, w.variability) == (v.valueReference, v.causality, v.variability), v.name
+        kind = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}[v.type]
+        assert w.type == kind, v.name
+    assert md3.guid != md2.guid  # the instantiation token is not the FMI 2.0 GUID
+    cs = md3.coSimulation
+    assert cs.canHandleVariableCommunicationStepSize and cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
+    assert not cs.hasEventMode and cs.fixedInternalStepSize is None
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_fmpy_simulates_each_fmi3_fmu_alone_as_its_fmi2_build(name):
+    a = simulate_fmu(fmi3(name), stop_time=0.5, output_interval=1e-3)
+    b = simulate_fmu(fmi2(name), stop_time=0.5, output_interval=1e-3)
+    for col in b.dtype.names:
+        assert np.array_equal(a[col], b[col]), col
+
+
+class Unit:
+    """One FMU of either version behind the calls a master needs."""
+
+    def __init__(self, path, tag):
+        md = read_model_description(path)
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.types = {v.name: v.type for v in md.modelVariables}
+        cls = FMU3Slave if md.fmiVersion == "3.0" else FMU2Slave
+        self.v3 = md.fmiVersion == "3.0"
+        self.fmu = cls(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
+                       instanceName=f"{md.coSimulation.modelIdentifier}-{tag}")
+        self.fmu.instantiate()
+        if not self.v3:
+            self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode() if not self.v3 else self.fmu.enterInitializationMode(startTime=0.0)
+
+    def set(self, name, value):
+        vr, ty = [self.vr[name]], self.types[name]
+        if ty in ("Real", "Float64"):
+            (self.fmu.setFloat64 if self.v3 else self.fmu.setReal)(vr, [float(value)])
+        else:
+            (self.fmu.setInt32 if self.v3 else self.fmu.setInteger)(vr, [int(value)])
+
+    def get(self, names):
+        vrs = [self.vr[n] for n in names]
+        return (self.fmu.getFloat64 if self.v3 else self.fmu.getReal)(vrs)
+
+    def step(self, t, h):
+        self.fmu.doStep(t, h)
+
+    def close(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+def closed_loop(plant_path, controller_path, parameter_set, stop=3.0, h=1e-3):
+    """The Gauss-Seidel loop of systems/wmr_closed_loop.toml: every plant and controller output
+    at every communication point."""
+    system = System.load()
+    plant, ctrl = Unit(plant_path, "p"), Unit(controller_path, "c")
+    units = {"plant": plant, "controller": ctrl}
+    for key, value in system.parameter_sets[parameter_set]["values"].items():
+        comp, _, name = key.partition(".")
+        units[comp].set(name, value)
+    pose, volts = ["x", "y", "phi"], ["u1", "u2"]
+    p_out = ["x", "y", "phi", "v", "omega"]
+    c_out = ["u1", "u2", "e1", "e2", "e3", "v_hat", "omega_hat", "s1", "s2"]
+    for name, value in zip(pose, plant.get(pose)):
+        ctrl.set(name, value)
+    plant.fmu.exitInitializationMode()
+    ctrl.fmu.exitInitializationMode()
+    rows = []
+    n = int(round(stop / h))
+    for k in range(n + 1):
+        for name, value in zip(pose, plant.get(pose)):
+            ctrl.set(name, value)
+        for name, value in zip(volts, ctrl.get(volts)):
+            plant.set(name, value)
+        rows.append(plant.get(p_out) + ctrl.get(c_out))
+        if k < n:
+            plant.step(k * h, h)
+            ctrl.step(k * h, h)
+    plant.close()
+    ctrl.close()
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("parameter_set", ["proposed", "ism", "hgo"])
+def test_the_fmi3_pair_gives_the_fmi2_pair_signals_bit_for_bit(parameter_set):
+    a = closed_loop(fmi3("wmr_plant"), fmi3("wmr_controller"), parameter_set)
+    b = closed_loop(fmi2("wmr_plant"), fmi2("wmr_controller"), parameter_set)
+    assert a.shape == b.shape and np.array_equal(a.view(np.uint64), b.view(np.uint64))
+
+
+def test_a_mixed_pair_fmi3_plant_with_fmi2_controller_gives_the_same_signals():
+    a = closed_loop(fmi3("wmr_plant"), fmi2("wmr_controller"), "proposed", stop=2.0)
+    b = closed_loop(fmi2("wmr_plant"), fmi2("wmr_controller"), "proposed", stop=2.0)
+    assert np.array_equal(a.view(np.uint64), b.view(np.uint64))
+
+
+def _running(name, tag, log=None):
+    md = read_model_description(fmi3(name))
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(fmi3(name)), modelIdentifier=name, instanceName=tag)
+    fmu.instantiate(logMessage=log)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    return fmu, vr
+
+
+def _messages():
+    seen = []
+
+    def log(env, status, category, message):
+        seen.append((status, message.decode()))
+    return seen, log
+
+
+def test_fmi3_states_round_trip_and_an_fmi2_state_is_refused_by_its_token():
+    fmu, vr = _running("wmr_plant", "state")
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    fmu.setFloat64([vr["u1"], vr["u2"]], [1.0, 0.5])
+    for k in range(100):
+        fmu.doStep(k * 1e-3, 1e-3)
+    state = fmu.getFMUState()
+    blob = fmu.serializeFMUState(state)
+    at = fmu.getFloat64([vr["x"], vr["y"], vr["phi"], vr["time"]])
+    for k in range(100, 200):
+        fmu.doStep(k * 1e-3, 1e-3)
+    assert fmu.getFloat64([vr["time"]])[0] == pytest.approx(0.2)
+    fmu.setFMUState(state)
+    assert fmu.getFloat64([vr["x"], vr["y"], vr["phi"], vr["time"]]) == at
+    again = fmu.deserializeFMUState(blob)
+    fmu.setFMUState(again)
+    assert fmu.getFloat64([vr["x"], vr["y"], vr["phi"], vr["time"]]) == at
+    fmu.freeFMUState(state)
+    fmu.freeFMUState(again)
+    fmu.terminate()
+    fmu.freeInstance()
+
+    # A state serialized by the FMI 2.0 build of the same model: refused, naming the token.
+    md2 = read_model_description(fmi2("wmr_plant"))
+    f2 = FMU2Slave(guid=md2.guid, unzipDirectory=extract(fmi2("wmr_plant")), modelIdentifier="wmr_plant", instanceName="s2")
+    f2.instantiate()
+    f2.setupExperiment(startTime=0.0)
+    f2.enterInitializationMode()
+    f2.exitInitializationMode()
+    s2 = f2.getFMUstate()
+    blob2 = f2.serializeFMUstate(s2)
+    f2.freeFMUstate(s2)
+    f2.terminate()
+    f2.freeInstance()
+    seen, log = _messages()
+    fmu, _ = _running("wmr_plant", "refuse", log)
+    with pytest.raises(Exception):
+        fmu.deserializeFMUState(blob2)
+    assert any("fmi3DeserializeFMUState" in m and f"instantiation token (FMI 3.0) {md2.guid}" in m for _, m in seen), seen
+    fmu.freeInstance()
+
+
+def test_fmi3_refuses_bad_calls_with_a_message_naming_the_fmi3_function():
+    seen, log = _messages()
+    fmu, vr = _running("wmr_controller", "bad", log)
+    # Illegal call sequence: a step before initialisation.
+    with pytest.raises(Exception):
+        fmu.doStep(0.0, 1e-3)
+    assert "fmi3DoStep: illegal call sequence: not allowed in state Instantiated (allowed in: StepMode)" in seen[-1][1]
+    # A NaN and an out-of-range parameter, refused by name.
+    with pytest.raises(Exception):
+        fmu.setFloat64([vr["l1"]], [float("nan")])
+    assert "fmi3SetFloat64" in seen[-1][1] and "`l1`" in seen[-1][1]
+    with pytest.raises(Exception):
+        fmu.setInt32([vr["observer"]], [7])
+    assert "fmi3SetInt32" in seen[-1][1] and "`observer`" in seen[-1][1]
+    # The independent variable cannot be set; a type this FMU has none of is named.
+    with pytest.raises(Exception):
+        fmu.setFloat64([vr["time"]], [1.0])
+    assert "independent variable" in seen[-1][1]
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    # A step that does not start at the FMU's time, and a negative step.
+    with pytest.raises(Exception):
+        fmu.doStep(0.5, 1e-3)
+    assert "fmi3DoStep" in seen[-1][1] and "use fmi3SetFMUState to go back" in seen[-1][1]
+    with pytest.raises(Exception):
+        fmu.doStep(0.0, -1e-3)
+    # Functions this FMU does not provide say why.
+    with pytest.raises(Exception):
+        fmu.enterEventMode()
+    assert "fmi3EnterEventMode: this FMU has no event mode" in seen[-1][1]
+    # Still usable after every refusal.
+    fmu.setFloat64([vr["x"], vr["y"], vr["phi"]], [0.1, 0.2, 0.0])
+    _, terminate, early, last = fmu.doStep(0.0, 1e-3)
+    assert (terminate, early, last) == (False, False, pytest.approx(1e-3))
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+def test_fmi3_refuses_an_instantiation_token_from_another_build_or_version():
+    seen, log = _messages()
+    md2 = read_model_description(fmi2("wmr_plant"))
+    fmu = FMU3Slave(guid=md2.guid, unzipDirectory=extract(fmi3("wmr_plant")), modelIdentifier="wmr_plant", instanceName="tok")
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        fmu.instantiate(logMessage=log)
+    assert "instantiationToken" in seen[-1][1] and "another build, version or FMI version" in seen[-1][1]
+    fmu = FMU3Slave(guid=read_model_description(fmi3("wmr_plant")).guid, unzipDirectory=extract(fmi3("wmr_plant")),
+                    modelIdentifier="wmr_plant", instanceName="ev")
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        fmu.instantiate(logMessage=log, eventModeUsed=True)
+    assert "eventModeUsed = true" in seen[-1][1]

@@ -1,0 +1,239 @@
+//! The raw FMI 3.0 C ABI of one shared library (the FMI 3.0 archive's `binaries/x86_64-linux/`),
+//! for the tests that call it the way a careless or hostile importer would. Like [`crate::raw`],
+//! the helpers hand instance pointers to the FMU unchecked on purpose.
+#![allow(clippy::not_unsafe_ptr_arg_deref)]
+
+use std::ffi::{CStr, CString, c_char, c_int, c_void};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+pub use crate::raw::{DISCARD, ERROR, FATAL, OK, WARNING};
+
+pub type Inst = *mut c_void;
+pub type State = *mut c_void;
+pub type Vr = u32;
+pub type LogMessage = unsafe extern "C" fn(*mut c_void, c_int, *const c_char, *const c_char);
+
+/// Log lines "<status>: <message>" recorded by [`Log3::logger`].
+#[derive(Default)]
+pub struct Log3(pub Mutex<Vec<String>>);
+
+impl Log3 {
+    pub fn take(&self) -> Vec<String> {
+        std::mem::take(&mut *self.0.lock().unwrap())
+    }
+    pub fn env(&self) -> *mut c_void {
+        self as *const Log3 as *mut c_void
+    }
+}
+
+unsafe extern "C" fn record(
+    env: *mut c_void,
+    status: c_int,
+    _cat: *const c_char,
+    msg: *const c_char,
+) {
+    let msg = unsafe { CStr::from_ptr(msg) }
+        .to_string_lossy()
+        .into_owned();
+    if !env.is_null() {
+        let log = unsafe { &*(env as *const Log3) };
+        log.0.lock().unwrap().push(format!("{status}: {msg}"));
+    }
+}
+
+macro_rules! api3 {
+    ($($field:ident : $name:literal => fn($($arg:ty),*) $(-> $ret:ty)?;)*) => {
+        pub struct Api3 {
+            _lib: libloading::Library,
+            pub token: CString,
+            $(pub $field: unsafe extern "C" fn($($arg),*) $(-> $ret)?,)*
+        }
+        impl Api3 {
+            pub fn load(path: &Path, token: &str) -> Self {
+                let lib = unsafe { libloading::Library::new(path) }.unwrap();
+                $(let $field = *unsafe { lib.get::<unsafe extern "C" fn($($arg),*) $(-> $ret)?>($name.as_bytes()) }.unwrap_or_else(|e| panic!("{}: {e}", $name));)*
+                Self { _lib: lib, token: CString::new(token).unwrap(), $($field,)* }
+            }
+        }
+    };
+}
+
+api3! {
+    get_version: "fmi3GetVersion" => fn() -> *const c_char;
+    set_debug_logging: "fmi3SetDebugLogging" => fn(Inst, bool, usize, *const *const c_char) -> c_int;
+    instantiate_cs: "fmi3InstantiateCoSimulation" => fn(*const c_char, *const c_char, *const c_char, bool, bool, bool, bool, *const Vr, usize, *mut c_void, Option<LogMessage>, *const c_void) -> Inst;
+    free_instance: "fmi3FreeInstance" => fn(Inst);
+    enter_initialization_mode: "fmi3EnterInitializationMode" => fn(Inst, bool, f64, f64, bool, f64) -> c_int;
+    exit_initialization_mode: "fmi3ExitInitializationMode" => fn(Inst) -> c_int;
+    terminate: "fmi3Terminate" => fn(Inst) -> c_int;
+    reset: "fmi3Reset" => fn(Inst) -> c_int;
+    get_float64: "fmi3GetFloat64" => fn(Inst, *const Vr, usize, *mut f64, usize) -> c_int;
+    set_float64: "fmi3SetFloat64" => fn(Inst, *const Vr, usize, *const f64, usize) -> c_int;
+    get_int32: "fmi3GetInt32" => fn(Inst, *const Vr, usize, *mut i32, usize) -> c_int;
+    set_int32: "fmi3SetInt32" => fn(Inst, *const Vr, usize, *const i32, usize) -> c_int;
+    get_boolean: "fmi3GetBoolean" => fn(Inst, *const Vr, usize, *mut u8, usize) -> c_int;
+    set_boolean: "fmi3SetBoolean" => fn(Inst, *const Vr, usize, *const u8, usize) -> c_int;
+    get_string: "fmi3GetString" => fn(Inst, *const Vr, usize, *mut *const c_char, usize) -> c_int;
+    set_string: "fmi3SetString" => fn(Inst, *const Vr, usize, *const *const c_char, usize) -> c_int;
+    get_float32: "fmi3GetFloat32" => fn(Inst, *const Vr, usize, *mut f32, usize) -> c_int;
+    set_uint64: "fmi3SetUInt64" => fn(Inst, *const Vr, usize, *const u64, usize) -> c_int;
+    get_fmu_state: "fmi3GetFMUState" => fn(Inst, *mut State) -> c_int;
+    set_fmu_state: "fmi3SetFMUState" => fn(Inst, State) -> c_int;
+    free_fmu_state: "fmi3FreeFMUState" => fn(Inst, *mut State) -> c_int;
+    serialized_fmu_state_size: "fmi3SerializedFMUStateSize" => fn(Inst, State, *mut usize) -> c_int;
+    serialize_fmu_state: "fmi3SerializeFMUState" => fn(Inst, State, *mut u8, usize) -> c_int;
+    deserialize_fmu_state: "fmi3DeserializeFMUState" => fn(Inst, *const u8, usize, *mut State) -> c_int;
+    do_step: "fmi3DoStep" => fn(Inst, f64, f64, bool, *mut bool, *mut bool, *mut bool, *mut f64) -> c_int;
+    enter_event_mode: "fmi3EnterEventMode" => fn(Inst) -> c_int;
+    enter_step_mode: "fmi3EnterStepMode" => fn(Inst) -> c_int;
+    enter_configuration_mode: "fmi3EnterConfigurationMode" => fn(Inst) -> c_int;
+    update_discrete_states: "fmi3UpdateDiscreteStates" => fn(Inst, *mut bool, *mut bool, *mut bool, *mut bool, *mut bool, *mut f64) -> c_int;
+    set_time: "fmi3SetTime" => fn(Inst, f64) -> c_int;
+    get_directional_derivative: "fmi3GetDirectionalDerivative" => fn(Inst, *const Vr, usize, *const Vr, usize, *const f64, usize, *mut f64, usize) -> c_int;
+    get_output_derivatives: "fmi3GetOutputDerivatives" => fn(Inst, *const Vr, usize, *const i32, *mut f64, usize) -> c_int;
+}
+
+// Raw function pointers and a loaded library are safe to share between threads.
+unsafe impl Sync for Api3 {}
+unsafe impl Send for Api3 {}
+
+/// The FMI 3.0 archive of `id` (target/fmu/fmi3/<id>.fmu).
+pub fn fmu3_path(id: &str) -> PathBuf {
+    crate::fmu_path(&format!("fmi3/{id}"))
+}
+
+/// The instantiation token and the library of the FMI 3.0 archive of `id`, extracted.
+pub fn extract3(id: &str) -> (String, PathBuf) {
+    let mut zip = zip::ZipArchive::new(std::fs::File::open(fmu3_path(id)).unwrap()).unwrap();
+    let mut xml = String::new();
+    zip.by_name("modelDescription.xml")
+        .unwrap()
+        .read_to_string(&mut xml)
+        .unwrap();
+    let md = model_description::fmi3::ModelDescription::from_xml(&xml).unwrap();
+    let mut so = Vec::new();
+    zip.by_name(&format!("binaries/x86_64-linux/{id}.so"))
+        .unwrap()
+        .read_to_end(&mut so)
+        .unwrap();
+    let dir = std::env::temp_dir().join(format!(
+        "wmr-fmu3-test-{id}-{}-{:?}",
+        std::process::id(),
+        std::thread::current().id()
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    let lib = dir.join(format!("{id}.so"));
+    std::fs::write(&lib, so).unwrap();
+    (md.instantiation_token, lib)
+}
+
+/// The states of the FMI 3.0 Co-Simulation state machine (without event mode) a test drives an
+/// instance into.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum St3 {
+    Instantiated,
+    InitializationMode,
+    StepMode,
+    Terminated,
+}
+
+impl Api3 {
+    pub fn of(id: &str) -> Self {
+        let (token, lib) = extract3(id);
+        Self::load(&lib, &token)
+    }
+
+    pub fn new_instance(&self, name: &CStr, log: &Log3) -> Inst {
+        unsafe {
+            (self.instantiate_cs)(
+                name.as_ptr(),
+                self.token.as_ptr(),
+                c"/tmp/".as_ptr(),
+                false,
+                false,
+                false,
+                false,
+                std::ptr::null(),
+                0,
+                log.env(),
+                Some(record),
+                std::ptr::null(),
+            )
+        }
+    }
+
+    pub fn get(&self, c: Inst, vrs: &[Vr]) -> (c_int, Vec<f64>) {
+        let mut v = vec![0.0; vrs.len()];
+        let s = unsafe { (self.get_float64)(c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr(), v.len()) };
+        (s, v)
+    }
+
+    pub fn set(&self, c: Inst, vrs: &[Vr], v: &[f64]) -> c_int {
+        unsafe { (self.set_float64)(c, vrs.as_ptr(), vrs.len(), v.as_ptr(), v.len()) }
+    }
+
+    /// fmi3DoStep; the status and (terminateSimulation, lastSuccessfulTime).
+    pub fn step(&self, c: Inst, t: f64, h: f64) -> (c_int, bool, f64) {
+        let (mut event, mut terminate, mut early, mut last) = (true, true, true, f64::NAN);
+        let s = unsafe {
+            (self.do_step)(
+                c,
+                t,
+                h,
+                true,
+                &mut event,
+                &mut terminate,
+                &mut early,
+                &mut last,
+            )
+        };
+        if s <= WARNING {
+            assert!(!event && !early, "no event handling, no early return");
+        }
+        (s, terminate, last)
+    }
+
+    pub fn enter_init(&self, c: Inst) -> c_int {
+        unsafe { (self.enter_initialization_mode)(c, false, 0.0, 0.0, false, 0.0) }
+    }
+
+    /// The serialised FMU state of `c`, or None if unavailable.
+    pub fn serialized(&self, c: Inst) -> Option<Vec<u8>> {
+        let mut st: State = std::ptr::null_mut();
+        unsafe {
+            if (self.get_fmu_state)(c, &mut st) != OK {
+                return None;
+            }
+            let mut n = 0usize;
+            let mut out = None;
+            if (self.serialized_fmu_state_size)(c, st, &mut n) == OK {
+                let mut buf = vec![0u8; n];
+                if (self.serialize_fmu_state)(c, st, buf.as_mut_ptr(), n) == OK {
+                    out = Some(buf);
+                }
+            }
+            assert_eq!((self.free_fmu_state)(c, &mut st), OK);
+            out
+        }
+    }
+
+    /// A fresh instance driven legally into `st`.
+    pub fn instance_in(&self, log: &Log3, st: St3) -> Inst {
+        let c = self.new_instance(c"inst", log);
+        assert!(!c.is_null(), "{:?}", log.take());
+        if st >= St3::InitializationMode {
+            assert_eq!(self.enter_init(c), OK);
+        }
+        if st >= St3::StepMode {
+            assert_eq!(unsafe { (self.exit_initialization_mode)(c) }, OK);
+        }
+        if st >= St3::Terminated {
+            assert_eq!(self.step(c, 0.0, 1e-3).0, OK);
+            assert_eq!(unsafe { (self.terminate)(c) }, OK);
+        }
+        log.take();
+        c
+    }
+}
