@@ -125,6 +125,31 @@ pub fn initial(causality: Causality) -> Option<&'static str> {
     }
 }
 
+/// Per output of `table` (in table order): its position and the positions of the variables
+/// its value depends on directly (the declared `depends`). Both versions' `ModelStructure`.
+pub fn output_dependencies(table: &[Variable]) -> Result<Vec<(usize, Vec<usize>)>, String> {
+    let position = |name: &str| {
+        table
+            .iter()
+            .position(|v| v.name == name)
+            .ok_or_else(|| format!("unknown variable `{name}`"))
+    };
+    table
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Output)
+        .map(|(i, v)| {
+            Ok((
+                i,
+                v.depends_on
+                    .iter()
+                    .map(|d| position(d))
+                    .collect::<Result<_, String>>()?,
+            ))
+        })
+        .collect()
+}
+
 /// The full model description with its content-derived GUID.
 pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
     // Built here, not taken from `Declared::table`'s process-wide cache: a cache inside the
@@ -132,13 +157,6 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
     let table = &fmu_decl::build_table::<M::Vars>();
     check_table::<M>(table)?;
     let info: &ModelInfo = M::info();
-    let index_of = |name: &str| {
-        table
-            .iter()
-            .position(|v| v.name == name)
-            .map(|i| i as u32 + 1)
-            .ok_or_else(|| format!("unknown variable `{name}`"))
-    };
     let variables = table
         .iter()
         .enumerate()
@@ -146,23 +164,17 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
         .collect();
     let mut outputs = Vec::new();
     let mut initial_unknowns = Vec::new();
-    for (i, v) in table.iter().enumerate() {
-        if v.causality == Causality::Output {
-            let deps = v
-                .depends_on
-                .iter()
-                .map(|d| index_of(d))
-                .collect::<Result<Vec<_>, _>>()?;
-            outputs.push(md::Unknown {
-                index: i as u32 + 1,
-                dependencies: Some(deps),
-            });
-            // Initial values of outputs may depend on every known (parameters and inputs).
-            initial_unknowns.push(md::Unknown {
-                index: i as u32 + 1,
-                dependencies: None,
-            });
-        }
+    for (i, deps) in output_dependencies(table)? {
+        let index = i as u32 + 1;
+        outputs.push(md::Unknown {
+            index,
+            dependencies: Some(deps.iter().map(|&d| d as u32 + 1).collect()),
+        });
+        // Initial values of outputs may depend on every known (parameters and inputs).
+        initial_unknowns.push(md::Unknown {
+            index,
+            dependencies: None,
+        });
     }
     let caps = info.capabilities;
     let d = md::ModelDescription {

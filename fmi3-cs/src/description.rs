@@ -6,7 +6,7 @@
 //! do, rather than as a `unit` attribute on the variable.
 
 use fmi2_cs::description::{
-    check_table, default_experiment, initial, log_categories, unit_definitions,
+    check_table, default_experiment, initial, log_categories, output_dependencies, unit_definitions,
 };
 use fmi2_cs::model::{Model, ModelInfo};
 use fmu_decl::{Causality, Kind, OwnedValue, Variable};
@@ -71,13 +71,6 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
     let table = &fmu_decl::build_table::<M::Vars>();
     check_table::<M>(table)?;
     let info: &ModelInfo = M::info();
-    let reference_of = |name: &str| {
-        table
-            .iter()
-            .position(|v| v.name == name)
-            .map(|i| i as u32)
-            .ok_or_else(|| format!("unknown variable `{name}`"))
-    };
     let units = unit_definitions(info, table);
     let seconds = units
         .as_ref()
@@ -94,22 +87,16 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
     variables.extend(table.iter().enumerate().map(|(i, v)| var(v, i as u32)));
     let mut outputs = Vec::new();
     let mut initial_unknowns = Vec::new();
-    for (i, v) in table.iter().enumerate() {
-        if v.causality == Causality::Output {
-            let deps = v
-                .depends_on
-                .iter()
-                .map(|d| reference_of(d))
-                .collect::<Result<Vec<_>, _>>()?;
-            outputs.push(md::Unknown {
-                value_reference: i as u32,
-                dependencies: Some(deps),
-            });
-            initial_unknowns.push(md::Unknown {
-                value_reference: i as u32,
-                dependencies: None,
-            });
-        }
+    // Value references are positions in the table.
+    for (i, deps) in output_dependencies(table)? {
+        outputs.push(md::Unknown {
+            value_reference: i as u32,
+            dependencies: Some(deps.iter().map(|&d| d as u32).collect()),
+        });
+        initial_unknowns.push(md::Unknown {
+            value_reference: i as u32,
+            dependencies: None,
+        });
     }
     let caps = info.capabilities;
     let d = md::ModelDescription {

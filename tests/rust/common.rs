@@ -6,6 +6,27 @@ use std::path::PathBuf;
 
 use model_description::ModelDescription;
 
+/// A table of one library's C functions: `c_api! { Name, id_field; field: "symbol" => fn(..) -> ..; }`
+/// defines `Name` with every function pointer resolved once at `Name::load(path, id)` (so it
+/// can be shared by threads) and `id_field`, the GUID or instantiation token the instances are
+/// created with.
+macro_rules! c_api {
+    ($api:ident, $id:ident; $($field:ident : $name:literal => fn($($arg:ty),*) $(-> $ret:ty)?;)*) => {
+        pub struct $api {
+            _lib: libloading::Library,
+            pub $id: std::ffi::CString,
+            $(pub $field: unsafe extern "C" fn($($arg),*) $(-> $ret)?,)*
+        }
+        impl $api {
+            pub fn load(path: &std::path::Path, id: &str) -> Self {
+                let lib = unsafe { libloading::Library::new(path) }.unwrap();
+                $(let $field = *unsafe { lib.get::<unsafe extern "C" fn($($arg),*) $(-> $ret)?>($name.as_bytes()) }.unwrap_or_else(|e| panic!("{}: {e}", $name));)*
+                Self { _lib: lib, $id: std::ffi::CString::new(id).unwrap(), $($field,)* }
+            }
+        }
+    };
+}
+
 pub mod abi;
 pub mod raw3;
 
@@ -80,8 +101,7 @@ pub fn extract_library(id: &str) -> (PathBuf, PathBuf) {
 /// pointer it gets is the FMU's job, and these tests exist to prove it does.
 #[allow(clippy::not_unsafe_ptr_arg_deref)]
 pub mod raw {
-    use std::ffi::{CStr, CString, c_char, c_int, c_uint, c_void};
-    use std::path::Path;
+    use std::ffi::{CStr, c_char, c_int, c_uint, c_void};
     use std::sync::Mutex;
 
     pub type Comp = *mut c_void;
@@ -163,24 +183,7 @@ pub mod raw {
         unsafe { std::mem::transmute::<Fixed, Logger>(logger_fixed) }
     }
 
-    macro_rules! api {
-        ($($field:ident : $name:literal => fn($($arg:ty),*) $(-> $ret:ty)?;)*) => {
-            pub struct Api {
-                _lib: libloading::Library,
-                pub guid: CString,
-                $(pub $field: unsafe extern "C" fn($($arg),*) $(-> $ret)?,)*
-            }
-            impl Api {
-                pub fn load(path: &Path, guid: &str) -> Self {
-                    let lib = unsafe { libloading::Library::new(path) }.unwrap();
-                    $(let $field = *unsafe { lib.get::<unsafe extern "C" fn($($arg),*) $(-> $ret)?>($name.as_bytes()) }.unwrap_or_else(|e| panic!("{}: {e}", $name));)*
-                    Self { _lib: lib, guid: CString::new(guid).unwrap(), $($field,)* }
-                }
-            }
-        };
-    }
-
-    api! {
+    c_api! { Api, guid;
         get_types_platform: "fmi2GetTypesPlatform" => fn() -> *const c_char;
         get_version: "fmi2GetVersion" => fn() -> *const c_char;
         set_debug_logging: "fmi2SetDebugLogging" => fn(Comp, c_int, usize, *const *const c_char) -> c_int;

@@ -3,9 +3,9 @@
 //! the helpers hand instance pointers to the FMU unchecked on purpose.
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
-use std::ffi::{CStr, CString, c_char, c_int, c_void};
+use std::ffi::{CStr, c_char, c_int, c_void};
 use std::io::Read;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Mutex;
 
 pub use crate::raw::{DISCARD, ERROR, FATAL, OK, WARNING};
@@ -43,24 +43,7 @@ unsafe extern "C" fn record(
     }
 }
 
-macro_rules! api3 {
-    ($($field:ident : $name:literal => fn($($arg:ty),*) $(-> $ret:ty)?;)*) => {
-        pub struct Api3 {
-            _lib: libloading::Library,
-            pub token: CString,
-            $(pub $field: unsafe extern "C" fn($($arg),*) $(-> $ret)?,)*
-        }
-        impl Api3 {
-            pub fn load(path: &Path, token: &str) -> Self {
-                let lib = unsafe { libloading::Library::new(path) }.unwrap();
-                $(let $field = *unsafe { lib.get::<unsafe extern "C" fn($($arg),*) $(-> $ret)?>($name.as_bytes()) }.unwrap_or_else(|e| panic!("{}: {e}", $name));)*
-                Self { _lib: lib, token: CString::new(token).unwrap(), $($field,)* }
-            }
-        }
-    };
-}
-
-api3! {
+c_api! { Api3, token;
     get_version: "fmi3GetVersion" => fn() -> *const c_char;
     set_debug_logging: "fmi3SetDebugLogging" => fn(Inst, bool, usize, *const *const c_char) -> c_int;
     instantiate_cs: "fmi3InstantiateCoSimulation" => fn(*const c_char, *const c_char, *const c_char, bool, bool, bool, bool, *const Vr, usize, *mut c_void, Option<LogMessage>, *const c_void) -> Inst;
