@@ -12,7 +12,7 @@
 //!
 //! Modules, each with one concern: [`model`] (the trait a model implements), [`states`] (which
 //! function may run in which state), [`logger`], [`access`] (C value types), [`instance`] (the
-//! life cycle and the step), [`io`] (get and set), [`snapshot`] and [`record`] (FMU states and
+//! life cycle), [`step`] (the step), [`io`] (get and set), [`snapshot`] and [`record`] (FMU states and
 //! their bytes), [`description`] (modelDescription.xml), [`ffi`], [`ffi_state`] and [`export`]
 //! (the C boundary), [`pack`] (the .fmu archive), [`testing`] (allocation counting for model crates).
 
@@ -30,6 +30,7 @@ pub mod pack;
 pub mod record;
 pub mod snapshot;
 pub mod states;
+pub mod step;
 pub mod testing;
 pub mod types;
 

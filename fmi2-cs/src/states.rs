@@ -123,12 +123,12 @@ macro_rules! functions {
     };
 }
 
-// FMI 3.0 has no fmi2SetupExperiment: fmi3EnterInitializationMode carries its arguments, so the
-// experiment's checks are named after it. fmi3GetOutputDerivatives replaces
+// FMI 3.0 has no fmi2SetupExperiment: fmi3EnterInitializationMode carries its arguments
+// (Instance::enter_initialization_mode_with). fmi3GetOutputDerivatives replaces
 // fmi2GetRealOutputDerivatives; the status functions and fmi2CancelStep have no counterpart.
 functions! {
     SetDebugLogging = "fmi2SetDebugLogging" LIVE, "fmi3SetDebugLogging" LIVE;
-    SetupExperiment = "fmi2SetupExperiment" &[Instantiated], "fmi3EnterInitializationMode" &[Instantiated];
+    SetupExperiment = "fmi2SetupExperiment" &[Instantiated], "" NONE;
     EnterInitializationMode = "fmi2EnterInitializationMode" &[Instantiated], "fmi3EnterInitializationMode" &[Instantiated];
     ExitInitializationMode = "fmi2ExitInitializationMode" &[InitializationMode], "fmi3ExitInitializationMode" &[InitializationMode];
     Terminate = "fmi2Terminate" STEPPING, "fmi3Terminate" STEPPING;

@@ -159,18 +159,11 @@ pub unsafe fn enter_initialization_mode<M: Model>(
 ) -> c_int {
     unsafe {
         with::<M>(c, Function::EnterInitializationMode, |inst| {
-            if let Err(s) = inst.require(Function::EnterInitializationMode) {
-                return s;
-            }
-            let s = inst.setup_experiment(
+            inst.enter_initialization_mode_with(
                 tolerance_defined.then_some(tolerance),
                 start,
                 stop_defined.then_some(stop),
-            );
-            if s != Status::Ok {
-                return s;
-            }
-            inst.enter_initialization_mode()
+            )
         })
     }
 }

@@ -1,0 +1,182 @@
+//! The communication step of an instance and the queries about its outcome: which steps may be
+//! tried, the step with its rollback, and the FMI 2.0 status functions.
+
+use crate::instance::{Instance, time_tolerance};
+use crate::model::{Model, StepError};
+use crate::states::Function;
+use crate::types::Status;
+
+impl<M: Model> Instance<M> {
+    /// The reason why a step from `t` by `h` may not even be tried, if any.
+    fn step_refusal(&self, t: f64, h: f64) -> Option<String> {
+        let n = fmu_decl::number;
+        if !t.is_finite() || !h.is_finite() {
+            return Some(format!(
+                "currentCommunicationPoint = {t} and communicationStepSize = {h} must be finite"
+            ));
+        }
+        if h <= 0.0 {
+            return Some(format!("communicationStepSize = {} must be > 0", n(h)));
+        }
+        if (t - self.time).abs() > time_tolerance(self.time) {
+            return Some(format!(
+                "currentCommunicationPoint = {} does not match the FMU's time {} (steps must be contiguous; use {} to go back)",
+                n(t),
+                n(self.time),
+                self.name(Function::SetFMUstate)
+            ));
+        }
+        if let Some(stop) = self.stop_time
+            && t + h > stop + time_tolerance(stop)
+        {
+            return Some(format!(
+                "a step to {} goes beyond stopTime = {}",
+                n(t + h),
+                n(stop)
+            ));
+        }
+        if let Some(fixed) = self.fixed_step
+            && (h - fixed).abs() > 1e-12 * fixed
+        {
+            return Some(format!(
+                "communicationStepSize = {} differs from the first step {} and this FMU needs a fixed step (canHandleVariableCommunicationStepSize = false)",
+                n(h),
+                n(fixed)
+            ));
+        }
+        None
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> Status {
+        const F: Function = Function::DoStep;
+        if let Err(s) = self.require(F) {
+            return s;
+        }
+        if let Some(why) = self.step_refusal(t, h) {
+            return self.fail(Status::Error, self.name(F), &why);
+        }
+        self.maybe_panic(F);
+        let Some(model) = self.model.as_mut() else {
+            return self.fail(
+                Status::Error,
+                self.name(F),
+                "the instance has no initialised model",
+            );
+        };
+        let outcome = if M::RESTORES_FAILED_STEPS {
+            model.do_step(&self.vars, t, h)
+        } else {
+            let Some(backup) = self.backup.as_mut() else {
+                return self.fail(
+                    Status::Error,
+                    self.name(F),
+                    "the instance has no step backup",
+                );
+            };
+            backup.clone_from(model);
+            let outcome = model.do_step(&self.vars, t, h).and_then(|report| {
+                model.health().map_err(StepError::Diverged)?;
+                Ok(report)
+            });
+            if outcome.is_err() {
+                // Roll back: the state is exactly what it was before the call.
+                model.clone_from(backup);
+            }
+            outcome
+        };
+        let n = fmu_decl::number;
+        match outcome {
+            Ok(report) => {
+                self.time = t + h;
+                self.last_successful_time = self.time;
+                self.outputs_dirty = true;
+                if !M::info().capabilities.variable_step {
+                    self.fixed_step = Some(h);
+                }
+                match report.warning {
+                    None => Status::Ok,
+                    Some(w) => self.fail(Status::Warning, self.name(F), &w),
+                }
+            }
+            Err(e) => {
+                let msg = match e {
+                    StepError::Rejected(why) => format!(
+                        "step from t = {} by h = {} not taken: {why}; the instance stays at t = {} and can go on with a shorter step",
+                        n(t),
+                        n(h),
+                        n(t)
+                    ),
+                    StepError::Diverged(why) => {
+                        // It cannot go on from here with these parameters.
+                        self.terminated = true;
+                        format!(
+                            "step from t = {} by h = {} rejected: {why}; state rolled back to t = {}",
+                            n(t),
+                            n(h),
+                            n(t)
+                        )
+                    }
+                };
+                self.fail(Status::Discard, self.name(F), &msg)
+            }
+        }
+    }
+
+    /// fmi2GetRealStatus.
+    pub fn real_status(&mut self, kind: i32, out: &mut f64) -> Status {
+        const F: Function = Function::GetRealStatus;
+        if let Err(s) = self.require(F) {
+            return s;
+        }
+        if kind == crate::types::FMI2_LAST_SUCCESSFUL_TIME {
+            *out = self.last_successful_time;
+            Status::Ok
+        } else {
+            self.fail(
+                Status::Discard,
+                self.name(F),
+                &format!("status kind {kind} is not provided (only fmi2LastSuccessfulTime)"),
+            )
+        }
+    }
+
+    /// fmi2GetBooleanStatus.
+    pub fn boolean_status(&mut self, kind: i32, out: &mut bool) -> Status {
+        const F: Function = Function::GetBooleanStatus;
+        if let Err(s) = self.require(F) {
+            return s;
+        }
+        if kind == crate::types::FMI2_TERMINATED {
+            *out = self.terminated;
+            Status::Ok
+        } else {
+            self.fail(
+                Status::Discard,
+                self.name(F),
+                &format!("status kind {kind} is not provided (only fmi2Terminated)"),
+            )
+        }
+    }
+
+    /// fmi2GetStatus, fmi2GetIntegerStatus, fmi2GetStringStatus: this FMU never steps
+    /// asynchronously, so none of their kinds is provided.
+    pub fn no_status(&mut self, f: Function, kind: i32) -> Status {
+        if let Err(s) = self.require(f) {
+            return s;
+        }
+        self.fail(
+            Status::Discard,
+            self.name(f),
+            &format!("status kind {kind} is not provided (doStep is synchronous)"),
+        )
+    }
+
+    /// A function whose capability is not provided: illegal call sequence in a state the
+    /// standard forbids, else fmi2Error with `why`.
+    pub fn unsupported(&mut self, f: Function, why: &str) -> Status {
+        if let Err(s) = self.require(f) {
+            return s;
+        }
+        self.fail(Status::Error, self.name(f), why)
+    }
+}
