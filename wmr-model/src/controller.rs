@@ -16,7 +16,7 @@
 //! * not in the paper, off by default: a prefilter on the measured pose ([`crate::prefilter`]),
 //!   whose output every piece above then uses in place of the measurement.
 
-use crate::fuzzy::{Law, RuleBase};
+use crate::fuzzy::RuleBase;
 use crate::params::{ParamError, check};
 use crate::prefilter;
 use crate::{sig_pow, sign};
@@ -55,7 +55,7 @@ impl Clone for Controller {
         }
     }
 
-    /// Copies in place (the FMI layer's pre-step backup): no temporary of the ~10 KB state.
+    /// Copies in place (an FMU state taken into an existing one): no temporary of the ~10 KB state.
     fn clone_from(&mut self, src: &Self) {
         self.p = src.p;
         self.a11 = src.a11;
@@ -140,12 +140,12 @@ impl Controller {
         &self.state
     }
 
-    /// Replaces the dynamic state (e.g. from a deserialised snapshot).
     /// The fuzzy systems and their parameters.
     pub fn rules(&self) -> &RuleBase {
         &self.rules
     }
 
+    /// Replaces the dynamic state (e.g. from a deserialised snapshot).
     pub fn set_state(&mut self, s: ControllerState, rules: RuleBase) {
         self.state = s;
         self.rules = rules;
@@ -341,168 +341,9 @@ impl Controller {
         };
         (ev, sample)
     }
-
-    /// One sample: evaluates at the current instant with the measurement `pose`, then advances
-    /// every state by one forward-Euler step of length `h` (the voltages are held over it).
-    /// Returns the evaluation the held voltages came from.
-    pub fn step(&mut self, pose: [f64; 3], h: f64) -> Evaluation {
-        self.step_applied(pose, h, None)
-    }
-
-    /// [`Controller::step_applied`] for a master stepping from its time `t`, undone if it leaves
-    /// a state out of range: then `Err` with the reason [`Controller::health`] gives, and the
-    /// controller exactly as it was before the call (the evaluation's pass over the rules may
-    /// have applied the last sample's adaptation step, which changes how the parameters are
-    /// stored, not their values).
-    ///
-    /// The step continues from the evaluation at the controller's own clock (the one whose
-    /// outputs the master read; it may differ from `t` in the last bits when the master
-    /// computes its points as k h), and the clock then takes the master's `t + h`.
-    pub fn try_step_applied(
-        &mut self,
-        t: f64,
-        pose: [f64; 3],
-        h: f64,
-        applied: Option<[f64; 2]>,
-    ) -> Result<Evaluation, &'static str> {
-        let before = self.state;
-        self.evaluate(pose);
-        let mark = self
-            .rules
-            .mark()
-            .expect("an evaluation leaves no step pending");
-        let ev = self.step_applied(pose, h, applied);
-        if let Err(why) = self.health() {
-            self.state = before;
-            self.rules.undo_schedule(mark);
-            self.cache = None;
-            return Err(why);
-        }
-        self.state.t = t + h;
-        Ok(ev)
-    }
-
-    /// [`Controller::step`] when the plant holds other voltages over this step than the ones
-    /// computed for `pose`: the observer (10) integrates the voltages `applied` = [u1, u2]
-    /// really handed out, i.e. U1 = u1 + u2, U2 = u1 - u2 by (34) (a master that read the
-    /// voltages before setting `pose`, or one sample of computation delay). `None`, or the
-    /// voltages of `pose` themselves, is [`Controller::step`] exactly.
-    pub fn step_applied(
-        &mut self,
-        pose: [f64; 3],
-        h: f64,
-        applied: Option<[f64; 2]>,
-    ) -> Evaluation {
-        let (ev, sample) = self.evaluated(pose);
-        let big_u = match applied {
-            Some(u) if u != ev.u => [u[0] + u[1], u[0] - u[1]],
-            _ => ev.big_u,
-        };
-        let p = self.p;
-        let d = p.robot.d;
-        let [x, y, phi] = sample.pose;
-        let (sp, cp) = sample.phi;
-        let [xt, yt, pt] = ev.tilde;
-        let [vh, wh] = [ev.estimate[3], ev.estimate[4]];
-        let (s3, c3) = sample.e3;
-        let st = &mut self.state;
-        if let Some(f) = sample.prefiltered {
-            st.pf_pose = f.pose;
-            st.pf_rate = f.rate;
-        }
-        match p.observer {
-            ObserverKind::AdaptiveFuzzy => {
-                // Eq. (10) with phi_1, phi_2 of (18).
-                let phi1 = xt - (ev.e[0] + d - d * c3);
-                let phi2 = yt * d + pt - s3 / p.k3;
-                let dx = vh * cp - wh * d * sp + p.l1 * xt * cp - p.l1 * yt * sp;
-                let dy = vh * sp + wh * d * cp + p.l1 * xt * sp + p.l1 * yt * cp;
-                let dphi = wh + p.l1 * pt;
-                let dz1 = ev.g_hat[0] + self.a11 * big_u[0] + p.l1 * p.l2 * xt + phi1;
-                let dz2 = ev.g_hat[1] + self.a21 * big_u[1] + p.l1 * p.l2 * pt + phi2;
-                st.pose_hat[0] += h * dx;
-                st.pose_hat[1] += h * dy;
-                st.pose_hat[2] += h * dphi;
-                st.z[0] += h * dz1;
-                st.z[1] += h * dz2;
-            }
-            ObserverKind::HighGain => {
-                let eps = p.hgo_eps;
-                for (c, meas) in [x, y, phi].into_iter().enumerate() {
-                    let innov = meas - st.hgo_p[c];
-                    let dp = st.hgo_q[c] + 2.0 / eps * innov;
-                    let dq = innov / (eps * eps);
-                    st.hgo_p[c] += h * dp;
-                    st.hgo_q[c] += h * dq;
-                }
-            }
-        }
-        // The adaptation law, with this sample's basis; the next evaluation applies it in its
-        // pass over the rules. Eq. (19) is driven by v_hat and omega_hat; the output-error law
-        // by x_tilde and phi_tilde, the errors the observer (10) is corrected with.
-        let (law, y) = match p.adaptation {
-            Adaptation::PaperEq19 => (Law::Eq19, [vh, wh]),
-            Adaptation::OutputError => (Law::SigmaModification, [xt, pt]),
-        };
-        self.rules.schedule(law, h, p.mu, p.sigma, y);
-        for i in 0..2 {
-            // Integral of (29).
-            st.integral[i] += h * ev.e_pow[i];
-            // Adaptation (33) or Remark 4.
-            let s = ev.s[i];
-            let dd = match p.robust_term {
-                RobustTerm::Sign => p.varsigma[i] * s.abs(),
-                RobustTerm::BoundaryLayer => {
-                    if st.d2_hat[i] > p.delta[i] {
-                        let dt = st.t - st.t_prev;
-                        let s_dot = if dt > 0.0 {
-                            (s - st.s_prev[i]) / dt
-                        } else {
-                            0.0
-                        };
-                        p.varsigma[i] * s.abs() * sign(s * s_dot)
-                    } else {
-                        p.varsigma[i] * p.delta[i]
-                    }
-                }
-            };
-            st.d2_hat[i] += h * dd;
-            // Filter (57).
-            st.filt[i] += h * (ev.vel_c[i] - st.filt[i]) / p.alpha[i];
-            st.s_prev[i] = s;
-        }
-        st.t_prev = st.t;
-        st.t += h;
-        self.cache = None;
-        ev
-    }
-
-    /// Moves the clock of the next sample (the FMI layer follows the master's communication
-    /// points, which may differ from the accumulated time by rounding).
-    pub fn set_time(&mut self, t: f64) {
-        self.state.t = t;
-        self.cache = None;
-    }
-
-    /// `Err` with a reason when a state is no longer finite or has left any physical range
-    /// (|value| > 1e9): the loop has diverged.
-    pub fn health(&self) -> Result<(), &'static str> {
-        let s = &self.state;
-        let small = [s.pose_hat, s.hgo_p, s.hgo_q, s.pf_pose, s.pf_rate]
-            .iter()
-            .flatten()
-            .chain(&s.z)
-            .chain(&s.integral)
-            .chain(&s.d2_hat)
-            .chain(&s.filt)
-            .all(|v| v.abs() <= 1e9);
-        if small && self.rules.within(1e9) {
-            Ok(())
-        } else {
-            Err("a controller state is not finite or exceeds 1e9 in magnitude (the loop diverged)")
-        }
-    }
 }
+
+mod update;
 
 #[cfg(test)]
 mod tests;
