@@ -45,7 +45,24 @@ pub trait Abi: Sync {
     fn boolean_status(&self, c: Handle, kind: c_int) -> Option<c_int>;
     fn debug_logging(&self, c: Handle, on: bool) -> c_int;
     fn free(&self, c: Handle);
-    fn serialized(&self, c: Handle) -> Option<Vec<u8>>;
+
+    /// The serialised FMU state of `c` (its complete state), or None if unavailable.
+    fn serialized(&self, c: Handle) -> Option<Vec<u8>> {
+        let mut st: State = std::ptr::null_mut();
+        if self.get_state(c, &mut st) != OK {
+            return None;
+        }
+        let mut n = 0usize;
+        let mut out = None;
+        if self.state_size(c, st, &mut n) == OK {
+            let mut buf = vec![0u8; n];
+            if self.serialize(c, st, &mut buf, n) == OK {
+                out = Some(buf);
+            }
+        }
+        assert_eq!(self.free_state(c, &mut st), OK);
+        out
+    }
 }
 
 impl Abi for Api {
@@ -134,9 +151,6 @@ impl Abi for Api {
     fn free(&self, c: Handle) {
         unsafe { (self.free_instance)(c) }
     }
-    fn serialized(&self, c: Handle) -> Option<Vec<u8>> {
-        Api::serialized(self, c)
-    }
 }
 
 impl Abi for Api3 {
@@ -220,8 +234,5 @@ impl Abi for Api3 {
     }
     fn free(&self, c: Handle) {
         unsafe { (self.free_instance)(c) }
-    }
-    fn serialized(&self, c: Handle) -> Option<Vec<u8>> {
-        Api3::serialized(self, c)
     }
 }

@@ -272,26 +272,6 @@ pub mod raw {
             );
             assert_eq!(unsafe { (self.enter_initialization_mode)(c) }, OK);
         }
-
-        /// The serialised FMU state of `c` (its complete state), or None if unavailable.
-        pub fn serialized(&self, c: Comp) -> Option<Vec<u8>> {
-            let mut st: State = std::ptr::null_mut();
-            unsafe {
-                if (self.get_fmu_state)(c, &mut st) != OK {
-                    return None;
-                }
-                let mut n = 0usize;
-                let mut out = None;
-                if (self.serialized_fmu_state_size)(c, st, &mut n) == OK {
-                    let mut buf = vec![0u8; n];
-                    if (self.serialize_fmu_state)(c, st, buf.as_mut_ptr() as *mut c_char, n) == OK {
-                        out = Some(buf);
-                    }
-                }
-                assert_eq!((self.free_fmu_state)(c, &mut st), OK);
-                out
-            }
-        }
     }
 
     /// The states of the FMI 2.0 Co-Simulation state machine a test drives an instance into.

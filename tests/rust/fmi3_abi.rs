@@ -6,6 +6,7 @@
 use std::ffi::{c_char, c_int};
 
 use fmi2_cs::{FmiState, Function, states::Version};
+use wmr_fmu_tests::abi::Abi;
 use wmr_fmu_tests::raw3::{Api3, ERROR, FATAL, Inst, Log3, OK, St3, Vr};
 use wmr_fmu_tests::{IDS, description, vr};
 

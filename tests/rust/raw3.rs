@@ -182,26 +182,6 @@ impl Api3 {
         unsafe { (self.enter_initialization_mode)(c, false, 0.0, 0.0, false, 0.0) }
     }
 
-    /// The serialised FMU state of `c`, or None if unavailable.
-    pub fn serialized(&self, c: Inst) -> Option<Vec<u8>> {
-        let mut st: State = std::ptr::null_mut();
-        unsafe {
-            if (self.get_fmu_state)(c, &mut st) != OK {
-                return None;
-            }
-            let mut n = 0usize;
-            let mut out = None;
-            if (self.serialized_fmu_state_size)(c, st, &mut n) == OK {
-                let mut buf = vec![0u8; n];
-                if (self.serialize_fmu_state)(c, st, buf.as_mut_ptr(), n) == OK {
-                    out = Some(buf);
-                }
-            }
-            assert_eq!((self.free_fmu_state)(c, &mut st), OK);
-            out
-        }
-    }
-
     /// A fresh instance driven legally into `st`.
     pub fn instance_in(&self, log: &Log3, st: St3) -> Inst {
         let c = self.new_instance(c"inst", log);
