@@ -61,17 +61,32 @@ pub fn read_ssp(path: &Path) -> Result<SspSystem, String> {
         connections: vec![],
         parameter_sets: vec![],
     };
+    // SSV files bound inside a Component (component-level bindings: the names in them are the
+    // component's own variables), by source.
+    let mut component_bound: Vec<(String, String)> = vec![];
+    let mut in_component: Option<String> = None;
     let mut reader = quick_xml::Reader::from_str(&ssd_text);
     loop {
-        match reader.read_event().map_err(|e| fail(&e))? {
+        let event = reader.read_event().map_err(|e| fail(&e))?;
+        let opens = matches!(event, Event::Start(_));
+        match event {
             Event::Eof => break,
+            Event::End(e) if e.local_name().as_ref() == "Component" => in_component = None,
             Event::Start(e) | Event::Empty(e) => match e.local_name().as_ref() {
+                "ParameterBinding" => {
+                    if let (Some(c), Some(source)) = (&in_component, attr(&e, "source")) {
+                        component_bound.push((source, c.clone()));
+                    }
+                }
                 "System" if system.name.is_empty() => {
                     system.name = attr(&e, "name").unwrap_or_default();
                     system.description = attr(&e, "description").unwrap_or_default();
                 }
                 "Component" => {
                     let name = attr(&e, "name").ok_or_else(|| fail(&"a Component without name"))?;
+                    if opens {
+                        in_component = Some(name.clone());
+                    }
                     let source = attr(&e, "source").unwrap_or_default();
                     let fmu = source
                         .trim_start_matches("resources/")
@@ -142,10 +157,24 @@ pub fn read_ssp(path: &Path) -> Result<SspSystem, String> {
             .map_err(|e| fail(&e))?
             .read_to_string(&mut s)
             .map_err(|e| fail(&e))?;
-        loaded
+        let mut set = parse_ssv(&s).map_err(|e| fail(&format!("{source}: {e}")))?;
+        if let Some((_, c)) = component_bound.iter().find(|(src, _)| *src == source) {
+            set.values = set
+                .values
+                .into_iter()
+                .map(|(name, v)| (format!("{c}.{name}"), v))
+                .collect();
+        }
+        // One set may be bound in parts, a file per component, under one name.
+        match loaded
             .system
             .parameter_sets
-            .push(parse_ssv(&s).map_err(|e| fail(&format!("{source}: {e}")))?);
+            .iter_mut()
+            .find(|p| p.name == set.name)
+        {
+            Some(p) => p.values.extend(set.values),
+            None => loaded.system.parameter_sets.push(set),
+        }
     }
     // The step: the first FMU's default experiment.
     if let Some(c) = loaded.system.components.first() {
