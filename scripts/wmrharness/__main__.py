@@ -3,6 +3,7 @@
     python -m wmrharness run [--stop 20] [--step 1e-3] [--config PARAMETER_SET]
                              [--set COMPONENT.NAME=VALUE ...] [--out DIR] [--no-figures]
                              [--system systems/wmr_closed_loop.toml]
+                             [--scheme gauss-seidel|jacobi|jacobi-reread]
     python -m wmrharness reproduce [--out results]
     python -m wmrharness interface        (the README's interface tables, from the built FMUs)
     python -m wmrharness schemes [--out results]   (output_timing x master scheme, results/SCHEMES.md)
@@ -34,7 +35,7 @@ def cmd_run(args):
 
     system = System.load(args.system)
     res = master.run(args.fmu_dir, stop=args.stop, step=args.step, parameter_set=args.config,
-                     sets=args.set, progress=True, system=system)
+                     sets=args.set, progress=True, system=system, scheme=args.scheme)
     with Staged(args.out) as tmp:
         m = write_run(res, args.config, tmp, with_figures=not args.no_figures)
     print(json.dumps(m, indent=2))
@@ -58,8 +59,9 @@ def cmd_schemes(args):
     table = schemes_table(args.fmu_dir)
     text = ("# The controller in masters that exchange before and after stepping\n\n"
             "Written by `python -m wmrharness schemes` (run by `./scripts/demo`): max |e_i| over the last 5 s / "
-            "max |e_theta| after 4.96 s, 20 s of section V. Gauss-Seidel sets the pose, then reads the voltages; "
-            "Jacobi (and libcosim's fixed-step algorithm) reads every output, then sets every input.\n\n" + table)
+            "max |e_theta| after 4.96 s, 20 s of section V (e_i of the plant's pose against the reference). Gauss-Seidel "
+            "sets the pose, then reads the voltages; Jacobi (and libcosim's fixed-step algorithm) reads every output, "
+            "then sets every input; the re-reading master then reads every output again.\n\n" + table)
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "SCHEMES.md"), "w") as f:
         f.write(text)
@@ -89,6 +91,7 @@ def cmd_beyond(args):
 
 
 def main(argv=None):
+    from .master import SCHEMES
     from .system import CLOSED_LOOP, MasterError
 
     p = argparse.ArgumentParser(prog="wmrharness", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -97,9 +100,11 @@ def main(argv=None):
     r = sub.add_parser("run", help="run one system")
     r.add_argument("--stop", type=float, default=20.0, help="stop time [s]")
     r.add_argument("--step", type=float, default=1e-3, help="communication step [s]")
-    r.add_argument("--config", default="proposed", help="parameter set: proposed, ism, hgo (section V) or output_error")
+    r.add_argument("--config", default="proposed", help="parameter set of the system (closed loop: proposed, ism, hgo of section V; output_error, long_step, pose_noise)")
     r.add_argument("--set", action="append", default=[], metavar="COMPONENT.NAME=VALUE", help="override a parameter")
     r.add_argument("--system", default=CLOSED_LOOP, help="system description (TOML)")
+    r.add_argument("--scheme", default="gauss-seidel", choices=SCHEMES,
+                   help="exchange order: Gauss-Seidel, Jacobi, or Jacobi reading every output again after setting the inputs")
     r.add_argument("--out", default="results/run", help="output folder")
     r.add_argument("--no-figures", action="store_true")
     rp = sub.add_parser("reproduce", help="the three configurations of section V and results/REPRODUCTION.md")

@@ -1,5 +1,5 @@
-"""A Gauss-Seidel co-simulation master on fmpy for the systems of `systems/*.toml` (the wiring of
-the closed loop of section V lives there, not here).
+"""A co-simulation master on fmpy for the systems of `systems/*.toml` (the wiring of the closed
+loop of section V lives there, not here), Gauss-Seidel by default.
 
 Per communication point, components are visited in the system's order: each first gets the
 inputs fed by components visited before it (so a direct-feedthrough output reflects them), then
@@ -161,13 +161,23 @@ class _Group:
         self.n = n
 
 
+# How the exchange is ordered, as wmr-cosim's --scheme: Gauss-Seidel (this module's docstring),
+# Jacobi (every output read, then every input set: masters that step every FMU at once), and
+# Jacobi with every output read again after the inputs were set.
+SCHEMES = ("gauss-seidel", "jacobi", "jacobi-reread")
+
+
 class Session:
     """A system's FMUs initialised and wired: `exchange()` at a communication point, `step(t, h)`
     over a step, `close()` at the end. FMUs handed in (`fmus`) are used as they are and left
-    open; otherwise they are instantiated from `fmu_dir` and freed by `close()`."""
+    open; otherwise they are instantiated from `fmu_dir` and freed by `close()`. `scheme` is one
+    of SCHEMES."""
 
-    def __init__(self, system: System, bindings, stop=None, fmu_dir=None, fmus=None):
+    def __init__(self, system: System, bindings, stop=None, fmu_dir=None, fmus=None, scheme="gauss-seidel"):
+        if scheme not in SCHEMES:
+            raise MasterError(f"unknown scheme {scheme!r} ({', '.join(SCHEMES)})")
         self.system = system
+        self.scheme = scheme
         self.owned = fmus is None
         if fmus is None:
             fmus = []
@@ -215,13 +225,32 @@ class Session:
                 copies = [(g.values, j, self.outputs[c], k) for j, (c, k) in enumerate(g.sources)]
                 plan.append((i, s.fmi2SetReal, (s.component, g.c_vrs, g.n, g.values), copies))
 
-        for i, f in enumerate(self.fmus):
-            add_set(i, early[i])
-            s = f.slave
-            c_vrs = (ctypes.c_uint * widths[i])(*f.vr(self.read[i]))
+        def add_get(i):
+            s = self.fmus[i].slave
+            c_vrs = (ctypes.c_uint * widths[i])(*self.fmus[i].vr(self.read[i]))
             plan.append((i, s.fmi2GetReal, (s.component, c_vrs, widths[i], self.outputs[i]), ()))
-        for i in range(len(self.fmus)):
-            add_set(i, late[i])
+
+        n = len(self.fmus)
+        if self.scheme == "gauss-seidel":
+            for i in range(n):
+                add_set(i, early[i])
+                add_get(i)
+            for i in range(n):
+                add_set(i, late[i])
+        else:
+            # Jacobi: every output read, then every input set from those values (one group
+            # per component); jacobi-reread then reads every output again.
+            for i in range(n):
+                add_get(i)
+            for i in range(n):
+                both = _Group()
+                for g in (early[i], late[i]):
+                    both.vrs += g.vrs
+                    both.sources += g.sources
+                add_set(i, both)
+            if self.scheme == "jacobi-reread":
+                for i in range(n):
+                    add_get(i)
         self._plan = plan
         self._steps = [(i, f.slave.fmi2DoStep, f.slave.component) for i, f in enumerate(self.fmus)]
 
@@ -309,13 +338,14 @@ def communication_points(stop, step, steps=None):
 
 
 def run(fmu_dir=None, stop: float = 20.0, step: float = 1e-3, parameter_set: str = "proposed",
-        sets=(), steps=None, progress: bool = False, fmus=None, system: System | None = None) -> Result:
+        sets=(), steps=None, progress: bool = False, fmus=None, system: System | None = None,
+        scheme: str = "gauss-seidel") -> Result:
     """Runs `system` (the closed loop of section V by default) from 0 to `stop` with parameter set
-    `parameter_set` and the `component.NAME=VALUE` overrides `sets`."""
+    `parameter_set` and the `component.NAME=VALUE` overrides `sets`, exchanging under `scheme`."""
     system = system or System.load()
     times, hs = communication_points(stop, step, steps)
     bindings = system.bindings(parameter_set, sets)
-    session = Session(system, bindings, stop=times[-1], fmu_dir=fmu_dir, fmus=fmus)
+    session = Session(system, bindings, stop=times[-1], fmu_dir=fmu_dir, fmus=fmus, scheme=scheme)
     try:
         n = len(times)
         width = sum(len(r) for r in session.read)

@@ -1,5 +1,7 @@
 """Metrics of a closed-loop run, computed from the raw signals (the definitions of the Rust
-closed_loop::Metrics)."""
+closed_loop::Metrics). The position errors e_i are the robot's own, its pose against the
+reference at the same point; e_theta_i, the voltages and the estimates are the controller's
+outputs."""
 from __future__ import annotations
 
 import numpy as np
@@ -28,10 +30,27 @@ def max_abs_u(m: dict) -> float:
     return max(abs(x) for x in (*m["u1_range"], *m["u2_range"]))
 
 
+E_SOURCE = "plant pose (x, y, phi) against the reference (controller x_r, y_r, phi_r) at the same communication point, eq. (14)"
+
+
+def tracking_error(x, y, phi, x_r, y_r, phi_r):
+    """The tracking errors (14) e1, e2, e3 of the robot's pose against the reference pose (the
+    expression of wmr_model::reference::tracking_error, so both masters agree to the bit)."""
+    dx, dy = x_r - x, y_r - y
+    sp, cp = np.sin(phi), np.cos(phi)
+    return np.vstack([dx * cp + dy * sp, -dx * sp + dy * cp, phi_r - phi])
+
+
+def position_errors(res):
+    """e1, e2, e3 (rows) of the robot: the plant's pose against the controller's reference."""
+    c = lambda n: res[f"controller.{n}"]
+    return tracking_error(res["x"], res["y"], res["phi"], c("x_r"), c("y_r"), c("phi_r"))
+
+
 def compute(res) -> dict:
     t = res.t
     c = lambda n: res[f"controller.{n}"]
-    e = np.max(np.abs(np.vstack([c("e1"), c("e2"), c("e3")])), axis=0)
+    e = np.max(np.abs(position_errors(res)), axis=0)
     eth = np.max(np.abs(np.vstack([c("e_v"), c("e_omega")])), axis=0)
     end = t[-1]
     last5 = t >= end - 5.0 - 1e-12
@@ -56,4 +75,5 @@ def compute(res) -> dict:
         "bias_v_hat_minus_v_last_5s": float(np.mean(c("v_hat")[last5] - res["v"][last5])),
         "bias_omega_hat_minus_omega_last_5s": float(np.mean(c("omega_hat")[last5] - res["omega"][last5])),
         "all_finite": bool(finite),
+        "e_source": E_SOURCE,
     }

@@ -8,6 +8,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from . import metrics  # noqa: E402
+
 # The paper's figure numbers for each configuration: trajectory, e_theta, e (and for the
 # proposed scheme also voltages, v, omega).
 FIGURES = {
@@ -49,7 +51,7 @@ def figures(res, config: str, out_dir: str) -> list[str]:
         "v": ([("v", res["v"], "-"), ("v_hat", c("v_hat"), "--")], "v [m/s]", "v (-) and observer v_hat (- -)"),
         "omega": ([("omega", res["omega"], "-"), ("omega_hat", c("omega_hat"), "--")], "omega [rad/s]", "omega (-) and observer omega_hat (- -)"),
         "e_theta": ([("e_theta1", c("e_v"), "-"), ("e_theta2", c("e_omega"), "--")], "e_theta", "auxiliary velocity tracking errors"),
-        "e": ([("e1", c("e1"), "-"), ("e2", c("e2"), "--"), ("e3", c("e3"), ":")], "e", "tracking position errors e1 (-), e2 (- -), e3 (...)"),
+        "e": (list(zip(["e1", "e2", "e3"], metrics.position_errors(res), ["-", "--", ":"])), "e", "tracking position errors e1 (-), e2 (- -), e3 (...)"),
     }
     for kind, (lines, ylabel, what) in series.items():
         if kind not in numbers:
@@ -73,7 +75,7 @@ def comparison(results: dict, path: str):
     fig, axes = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     for name, res in results.items():
         c = lambda n: res[f"controller.{n}"]
-        e = np.max(np.abs([c("e1"), c("e2"), c("e3")]), axis=0)
+        e = np.max(np.abs(metrics.position_errors(res)), axis=0)
         eth = np.max(np.abs([c("e_v"), c("e_omega")]), axis=0)
         axes[0].semilogy(res.t, e, lw=1, label=name)
         axes[1].semilogy(res.t, eth, lw=1, label=name)

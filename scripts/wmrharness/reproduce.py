@@ -24,12 +24,25 @@ LABEL = {
 }
 
 
+def _rows(res, names):
+    """|e_i| of the robot for "e", else the controller's |outputs| `names`, one row each."""
+    import numpy as np
+
+    if names == "e":
+        return np.abs(metrics.position_errors(res))
+    return np.abs(np.vstack([res[f"controller.{n}"] for n in names]))
+
+
 def _after(res, t0, names):
     import numpy as np
 
-    c = [np.abs(res[f"controller.{n}"]) for n in names]
-    mask = res.t >= t0 - 1e-12
-    return float(np.max(np.vstack(c)[:, mask]))
+    return float(np.max(_rows(res, names)[:, res.t >= t0 - 1e-12]))
+
+
+def _maxabs(res, names):
+    import numpy as np
+
+    return np.max(_rows(res, names), axis=0)
 
 
 def _t(x):
@@ -45,10 +58,10 @@ def reproduce(fmu_dir, out="results", step=1e-3):
             os.makedirs(d)
             m = write_run(res, name, d)
             p = PAPER[name]
-            m["max_e_after_paper_time"] = _after(res, p["e_time"], ["e1", "e2", "e3"])
+            m["max_e_after_paper_time"] = _after(res, p["e_time"], "e")
             m["max_e_theta_after_paper_time"] = _after(res, p["eth_time"], ["e_v", "e_omega"])
             m["settle_e_into_paper_bound_of_this_config"] = metrics.settling_time(
-                res.t, _maxabs(res, ["e1", "e2", "e3"]), p["e_bound"])
+                res.t, _maxabs(res, "e"), p["e_bound"])
             m["settle_e_theta_into_paper_bound_of_this_config"] = metrics.settling_time(
                 res.t, _maxabs(res, ["e_v", "e_omega"]), p["eth_bound"])
             with open(os.path.join(d, "metrics.json"), "w") as f:
@@ -59,12 +72,6 @@ def reproduce(fmu_dir, out="results", step=1e-3):
         with open(os.path.join(tmp, "REPRODUCTION.md"), "w") as f:
             f.write(report(rows, step))
     print(open(os.path.join(out, "REPRODUCTION.md")).read())
-
-
-def _maxabs(res, names):
-    import numpy as np
-
-    return np.max(np.abs(np.vstack([res[f"controller.{n}"] for n in names])), axis=0)
 
 
 def cell(text) -> str:

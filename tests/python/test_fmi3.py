@@ -11,6 +11,7 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
 from conftest import FMU_DIR
+from units import Unit
 from wmrharness.system import System
 
 FMI3_DIR = os.path.join(FMU_DIR, "fmi3")
@@ -51,41 +52,6 @@ def test_fmpy_simulates_each_fmi3_fmu_alone_as_its_fmi2_build(name):
     b = simulate_fmu(fmi2(name), stop_time=0.5, output_interval=1e-3)
     for col in b.dtype.names:
         assert np.array_equal(a[col], b[col]), col
-
-
-class Unit:
-    """One FMU of either version behind the calls a master needs."""
-
-    def __init__(self, path, tag):
-        md = read_model_description(path)
-        self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.types = {v.name: v.type for v in md.modelVariables}
-        cls = FMU3Slave if md.fmiVersion == "3.0" else FMU2Slave
-        self.v3 = md.fmiVersion == "3.0"
-        self.fmu = cls(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
-                       instanceName=f"{md.coSimulation.modelIdentifier}-{tag}")
-        self.fmu.instantiate()
-        if not self.v3:
-            self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode() if not self.v3 else self.fmu.enterInitializationMode(startTime=0.0)
-
-    def set(self, name, value):
-        vr, ty = [self.vr[name]], self.types[name]
-        if ty in ("Real", "Float64"):
-            (self.fmu.setFloat64 if self.v3 else self.fmu.setReal)(vr, [float(value)])
-        else:
-            (self.fmu.setInt32 if self.v3 else self.fmu.setInteger)(vr, [int(value)])
-
-    def get(self, names):
-        vrs = [self.vr[n] for n in names]
-        return (self.fmu.getFloat64 if self.v3 else self.fmu.getReal)(vrs)
-
-    def step(self, t, h):
-        self.fmu.doStep(t, h)
-
-    def close(self):
-        self.fmu.terminate()
-        self.fmu.freeInstance()
 
 
 def closed_loop(plant_path, controller_path, parameter_set, stop=3.0, h=1e-3):

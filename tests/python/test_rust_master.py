@@ -64,6 +64,31 @@ def test_rust_master_runs_the_ssp_as_it_runs_the_system_description(tmp_path, pa
     assert (tmp_path / "toml" / "signals.csv").read_bytes() == (tmp_path / "ssp" / "signals.csv").read_bytes()
 
 
+def test_rust_master_applies_component_level_bindings_of_an_ssp(tmp_path):
+    # SSP 1.0 binds a parameter set at system level (names COMPONENT.VARIABLE, as shipped) or
+    # inside a Component (the component's own names); the same values either way.
+    import zipfile
+
+    src, dst = os.path.join(FMU_DIR, "wmr_closed_loop.ssp"), tmp_path / "component-level.ssp"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "SystemStructure.ssd":
+                text = data.decode()
+                tag = '<ssd:Component name="controller" type="application/x-fmu-sharedlibrary" source="resources/wmr_controller.fmu">'
+                assert tag in text
+                text = text.replace(tag, tag + '<ssd:ParameterBindings><ssd:ParameterBinding source="resources/ism_of_controller.ssv"/></ssd:ParameterBindings>')
+                data = text.encode()
+            zout.writestr(item.filename, data, zipfile.ZIP_DEFLATED)
+        ism = zin.read("resources/ism.ssv").decode()
+        zout.writestr("resources/ism_of_controller.ssv",
+                      ism.replace('name="ism"', 'name="ism_at_component_level"').replace('"controller.sliding_surface"', '"sliding_surface"'))
+    a = rust("--stop", "2", "--config", "ism", "--out", str(tmp_path / "toml"))
+    b = rust("--stop", "2", "--ssp", str(dst), "--parameter-set", "ism_at_component_level", "--out", str(tmp_path / "ssp"))
+    assert a.returncode == 0 and b.returncode == 0, (a.stderr, b.stderr)
+    assert (tmp_path / "toml" / "signals.csv").read_bytes() == (tmp_path / "ssp" / "signals.csv").read_bytes()
+
+
 @pytest.mark.parametrize("parameter_set", ["proposed", "hgo"])
 def test_the_baseline_and_the_avx2_rule_pass_give_the_same_signals(tmp_path, parameter_set):
     # WMR_SIMD=baseline makes the controller take its baseline (SSE2) path; without it, an AVX2

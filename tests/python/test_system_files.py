@@ -61,18 +61,19 @@ def test_the_ssp_holds_the_description_of_the_loop():
     assert got == set(system.connections)
 
 
-def test_libcosim_runs_the_ssp_and_meets_the_papers_position_bound_in_the_recommended_mode():
-    # libcosim's fixed-step algorithm steps every FMU, then exchanges (Jacobi): output_timing = 2
-    # gives the Gauss-Seidel reproduction of section V (measured 0.01936 / 1.894e-3).
-    e, eth = libcosim(FMU_DIR, "ssp", output_timing=2)
-    assert e < PAPER_E_BOUND and eth < 2e-3, (e, eth)
-    # The default mode meets the position bound too (0.0203), with a larger velocity error.
-    e, eth = libcosim(FMU_DIR, "ssp", output_timing=1)
-    assert e < PAPER_E_BOUND, (e, eth)
+def test_libcosim_runs_the_shipped_ssp_as_it_is_and_meets_section_v():
+    # libcosim's fixed-step algorithm steps every FMU, then exchanges (Jacobi); with nothing
+    # changed the loop gives section V's result (measured 0.019356 / 1.894e-3, as wmr-cosim in
+    # any scheme).
+    e, eth = libcosim(FMU_DIR, "ssp")
+    assert e < PAPER_E_BOUND and abs(e / 0.0194 - 1) < 0.1 and eth < 2e-3, (e, eth)
+    # Direct feedthrough in a Jacobi master feeds the plant voltages one exchange old (0.042).
+    e1, _ = libcosim(FMU_DIR, "ssp", output_timing=1)
+    assert e1 > e, (e1, e)
 
 
 def test_libcosim_runs_the_osp_system_structure():
-    e, eth = libcosim(FMU_DIR, "osp", output_timing=2)
+    e, eth = libcosim(FMU_DIR, "osp")
     assert e < PAPER_E_BOUND and eth < 2e-3, (e, eth)
 
 

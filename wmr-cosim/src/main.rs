@@ -5,13 +5,14 @@
 //!                                            [--set plant.NAME=VALUE ...] [--out DIR] [--fmu-dir target/fmu]
 //!                                            [--system systems/wmr_closed_loop.toml]
 //!                                            [--ssp target/fmu/wmr_closed_loop.ssp [--parameter-set ism]]
-//!                                            [--scheme gauss-seidel|jacobi]
+//!                                            [--scheme gauss-seidel|jacobi|jacobi-reread]
 //!                                            [--realtime [--speed X] [--progress]]
 //!     wmr-cosim --batch [--system FILE | --ssp FILE] [--fmu-dir DIR]
 //!
 //! `--config` (or `--parameter-set`) names a parameter set of the system; with `--ssp` the
-//! system, its FMUs and its parameter sets (the SSV files) come from the SSP archive. `--scheme jacobi` reads every output before
-//! it sets any input (as masters that step all FMUs at once do). `--realtime` paces the
+//! system, its FMUs and its parameter sets (the SSV files) come from the SSP archive.
+//! `--scheme jacobi` reads every output before it sets any input (as masters that step all FMUs
+//! at once do); `jacobi-reread` then reads every output again. `--realtime` paces the
 //! communication points to wall-clock deadlines (`--speed` times real time) and reports the
 //! deadline misses and the lateness at the end (and every second with `--progress`).
 //!
@@ -73,7 +74,7 @@ fn parse() -> Result<Args, UsageError> {
         }
         if flag == "-h" || flag == "--help" {
             println!(
-                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi] [--realtime [--speed X] [--progress]]\n       wmr-cosim --batch [--system FILE.toml | --ssp FILE.ssp] [--fmu-dir DIR]   (run requests as JSON lines on stdin)"
+                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi|jacobi-reread] [--realtime [--speed X] [--progress]]\n       wmr-cosim --batch [--system FILE.toml | --ssp FILE.ssp] [--fmu-dir DIR]   (run requests as JSON lines on stdin)"
             );
             std::process::exit(0);
         }

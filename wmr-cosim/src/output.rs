@@ -43,17 +43,22 @@ pub fn write_csv(trace: &Trace, path: &Path) -> std::io::Result<()> {
     std::fs::write(path, s)
 }
 
+/// What `metrics.json` says its e_i are (the text of the fmpy harness's `metrics.E_SOURCE`).
+pub const E_SOURCE: &str = "plant pose (x, y, phi) against the reference (controller x_r, y_r, phi_r) at the same communication point, eq. (14)";
+
 /// The metrics of `wmr_model::closed_loop::Metrics`, under the keys of the fmpy harness's
 /// `metrics.json`.
 pub fn metrics(tr: &Trace) -> serde_json::Value {
     let col = |n: &str| tr.column(n);
     let c = |n: &str| col(&format!("controller.{n}"));
-    let (e1, e2, e3) = (c("e1"), c("e2"), c("e3"));
+    let (x, y, phi) = (col("x"), col("y"), col("phi"));
+    let (x_r, y_r, phi_r) = (c("x_r"), c("y_r"), c("phi_r"));
     let (ev, ew, u1, u2) = (c("e_v"), c("e_omega"), c("u1"), c("u2"));
     let (v, v_hat, omega, omega_hat) = (col("v"), c("v_hat"), col("omega"), c("omega_hat"));
     let columns = Columns {
         t: &tr.t,
-        e: [&e1, &e2, &e3],
+        pose: [&x, &y, &phi],
+        pose_r: [&x_r, &y_r, &phi_r],
         e_theta: [&ev, &ew],
         u: [&u1, &u2],
         v: &v,
@@ -79,6 +84,7 @@ pub fn metrics(tr: &Trace) -> serde_json::Value {
         "bias_v_hat_minus_v_last_5s": m.bias_v,
         "bias_omega_hat_minus_omega_last_5s": m.bias_omega,
         "all_finite": m.all_finite,
+        "e_source": E_SOURCE,
     })
 }
 

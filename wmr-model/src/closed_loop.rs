@@ -1,13 +1,14 @@
 //! The closed loop of section V as an FMI master wires it: zero-order hold both ways, one
-//! communication step h. At each communication point the controller's voltages are computed
-//! from the plant's pose at that same point (direct feedthrough), then both advance by h.
+//! communication step h. At each communication point the controller shows its voltages for the
+//! plant's pose at that point (held from the last step, or computed there with
+//! `output_timing` = 1), the plant holds them over the step, and both advance by h.
 
 use fmu_decl::{Declared, Kind, Value};
 use wmr_system::{Literal, System};
 
 use crate::controller::{Controller, ControllerParams, Evaluation};
-use crate::params::ParamError;
 use crate::plant::{Plant, PlantParams};
+use crate::reference::tracking_error;
 
 /// The plant and controller parameters under parameter set `name` of the closed loop's system
 /// description (`systems/wmr_closed_loop.toml`: `proposed`, `ism`, `hgo`), applied by variable
@@ -54,13 +55,13 @@ pub struct Sample {
 }
 
 /// Runs the loop from t = 0 to `stop` with communication step `h`; samples every point,
-/// including t = 0 and the last one.
+/// including t = 0 and the last one. `Err`: a parameter refused, or the loop diverged.
 pub fn run(
     plant: PlantParams,
     controller: ControllerParams,
     h: f64,
     stop: f64,
-) -> Result<Vec<Sample>, ParamError> {
+) -> Result<Vec<Sample>, String> {
     let n = (stop / h).round() as usize;
     let times: Vec<f64> = (0..=n).map(|k| k as f64 * h).collect();
     run_points(plant, controller, &times, &vec![h; n])
@@ -74,15 +75,15 @@ pub fn run_points(
     controller: ControllerParams,
     times: &[f64],
     hs: &[f64],
-) -> Result<Vec<Sample>, ParamError> {
+) -> Result<Vec<Sample>, String> {
     assert_eq!(hs.len() + 1, times.len(), "one step size per interval");
     let t0 = times[0];
-    let mut plant = Plant::new(plant, t0)?;
-    let mut ctrl = Controller::new(controller, t0, plant.pose())?;
+    let mut plant = Plant::new(plant, t0).map_err(|e| e.to_string())?;
+    let mut ctrl = Controller::new(controller, t0, plant.pose()).map_err(|e| e.to_string())?;
     let mut out = Vec::with_capacity(times.len());
     for (k, &t) in times.iter().enumerate() {
         let pose = plant.pose();
-        let ev = ctrl.evaluate(pose);
+        let (ev, _) = ctrl.outputs(pose);
         let s = plant.state();
         out.push(Sample {
             t,
@@ -90,10 +91,8 @@ pub fn run_points(
             controller: ev,
         });
         let Some(&h) = hs.get(k) else { break };
-        // The step continues from the evaluation above (at the controller's own clock, which
-        // may differ from t in the last bits), then the clock takes the master's t + h.
-        ctrl.step_applied(pose, h, Some(ev.u));
-        ctrl.set_time(t + h);
+        ctrl.advance(t, pose, h)
+            .map_err(|why| format!("step from t = {t}: {why}"))?;
         plant.set_time(t);
         plant.step(ev.u, h);
     }
@@ -102,12 +101,15 @@ pub fn run_points(
 
 /// Numbers the paper reports, and a few more, computed from a run. The definitions are those of
 /// the fmpy harness (`scripts/wmrharness/metrics.py`); a window the run does not reach gives
-/// `None`.
+/// `None`. The position errors e_i are those of the plant's pose against the reference at the
+/// same communication point (14); e_theta_i, the voltages and the estimates are the
+/// controller's outputs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Metrics {
     pub stop_time: f64,
     pub samples: usize,
     /// First time after which max_i |e_i| stays below 2.402e-2 (the paper's bound), if it does.
+    /// Here and below, e_i of the plant's pose against the reference at the same point.
     pub settle_e_paper: Option<f64>,
     /// First time after which max_i |e_i| stays below 1e-2.
     pub settle_e_1e2: Option<f64>,
@@ -137,8 +139,10 @@ pub struct Metrics {
 /// The signals the metrics need, one value per communication point.
 pub struct Columns<'a> {
     pub t: &'a [f64],
-    /// e1, e2, e3.
-    pub e: [&'a [f64]; 3],
+    /// The plant's (true) pose x, y, phi.
+    pub pose: [&'a [f64]; 3],
+    /// The reference pose x_r, y_r, phi_r at the same points.
+    pub pose_r: [&'a [f64]; 3],
     /// e_theta1, e_theta2.
     pub e_theta: [&'a [f64]; 2],
     /// u1, u2.
@@ -167,7 +171,15 @@ impl Metrics {
     pub fn from_columns(c: &Columns, all_finite: bool) -> Self {
         let t = c.t;
         let n = t.len();
-        let e: Vec<f64> = (0..n).map(|k| max_abs_of(&c.e, k)).collect();
+        // The tracking errors (14) of the robot itself, whatever the controller measured or
+        // when it computed its own e_i.
+        let e: Vec<f64> = (0..n)
+            .map(|k| {
+                let at = |p: &[&[f64]; 3]| [p[0][k], p[1][k], p[2][k]];
+                let e = tracking_error(at(&c.pose_r), at(&c.pose));
+                e.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+            })
+            .collect();
         let eth: Vec<f64> = (0..n).map(|k| max_abs_of(&c.e_theta, k)).collect();
         let end = t.last().copied().unwrap_or(0.0);
         let last5 = |ti: f64| ti >= end - 5.0 - 1e-12;
@@ -220,7 +232,8 @@ impl Metrics {
     pub fn of(samples: &[Sample]) -> Self {
         let col = |f: &dyn Fn(&Sample) -> f64| samples.iter().map(f).collect::<Vec<f64>>();
         let t = col(&|s| s.t);
-        let e = [0, 1, 2].map(|i| col(&|s| s.controller.e[i]));
+        let pose = [0, 1, 2].map(|i| col(&|s| s.plant[i]));
+        let pose_r = [0, 1, 2].map(|i| col(&|s| s.controller.pose_r[i]));
         let eth = [0, 1].map(|i| col(&|s| s.controller.e_theta[i]));
         let u = [0, 1].map(|i| col(&|s| s.controller.u[i]));
         let (v, v_hat) = (col(&|s| s.plant[3]), col(&|s| s.controller.estimate[3]));
@@ -240,7 +253,8 @@ impl Metrics {
         });
         let columns = Columns {
             t: &t,
-            e: [&e[0], &e[1], &e[2]],
+            pose: [&pose[0], &pose[1], &pose[2]],
+            pose_r: [&pose_r[0], &pose_r[1], &pose_r[2]],
             e_theta: [&eth[0], &eth[1]],
             u: [&u[0], &u[1]],
             v: &v,
@@ -261,8 +275,9 @@ mod tests {
         let mk = |t: f64, e: f64| Sample {
             t,
             plant: [0.0; 5],
+            // The robot at the origin, heading 0: e1 = x_r.
             controller: Evaluation {
-                e: [e, 0.0, 0.0],
+                pose_r: [e, 0.0, 0.0],
                 ..Default::default()
             },
         };

@@ -22,7 +22,7 @@ use crate::prefilter;
 use crate::{sig_pow, sign};
 
 pub use crate::controller_params::{
-    Adaptation, ControllerParams, ObserverKind, RobustTerm, SlidingSurface,
+    Adaptation, ControllerParams, ObserverKind, OutputTiming, RobustTerm, SlidingSurface,
 };
 
 pub use crate::controller_state::{ControllerState, Evaluation, STATE_LEN};
@@ -129,6 +129,9 @@ impl Controller {
         let kin = ctrl.kinematic(pose, trig);
         ctrl.state.filt = kin.vel_c;
         ctrl.state.e_theta0 = [kin.vel_c[0] - vel_hat[0], kin.vel_c[1] - vel_hat[1]];
+        // output_timing = 2 shows the evaluation at the start until the first step ends.
+        ctrl.state.held = ctrl.evaluate(pose);
+        ctrl.state.held_d2_hat = ctrl.state.d2_hat;
         Ok(ctrl)
     }
 
@@ -174,6 +177,13 @@ impl Controller {
         h
     }
 
+    /// The reference pose q_r (13) at the present sample instant.
+    pub fn reference_pose(&self) -> [f64; 3] {
+        self.p
+            .reference
+            .pose(self.state.t - self.t0, self.p.robot.d)
+    }
+
     /// `trig` = (sin phi, cos phi) of the measured heading.
     fn observe(&self, pose: [f64; 3], (sp, cp): (f64, f64)) -> Observed {
         let [x, y, phi] = pose;
@@ -199,13 +209,10 @@ impl Controller {
     }
 
     fn kinematic(&self, pose: [f64; 3], (sp, cp): (f64, f64)) -> Kinematic {
-        let [x, y, phi] = pose;
         let d = self.p.robot.d;
         let r = &self.p.reference;
-        let pose_r = r.pose(self.state.t - self.t0, d);
-        let (dx, dy) = (pose_r[0] - x, pose_r[1] - y);
-        // Eq. (14).
-        let e = [dx * cp + dy * sp, -dx * sp + dy * cp, pose_r[2] - phi];
+        let pose_r = self.reference_pose();
+        let e = crate::reference::tracking_error_with(pose_r, pose, (sp, cp));
         let (s3, c3) = e[2].sin_cos();
         // Eq. (16).
         let vel_c = [

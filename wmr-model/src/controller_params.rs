@@ -56,6 +56,25 @@ pub enum Adaptation {
     OutputError = 2,
 }
 
+/// When the controller computes the voltages (and every other output) it shows at a
+/// communication point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputTiming {
+    /// At the communication point, from the pose set there (direct feedthrough). Exact in a
+    /// Gauss-Seidel master, which sets the pose before it reads the voltages; in a master that
+    /// reads the voltages before it sets the pose (Jacobi), the observer integrates voltages the
+    /// plant did not get (docs/design.md, "One result in every master").
+    Feedthrough = 1,
+    /// In the step, from the pose at the step's start, and shown from the step's end until the
+    /// next step: one sample of computation delay, as a digital controller on a bench. No output
+    /// depends on an input at the same point, so every master order gives the same bits.
+    Delayed = 2,
+}
+
+fmu_decl::integer_enum!(OutputTiming {
+    Feedthrough = 1,
+    Delayed = 2
+});
 fmu_decl::integer_enum!(Adaptation {
     PaperEq19 = 1,
     OutputError = 2
@@ -194,6 +213,8 @@ pub struct ControllerParams {
     pub robust_term: RobustTerm,
     #[var(start = Adaptation::PaperEq19, min = 1, max = 2, description = "1 = adaptation law (19) driven by v_hat, omega_hat; 2 = driven by the output error x_tilde, phi_tilde with sigma-modification (not in the paper; mu_i, sigma_i are its gain and leakage)")]
     pub adaptation: Adaptation,
+    #[var(start = OutputTiming::Delayed, min = 1, max = 2, description = "2 (default) = voltages computed in the step from the pose at its start and held until the next step (one sample of computation delay; the same result in every master order); 1 = voltages at the communication point from the pose set there (direct feedthrough; exact only in masters that set the pose before reading the voltages)")]
+    pub output_timing: OutputTiming,
 }
 
 impl ControllerParams {

@@ -57,10 +57,14 @@ pub struct ControllerState {
     /// Measurement prefilter: the filtered pose and its rate at the last sample.
     pub pf_pose: [f64; 3],
     pub pf_rate: [f64; 3],
+    /// `output_timing` = 2: the evaluation the outputs show until the next step (made in the
+    /// last step from the pose at its start), and d2hat_i at that evaluation.
+    pub held: Evaluation,
+    pub held_d2_hat: [f64; 2],
 }
 
 /// Number of f64 values in [`ControllerState::to_values`].
-pub const STATE_LEN: usize = 1 + 3 + 2 + RULES6 + RULES5 + 2 * 5 + 1 + 6 + 6;
+pub const STATE_LEN: usize = 1 + 3 + 2 + RULES6 + RULES5 + 2 * 5 + 1 + 6 + 6 + EVALUATION_LEN + 2;
 
 impl ControllerState {
     /// The state and the fuzzy parameters `rules` (theta_1, theta_2 of eq. 19, in rule order)
@@ -87,6 +91,8 @@ impl ControllerState {
         out.extend_from_slice(&self.hgo_q);
         out.extend_from_slice(&self.pf_pose);
         out.extend_from_slice(&self.pf_rate);
+        self.held.to_values(out);
+        out.extend_from_slice(&self.held_d2_hat);
     }
 
     /// The inverse of [`Self::to_values`]; `None` if the length is wrong or a value is not finite.
@@ -117,6 +123,10 @@ impl ControllerState {
         take(&mut s.hgo_q);
         take(&mut s.pf_pose);
         take(&mut s.pf_rate);
+        let mut held = [0.0; EVALUATION_LEN];
+        take(&mut held);
+        s.held = Evaluation::from_values(&held)?;
+        take(&mut s.held_d2_hat);
         Some((s, rules))
     }
 
@@ -135,6 +145,8 @@ impl ControllerState {
             hgo_q: [0.0; 3],
             pf_pose: [0.0; 3],
             pf_rate: [0.0; 3],
+            held: Evaluation::default(),
+            held_d2_hat: [0.0; 2],
         }
     }
 }

@@ -59,6 +59,19 @@ impl Reference {
     }
 }
 
+/// The tracking errors (14) of the robot at `pose` = [x, y, phi] against the reference pose
+/// `pose_r`: e1 = (x_r - x) cos phi + (y_r - y) sin phi, e2 = -(x_r - x) sin phi +
+/// (y_r - y) cos phi, e3 = phi_r - phi. `trig` = (sin phi, cos phi).
+pub fn tracking_error_with(pose_r: [f64; 3], pose: [f64; 3], (sp, cp): (f64, f64)) -> [f64; 3] {
+    let (dx, dy) = (pose_r[0] - pose[0], pose_r[1] - pose[1]);
+    [dx * cp + dy * sp, -dx * sp + dy * cp, pose_r[2] - pose[2]]
+}
+
+/// [`tracking_error_with`] for any pose (e.g. the plant's true pose, for metrics).
+pub fn tracking_error(pose_r: [f64; 3], pose: [f64; 3]) -> [f64; 3] {
+    tracking_error_with(pose_r, pose, pose[2].sin_cos())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -110,5 +123,17 @@ mod tests {
         let [x, y, _] = s.pose(2.0, d);
         assert!((x - (1.0 + 1.4 * 0.3_f64.cos())).abs() < 1e-12);
         assert!((y - (-2.0 + 1.4 * 0.3_f64.sin())).abs() < 1e-12);
+    }
+
+    #[test]
+    fn tracking_errors_are_the_reference_in_the_robot_frame() {
+        // The reference 1 m ahead and 2 m to the left of a robot heading +y.
+        let pose = [1.0, 1.0, std::f64::consts::FRAC_PI_2];
+        let e = tracking_error([-1.0, 2.0, 2.0], pose);
+        assert!(
+            (e[0] - 1.0).abs() < 1e-15 && (e[1] - 2.0).abs() < 1e-15,
+            "{e:?}"
+        );
+        assert_eq!(e[2], 2.0 - std::f64::consts::FRAC_PI_2);
     }
 }

@@ -10,16 +10,32 @@ pub enum Scheme {
     GaussSeidel,
     /// All outputs read, then all inputs set: [`Wiring::exchange_jacobi`].
     Jacobi,
+    /// Jacobi, then every output read again after the inputs were set (as FMI allows, and as
+    /// some engines do to record what the outputs show after the exchange):
+    /// [`Wiring::exchange_jacobi_reread`].
+    JacobiReread,
+}
+
+impl Scheme {
+    /// Every scheme, by the name `FromStr` takes.
+    pub const ALL: [(&'static str, Scheme); 3] = [
+        ("gauss-seidel", Scheme::GaussSeidel),
+        ("jacobi", Scheme::Jacobi),
+        ("jacobi-reread", Scheme::JacobiReread),
+    ];
 }
 
 impl std::str::FromStr for Scheme {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "gauss-seidel" => Ok(Scheme::GaussSeidel),
-            "jacobi" => Ok(Scheme::Jacobi),
-            _ => Err(format!("unknown scheme {s:?} (gauss-seidel or jacobi)")),
-        }
+        Scheme::ALL
+            .iter()
+            .find(|(name, _)| *name == s)
+            .map(|&(_, scheme)| scheme)
+            .ok_or_else(|| {
+                let names: Vec<_> = Scheme::ALL.iter().map(|(n, _)| *n).collect();
+                format!("unknown scheme {s:?} ({})", names.join(", "))
+            })
     }
 }
 
@@ -146,6 +162,22 @@ impl Wiring {
         Ok(())
     }
 
+    /// [`Wiring::exchange_jacobi`], then every component's outputs read again: with outputs
+    /// that depend on inputs, the values after the exchange are what the master records (the
+    /// inputs set stay those of the first read).
+    pub fn exchange_jacobi_reread<S: Slave>(
+        &mut self,
+        slaves: &mut [S],
+    ) -> Result<(), (usize, S::Error)> {
+        self.exchange_jacobi(slaves)?;
+        for (i, slave) in slaves.iter_mut().enumerate() {
+            slave
+                .get_real(&self.outputs[i], &mut self.values[i])
+                .map_err(|e| (i, e))?;
+        }
+        Ok(())
+    }
+
     /// One exchange under `scheme`.
     pub fn exchange_with<S: Slave>(
         &mut self,
@@ -155,6 +187,7 @@ impl Wiring {
         match scheme {
             Scheme::GaussSeidel => self.exchange(slaves),
             Scheme::Jacobi => self.exchange_jacobi(slaves),
+            Scheme::JacobiReread => self.exchange_jacobi_reread(slaves),
         }
     }
 

@@ -2,13 +2,50 @@
 //! (10) (or the high-gain observer), the adaptation law, the integral of (29), the adaptation
 //! (33) or Remark 4, the filter (57) and the prefilter, with the undo of a step that diverges.
 
-use super::{Controller, ObserverKind, RobustTerm};
+use super::{Controller, ObserverKind, OutputTiming, RobustTerm};
 use crate::controller_params::Adaptation;
 use crate::controller_state::Evaluation;
 use crate::fuzzy::Law;
 use crate::sign;
 
 impl Controller {
+    /// What the controller shows at the present communication point, the measurement `pose`
+    /// set there: the evaluation (voltages (34) and every diagnostic) and d2hat_i (33). With
+    /// `output_timing` = 1 the evaluation for `pose`; with 2 the one made in the last step (from
+    /// the pose at its start), with the reference pose (13) of the present instant. Reading
+    /// changes nothing that a later step or output uses: the cache it fills holds the same
+    /// evaluation a step would compute, and the fuzzy parameters it brings up to date keep their
+    /// values.
+    pub fn outputs(&mut self, pose: [f64; 3]) -> (Evaluation, [f64; 2]) {
+        match self.p.output_timing {
+            OutputTiming::Feedthrough => (self.evaluate(pose), self.state.d2_hat),
+            OutputTiming::Delayed => {
+                let mut ev = self.state.held;
+                ev.pose_r = self.reference_pose();
+                (ev, self.state.held_d2_hat)
+            }
+        }
+    }
+
+    /// One communication step from the master's time `t` by `h`, with the measurement `pose`
+    /// set at `t`; the plant holds the voltages [`Controller::outputs`] showed at `t` over it.
+    /// `output_timing` = 1: the observer integrates the voltages for `pose`; 2: it integrates
+    /// the held voltages, and the evaluation for `pose` is held from `t + h` on. Nothing here
+    /// depends on whether or how often the outputs were read. On `Err` (the step diverged) the
+    /// controller is exactly as before the call.
+    pub fn advance(&mut self, t: f64, pose: [f64; 3], h: f64) -> Result<(), &'static str> {
+        match self.p.output_timing {
+            OutputTiming::Feedthrough => self.try_step_applied(t, pose, h, None).map(drop),
+            OutputTiming::Delayed => {
+                let (u, d2_hat) = (self.state.held.u, self.state.d2_hat);
+                let ev = self.try_step_applied(t, pose, h, Some(u))?;
+                self.state.held = ev;
+                self.state.held_d2_hat = d2_hat;
+                Ok(())
+            }
+        }
+    }
+
     /// One sample: evaluates at the current instant with the measurement `pose`, then advances
     /// every state by one forward-Euler step of length `h` (the voltages are held over it).
     /// Returns the evaluation the held voltages came from.
@@ -22,9 +59,9 @@ impl Controller {
     /// have applied the last sample's adaptation step, which changes how the parameters are
     /// stored, not their values).
     ///
-    /// The step continues from the evaluation at the controller's own clock (the one whose
-    /// outputs the master read; it may differ from `t` in the last bits when the master
-    /// computes its points as k h), and the clock then takes the master's `t + h`.
+    /// The step continues from the evaluation at the controller's own clock (which may differ
+    /// from `t` in the last bits when the master computes its points as k h), and the clock
+    /// then takes the master's `t + h`.
     pub fn try_step_applied(
         &mut self,
         t: f64,
