@@ -111,7 +111,7 @@ def main(argv=None):
     rp.add_argument("--out", default="results")
     rp.add_argument("--step", type=float, default=1e-3)
     sub.add_parser("interface", help="print the interface tables of the README")
-    sc = sub.add_parser("schemes", help="output_timing under Gauss-Seidel and Jacobi masters, results/SCHEMES.md")
+    sc = sub.add_parser("schemes", help="output_timing under Gauss-Seidel, Jacobi and re-reading masters, results/SCHEMES.md")
     sc.add_argument("--out", default="results")
     rb = sub.add_parser("robustness", help="the controller on a bench: noise, delay, resolution, saturation")
     rb.add_argument("--out", default="results/robustness")

@@ -191,3 +191,16 @@ def test_reset_then_rerun_is_bit_identical():
     finally:
         for f in pair:
             f.close()
+
+
+@pytest.mark.parametrize("scheme", ["jacobi", "jacobi-reread"])
+def test_the_defaults_give_the_gauss_seidel_loop_in_jacobi_and_re_reading_fmpy_masters(scheme):
+    # With the default output timing no output depends on an input at the same point, so the
+    # exchange order and extra reads change no bit of any signal (measured 0.019356 in all).
+    gs = section_v("proposed")
+    other = master.run(FMU_DIR, stop=20.0, parameter_set="proposed", scheme=scheme)
+    assert list(other.signals) == list(gs.signals)
+    for name in gs.signals:
+        assert np.array_equal(other[name].view(np.uint64), gs[name].view(np.uint64)), name
+    e = metrics.compute(other)["max_e_last_5s"]
+    assert e < metrics.PAPER_E_BOUND and abs(e / 0.0194 - 1) < 0.1, e
