@@ -47,11 +47,19 @@ def position_errors(res):
     return tracking_error(res["x"], res["y"], res["phi"], c("x_r"), c("y_r"), c("phi_r"))
 
 
-def compute(res) -> dict:
-    t = res.t
+def error_norms(res):
+    """max_i |e_i| of the robot (position_errors) and max_i |e_theta_i| of the controller, per
+    communication point."""
     c = lambda n: res[f"controller.{n}"]
     e = np.max(np.abs(position_errors(res)), axis=0)
     eth = np.max(np.abs(np.vstack([c("e_v"), c("e_omega")])), axis=0)
+    return e, eth
+
+
+def compute(res) -> dict:
+    t = res.t
+    c = lambda n: res[f"controller.{n}"]
+    e, eth = error_norms(res)
     end = t[-1]
     last5 = t >= end - 5.0 - 1e-12
     u1, u2 = c("u1"), c("u2")

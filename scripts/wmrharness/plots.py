@@ -70,13 +70,9 @@ def figures(res, config: str, out_dir: str) -> list[str]:
 
 def comparison(results: dict, path: str):
     """max_i |e_i| and max_i |e_theta_i| of every configuration on a log scale."""
-    import numpy as np
-
     fig, axes = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     for name, res in results.items():
-        c = lambda n: res[f"controller.{n}"]
-        e = np.max(np.abs(metrics.position_errors(res)), axis=0)
-        eth = np.max(np.abs([c("e_v"), c("e_omega")]), axis=0)
+        e, eth = metrics.error_norms(res)
         axes[0].semilogy(res.t, e, lw=1, label=name)
         axes[1].semilogy(res.t, eth, lw=1, label=name)
     axes[0].axhline(2.402e-2, color="k", ls=":", lw=1, label="paper bound 2.402e-2")

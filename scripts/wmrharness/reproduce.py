@@ -24,25 +24,9 @@ LABEL = {
 }
 
 
-def _rows(res, names):
-    """|e_i| of the robot for "e", else the controller's |outputs| `names`, one row each."""
-    import numpy as np
-
-    if names == "e":
-        return np.abs(metrics.position_errors(res))
-    return np.abs(np.vstack([res[f"controller.{n}"] for n in names]))
-
-
-def _after(res, t0, names):
-    import numpy as np
-
-    return float(np.max(_rows(res, names)[:, res.t >= t0 - 1e-12]))
-
-
-def _maxabs(res, names):
-    import numpy as np
-
-    return np.max(_rows(res, names), axis=0)
+def _after(res, series, t0):
+    """The largest value of `series` from t0 on."""
+    return float(series[res.t >= t0 - 1e-12].max())
 
 
 def _t(x):
@@ -58,12 +42,11 @@ def reproduce(fmu_dir, out="results", step=1e-3):
             os.makedirs(d)
             m = write_run(res, name, d)
             p = PAPER[name]
-            m["max_e_after_paper_time"] = _after(res, p["e_time"], "e")
-            m["max_e_theta_after_paper_time"] = _after(res, p["eth_time"], ["e_v", "e_omega"])
-            m["settle_e_into_paper_bound_of_this_config"] = metrics.settling_time(
-                res.t, _maxabs(res, "e"), p["e_bound"])
-            m["settle_e_theta_into_paper_bound_of_this_config"] = metrics.settling_time(
-                res.t, _maxabs(res, ["e_v", "e_omega"]), p["eth_bound"])
+            e, eth = metrics.error_norms(res)
+            m["max_e_after_paper_time"] = _after(res, e, p["e_time"])
+            m["max_e_theta_after_paper_time"] = _after(res, eth, p["eth_time"])
+            m["settle_e_into_paper_bound_of_this_config"] = metrics.settling_time(res.t, e, p["e_bound"])
+            m["settle_e_theta_into_paper_bound_of_this_config"] = metrics.settling_time(res.t, eth, p["eth_bound"])
             with open(os.path.join(d, "metrics.json"), "w") as f:
                 json.dump(m, f, indent=2)
             results[name] = res

@@ -62,7 +62,7 @@ impl Controller {
     /// The step continues from the evaluation at the controller's own clock (which may differ
     /// from `t` in the last bits when the master computes its points as k h), and the clock
     /// then takes the master's `t + h`.
-    pub fn try_step_applied(
+    fn try_step_applied(
         &mut self,
         t: f64,
         pose: [f64; 3],
@@ -87,16 +87,10 @@ impl Controller {
     }
 
     /// [`Controller::step`] when the plant holds other voltages over this step than the ones
-    /// computed for `pose`: the observer (10) integrates the voltages `applied` = [u1, u2]
-    /// really handed out, i.e. U1 = u1 + u2, U2 = u1 - u2 by (34) (a master that read the
-    /// voltages before setting `pose`, or one sample of computation delay). `None`, or the
-    /// voltages of `pose` themselves, is [`Controller::step`] exactly.
-    pub fn step_applied(
-        &mut self,
-        pose: [f64; 3],
-        h: f64,
-        applied: Option<[f64; 2]>,
-    ) -> Evaluation {
+    /// computed for `pose` (`output_timing` = 2: those of the last step): the observer (10)
+    /// integrates the voltages `applied` = [u1, u2], i.e. U1 = u1 + u2, U2 = u1 - u2 by (34).
+    /// `None`, or the voltages of `pose` themselves, is [`Controller::step`] exactly.
+    fn step_applied(&mut self, pose: [f64; 3], h: f64, applied: Option<[f64; 2]>) -> Evaluation {
         let (ev, sample) = self.evaluated(pose);
         let big_u = match applied {
             Some(u) if u != ev.u => [u[0] + u[1], u[0] - u[1]],
@@ -179,13 +173,6 @@ impl Controller {
         st.t += h;
         self.cache = None;
         ev
-    }
-
-    /// Moves the clock of the next sample (the FMI layer follows the master's communication
-    /// points, which may differ from the accumulated time by rounding).
-    pub fn set_time(&mut self, t: f64) {
-        self.state.t = t;
-        self.cache = None;
     }
 
     /// `Err` with a reason when a state is no longer finite or has left any physical range
