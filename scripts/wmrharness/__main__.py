@@ -5,7 +5,7 @@
                              [--system systems/wmr_closed_loop.toml]
                              [--scheme gauss-seidel|jacobi|jacobi-reread]
     python -m wmrharness reproduce [--out results]
-    python -m wmrharness interface        (the README's interface tables, from the built FMUs)
+    python -m wmrharness interface        (the interface tables of docs/interface.md, from the built FMUs)
     python -m wmrharness schemes [--out results]   (output_timing x master scheme, results/SCHEMES.md)
     python -m wmrharness robustness [--out results/robustness] [--stop 20]   (the bench study)
     python -m wmrharness sweep --spec SPEC.toml --out DIR [--scheduler tcp://HOST:PORT]
@@ -110,7 +110,7 @@ def main(argv=None):
     rp = sub.add_parser("reproduce", help="the three configurations of section V and results/REPRODUCTION.md")
     rp.add_argument("--out", default="results")
     rp.add_argument("--step", type=float, default=1e-3)
-    sub.add_parser("interface", help="print the interface tables of the README")
+    sub.add_parser("interface", help="print the interface tables of docs/interface.md")
     sc = sub.add_parser("schemes", help="output_timing under Gauss-Seidel, Jacobi and re-reading masters, results/SCHEMES.md")
     sc.add_argument("--out", default="results")
     rb = sub.add_parser("robustness", help="the controller on a bench: noise, delay, resolution, saturation")

@@ -1,5 +1,5 @@
-"""The README's interface tables, generated from the built FMUs' modelDescription.xml (which
-comes from the variable declarations), so the README cannot drift from the binaries."""
+"""The interface tables of docs/interface.md, generated from the built FMUs' modelDescription.xml (which
+comes from the variable declarations), so the page cannot drift from the binaries."""
 from __future__ import annotations
 
 import os

@@ -49,9 +49,9 @@ def test_bad_input_is_named_exit_2_and_nothing_written(tmp_path, args, needle):
     assert os.listdir(tmp_path) == []
 
 
-def test_readme_interface_tables_are_generated_from_the_built_fmus():
+def test_the_interface_page_is_generated_from_the_built_fmus():
     from conftest import FMU_DIR
     from wmrharness.interface import tables
 
-    readme = open(os.path.join(ROOT, "README.md")).read()
-    assert tables(FMU_DIR) in readme, "README.md is stale: paste `python -m wmrharness interface` into it"
+    page = open(os.path.join(ROOT, "docs", "interface.md")).read()
+    assert tables(FMU_DIR) in page, "docs/interface.md is stale: paste `python -m wmrharness interface` into it"

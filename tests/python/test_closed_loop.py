@@ -25,7 +25,7 @@ def test_proposed_scheme_reproduces_the_measured_section_v_result():
 def test_the_papers_velocity_error_bound_is_not_met_as_documented():
     # The paper claims max |e_theta| <= 5.909e-4 after 4.96 s; with its adaptation law (19) the
     # observer keeps a bias and the error stays about 3 times above (docs/paper-notes.md, item
-    # 5). If this starts failing, the README's reproduction table is stale.
+    # 5). If this starts failing, the reproduction table of docs/results.md is stale.
     m = metrics.compute(section_v("proposed"))
     assert m["max_e_theta_after_4.96s"] > 2 * metrics.PAPER_E_THETA_BOUND, m
     assert m["bias_v_hat_minus_v_last_5s"] > 5e-3 and m["bias_omega_hat_minus_omega_last_5s"] > 0.03, m

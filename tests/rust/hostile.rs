@@ -182,7 +182,7 @@ fn all_reals<A: Abi>(api: &A, c: Comp, vrs: &[Vr]) -> Option<Vec<f64>> {
     }
 }
 
-/// What the standard and the README say a call must return, from what the test did so far:
+/// What the standard and docs/tools.md say a call must return, from what the test did so far:
 /// the instance's state, the experiment, and whether a value was set that may make the model
 /// refuse to initialise or its outputs non-finite (`touched`).
 #[derive(Debug, Clone, Copy)]

@@ -1,4 +1,4 @@
-//! What the README promises about the built FMUs and no other test holds them to, through the
+//! What docs/tools.md promises about the built FMUs and no other test holds them to, through the
 //! raw C ABI: the long-step warning, the stability limit at its exact boundary for each of its
 //! branches, the plant's sub-step bound, the physical rules refused at initialisation with the
 //! parameter's name, fmi2SetDebugLogging's filter, and pointers from another model or already

@@ -32,7 +32,7 @@ fn proposed_scheme_reproduces_the_measured_section_v_result() {
 
 /// Where the paper is not met, on record: its bound 5.909e-4 on |e_theta| after 4.96 s, missed
 /// by a factor of about 3 because law (19) leaves an observer bias (docs/paper-notes.md,
-/// item 5). A failure here means the README's reproduction table is stale.
+/// item 5). A failure here means the reproduction table of docs/results.md is stale.
 #[test]
 fn the_papers_velocity_error_bound_is_not_met_as_documented() {
     let m = metrics("proposed", 1e-3);
