@@ -83,5 +83,4 @@ def compute(res) -> dict:
         "bias_v_hat_minus_v_last_5s": float(np.mean(c("v_hat")[last5] - res["v"][last5])),
         "bias_omega_hat_minus_omega_last_5s": float(np.mean(c("omega_hat")[last5] - res["omega"][last5])),
         "all_finite": bool(finite),
-        "e_source": E_SOURCE,
     }

@@ -23,7 +23,7 @@ def write_csv(res, path):
 
 def write_run(res, config, out_dir, with_figures=True):
     write_csv(res, os.path.join(out_dir, "signals.csv"))
-    m = metrics.compute(res)
+    m = {**metrics.compute(res), "e_source": metrics.E_SOURCE}
     with open(os.path.join(out_dir, "metrics.json"), "w") as f:
         json.dump(m, f, indent=2)
     if with_figures:

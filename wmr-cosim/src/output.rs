@@ -43,7 +43,8 @@ pub fn write_csv(trace: &Trace, path: &Path) -> std::io::Result<()> {
     std::fs::write(path, s)
 }
 
-/// What `metrics.json` says its e_i are (the text of the fmpy harness's `metrics.E_SOURCE`).
+/// What `metrics.json` says its e_i are (the text of the fmpy harness's `metrics.E_SOURCE`);
+/// written into the file only, not into each sweep run's metrics.
 pub const E_SOURCE: &str = "plant pose (x, y, phi) against the reference (controller x_r, y_r, phi_r) at the same communication point, eq. (14)";
 
 /// The metrics of `wmr_model::closed_loop::Metrics`, under the keys of the fmpy harness's
@@ -84,7 +85,6 @@ pub fn metrics(tr: &Trace) -> serde_json::Value {
         "bias_v_hat_minus_v_last_5s": m.bias_v,
         "bias_omega_hat_minus_omega_last_5s": m.bias_omega,
         "all_finite": m.all_finite,
-        "e_source": E_SOURCE,
     })
 }
 
@@ -101,7 +101,8 @@ pub fn write_run(trace: &Trace, out: &Path) -> Result<serde_json::Value, UsageEr
     let tmp = parent.join(format!(".partial-wmr-cosim-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
     std::fs::create_dir_all(&tmp).map_err(io)?;
-    let m = metrics(trace);
+    let mut m = metrics(trace);
+    m["e_source"] = E_SOURCE.into();
     let result = write_csv(trace, &tmp.join("signals.csv")).and_then(|_| {
         std::fs::write(
             tmp.join("metrics.json"),
