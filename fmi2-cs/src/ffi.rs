@@ -19,7 +19,7 @@ use crate::access::{CValue, Fmi2Bool};
 use crate::instance::Instance;
 use crate::logger::{LogSink, Logger};
 use crate::model::Model;
-use crate::states::Function;
+use crate::states::{Function, Version};
 use crate::types::*;
 
 pub use crate::ffi_state::*;
@@ -68,7 +68,8 @@ unsafe fn instance<'a, M: Model>(c: Fmi2Component) -> Option<&'a mut Handle<M>> 
     (h.tag == tag_of::<M>(0)).then_some(h)
 }
 
-/// Runs `f` on the instance behind `c` inside the panic barrier.
+/// Runs `f` on the instance behind `c` inside the panic barrier; the status it returns passes
+/// through [`Instance::returned`], so what an error does to the state is decided in one place.
 pub unsafe fn with<M: Model>(
     c: Fmi2Component,
     func: Function,
@@ -88,7 +89,11 @@ pub unsafe fn with_named<M: Model>(
         return Status::Error as c_int;
     };
     let inst: *mut Instance<M> = &mut h.instance;
-    match catch_unwind(AssertUnwindSafe(|| f(unsafe { &mut *inst }))) {
+    match catch_unwind(AssertUnwindSafe(|| {
+        let inst = unsafe { &mut *inst };
+        let status = f(inst);
+        inst.returned(status)
+    })) {
         Ok(s) => s as c_int,
         Err(p) => {
             let inst = unsafe { &mut *inst };
@@ -154,6 +159,7 @@ pub unsafe fn instantiate<M: Model>(
         };
         let shown = unsafe { cstr(name) }.unwrap_or("");
         let mut log = Logger::new(
+            Version::Fmi2,
             LogSink::C {
                 logger,
                 env: cb.component_environment,

@@ -5,9 +5,11 @@
 //!
 //! Policy for bad input (a value reference that does not exist, a NaN, a parameter outside its
 //! bounds, a call in the wrong state, a step that does not start at the FMU's time): the call
-//! returns fmi2Error, logs "<function>: <reason>" naming the variable, and changes nothing, so the
-//! instance stays usable. A step the model cannot take, or whose result leaves the model's
-//! healthy range, returns fmi2Discard and is rolled back. Only a panic makes the instance fatal.
+//! returns Error, logs "<function>: <reason>" naming the variable (if logging is on), and changes
+//! no value. Under FMI 2.0 the instance stays where it was and usable; under FMI 3.0 it enters
+//! Terminated, as that standard says ([`Instance::returned`]), from where fmi3Reset or
+//! fmi3SetFMUState go on. A step the model cannot take, or whose result leaves the model's
+//! healthy range, returns Discard and is rolled back. Only a panic makes the instance fatal.
 
 use std::ffi::CString;
 use std::sync::Arc;
@@ -149,6 +151,30 @@ impl<M: Model> Instance<M> {
         status
     }
 
+    /// What returning `status` to the importer does to the instance's state: an Error moves it
+    /// to the state its FMI version names ([`Version::state_after_error`]: Terminated under FMI
+    /// 3.0, none under FMI 2.0). Values are left as the refused call found them. Every C entry
+    /// point that takes an instance passes its status through here.
+    pub fn returned(&mut self, status: Status) -> Status {
+        if status != Status::Error || self.state == Fatal {
+            return status;
+        }
+        if let Some(next) = self.version.state_after_error()
+            && next != self.state
+        {
+            self.state = next;
+            self.event(&format!(
+                "{}Error returned: the instance is now in state {} ({}); {} or {} goes on",
+                self.version.prefix(),
+                next.name_in(self.version),
+                "FMI 3.0 section 2.3.1",
+                self.name(Function::Reset),
+                self.name(Function::SetFMUstate),
+            ));
+        }
+        status
+    }
+
     /// Err(Error) with "illegal call sequence" unless the table allows `f` in this state.
     pub fn require(&mut self, f: Function) -> Result<(), Status> {
         self.require_in(f.allowed_in(self.version), self.name(f))
@@ -167,8 +193,19 @@ impl<M: Model> Instance<M> {
             )
         } else {
             let names: Vec<_> = allowed.iter().map(|s| s.name_in(v)).collect();
+            let how = match v.state_after_error() {
+                Some(s) if s == self.state => format!(
+                    "; an instance enters {} by {} or when a call returns {}Error, and leaves it by {} or {}",
+                    s.name_in(v),
+                    self.name(Function::Terminate),
+                    v.prefix(),
+                    self.name(Function::Reset),
+                    self.name(Function::SetFMUstate),
+                ),
+                _ => String::new(),
+            };
             format!(
-                "illegal call sequence: not allowed in state {} (allowed in: {})",
+                "illegal call sequence: not allowed in state {} (allowed in: {}){how}",
                 self.state.name_in(v),
                 if names.is_empty() {
                     "none: this FMU never steps asynchronously".to_string()

@@ -46,16 +46,33 @@ fn row_of(vr: u32, kind: Kind, table: &[Variable]) -> Result<&Variable, String> 
 }
 
 impl<M: Model> Instance<M> {
+    /// Why a variable without a start value cannot be read now (in Instantiated, where FMI 3.0
+    /// allows reading start values only).
+    pub fn no_start_value(&self, name: &str) -> String {
+        format!(
+            "`{name}` has no start value to read in state {} (it is calculated from {} on)",
+            self.state.name_in(self.version),
+            self.name(Function::EnterInitializationMode)
+        )
+    }
+
     /// Checks every reference of a get; refreshes outputs if one is asked for.
     fn prepare_get(&mut self, f: Function, kind: Kind, vrs: &[u32]) -> Result<(), Status> {
         self.require(f)?;
         let table = self.table.clone();
         let mut needs_outputs = false;
         for &vr in vrs {
-            match row_of(vr, kind, &table) {
-                Ok(v) => needs_outputs |= v.causality == Causality::Output,
-                Err(msg) => return Err(self.fail(Status::Error, self.name(f), &msg)),
-            }
+            let why = match row_of(vr, kind, &table) {
+                Ok(v) if self.state == FmiState::Instantiated && v.start.is_none() => {
+                    self.no_start_value(v.name)
+                }
+                Ok(v) => {
+                    needs_outputs |= v.causality == Causality::Output;
+                    continue;
+                }
+                Err(msg) => msg,
+            };
+            return Err(self.fail(Status::Error, self.name(f), &why));
         }
         self.maybe_panic(f);
         if needs_outputs {

@@ -1,8 +1,12 @@
 //! The logger of one instance: the importer's callback (or a Rust closure in tests), the log
-//! categories every model description declares, and fmi2SetDebugLogging's filter.
+//! categories every model description declares, and the filter that loggingOn and
+//! SetDebugLogging set, as each FMI version's text says. A message whose category is off never
+//! reaches the callback, whatever its status: the status code the call returns is then the
+//! importer's only news of it.
 
 use std::ffi::{CString, c_void};
 
+use crate::states::Version;
 use crate::types::{CallbackLogger, Status};
 
 /// The log categories declared in every model description.
@@ -49,12 +53,10 @@ impl LogCategory {
                 "Calls that returned discard (a step the model could not take, rolled back)"
             }
             LogCategory::StatusError => {
-                "Calls that returned an error (bad input, illegal call sequence); always logged"
+                "Calls that returned an error (bad input, illegal call sequence)"
             }
-            LogCategory::StatusFatal => {
-                "Calls that returned fatal (an internal error); always logged"
-            }
-            LogCategory::All => "Every message of every category",
+            LogCategory::StatusFatal => "Calls that returned fatal (an internal error)",
+            LogCategory::All => "Every category above: switching it on or off switches them all",
         }
     }
 
@@ -96,62 +98,75 @@ pub type LogMessage3 = unsafe extern "C" fn(
     *const std::ffi::c_char,
 );
 
+/// The categories a message can be logged in (all but [`LogCategory::All`], which names them
+/// together).
+const MESSAGE_CATEGORIES: usize = LogCategory::All as usize;
+
 /// The logger of one instance with its enabled categories.
 pub struct Logger {
     sink: LogSink,
     name: CString,
-    enabled: [bool; 6],
+    enabled: [bool; MESSAGE_CATEGORIES],
 }
 
 impl Logger {
-    pub fn new(sink: LogSink, instance_name: &str, logging_on: bool) -> Self {
+    /// A logger with the categories that `logging_on`, as an instantiation function of
+    /// `version` received it, enables:
+    /// - FMI 3.0 (section 2.3.1): "If loggingOn = fmi3False, then any logging is disabled and
+    ///   the logMessage callback function must not be called by the FMU. If loggingOn =
+    ///   fmi3True, then all LogCategories are enabled."
+    /// - FMI 2.0 (section 2.1.5): loggingOn = fmi2False disables debug logging, and "which
+    ///   LogCategories the FMU sets is unspecified"; this FMU keeps the categories of the
+    ///   statuses other than fmi2OK (warning, discard, error, fatal) on, so that a call that
+    ///   fails says why, and switches events off. fmi2True enables every category.
+    pub fn new(version: Version, sink: LogSink, instance_name: &str, logging_on: bool) -> Self {
         let name = CString::new(instance_name.replace('\0', "?")).unwrap_or_default();
         let mut l = Self {
             sink,
             name,
-            enabled: [false; 6],
+            enabled: [logging_on; MESSAGE_CATEGORIES],
         };
-        l.set_all(logging_on);
+        if !logging_on && version == Version::Fmi2 {
+            l.enabled = [true; MESSAGE_CATEGORIES];
+            l.enabled[LogCategory::Events as usize] = false;
+        }
         l
     }
 
-    /// loggingOn for all categories; warnings and discards stay on by default (errors and
-    /// fatals are always on).
+    /// SetDebugLogging without categories: "loggingOn applies to all log categories" (FMI 2.0
+    /// section 2.1.5, FMI 3.0 section 2.3.1), each switched on or off.
     pub fn set_all(&mut self, on: bool) {
-        self.enabled = [on; 6];
-        if !on {
-            self.enabled[LogCategory::StatusWarning as usize] = true;
-            self.enabled[LogCategory::StatusDiscard as usize] = true;
-        }
+        self.enabled = [on; MESSAGE_CATEGORIES];
     }
 
-    /// fmi2SetDebugLogging with a list of categories: unknown names are refused, naming the
-    /// declared ones, and nothing changes.
+    /// SetDebugLogging with a list of categories (`logAll` stands for all of them): unknown
+    /// names are refused, naming the declared ones, and nothing changes.
     pub fn set_categories(&mut self, on: bool, names: &[&str]) -> Result<(), String> {
-        let mut idx = Vec::with_capacity(names.len());
+        let mut chosen = Vec::with_capacity(names.len());
         for name in names {
             match LogCategory::ALL.iter().find(|c| c.name() == *name) {
-                Some(c) => idx.push(*c as usize),
+                Some(c) => chosen.push(*c),
                 None => {
                     let known = LogCategory::ALL.map(|c| c.name()).join(", ");
                     return Err(format!("unknown log category `{name}` (declared: {known})"));
                 }
             }
         }
-        for i in idx {
-            self.enabled[i] = on;
+        for c in chosen {
+            match c {
+                LogCategory::All => self.set_all(on),
+                c => self.enabled[c as usize] = on,
+            }
         }
         Ok(())
     }
 
+    /// Whether a message of `status` would reach the callback now.
     pub fn is_enabled(&self, status: Status) -> bool {
-        let c = LogCategory::of(status);
-        matches!(c, LogCategory::StatusError | LogCategory::StatusFatal)
-            || self.enabled[c as usize]
-            || self.enabled[LogCategory::All as usize]
+        self.enabled[LogCategory::of(status) as usize]
     }
 
-    /// Logs `message` (errors and fatals always, the rest if enabled).
+    /// Logs `message` in the category of `status`, if that category is on.
     pub fn log(&mut self, status: Status, message: &str) {
         if !self.is_enabled(status) {
             return;

@@ -1,8 +1,10 @@
 //! The Co-Simulation state machines of FMI 2.0 and FMI 3.0 as one table: per function, its C
-//! name and the states it may be called in, for each version (FMI 2.0 section 4.2.4, after the
-//! Reference FMUs' `MASK_fmi2<Function>`; FMI 3.0 section 4.2, after their `MASK_fmi3<Function>`,
-//! restricted to the states an FMU without event mode, clocks or early return has). The guard of
-//! every entry point and the hostile-importer tests read the same table.
+//! name and the states it may be called in, for each version, each row resting on its own
+//! standard's text (FMI 2.0.5 section 4.2.4, "State Machine of Calling Sequence from Master to
+//! Slave"; FMI 3.0.2 sections 2.3 and 4.2, restricted to the states an FMU without event mode,
+//! clocks or early return has). Where the two texts differ the row has two rules; where they
+//! agree it names one. What an error does to the state is [`Version::state_after_error`]. The
+//! guard of every entry point and the hostile-importer tests read the same table.
 
 /// The FMI version an instance was created through: it names the functions and states in
 /// messages and chooses the column of the table.
@@ -20,12 +22,29 @@ impl Version {
             Version::Fmi3 => "fmi3",
         }
     }
+
+    /// The state a call that returns Error leaves the instance in, if the version names one.
+    ///
+    /// FMI 3.0 section 2.3.1: "If any function called in super state FMU State Settable returns
+    /// fmi3Error, the FMU enters state Terminated" (where getters, the FMU-state functions,
+    /// fmi3Reset and fmi3FreeInstance remain). FMI 2.0 (section 2.1.3, fmi2Error) says only that
+    /// "the simulation cannot be continued with this FMU instance" and that the master may go
+    /// back to a stored FMU state or reset; it names no state, and this layer's FMI 2.0 build
+    /// stays where it was (`None`), which every call sequence FMI 2.0 allows after an error
+    /// (fmi2SetFMUstate, fmi2Reset, fmi2FreeInstance) finds as it expects.
+    pub fn state_after_error(self) -> Option<FmiState> {
+        match self {
+            Version::Fmi2 => None,
+            Version::Fmi3 => Some(FmiState::Terminated),
+        }
+    }
 }
 
 /// The states an instance can be in. There is no Error state: a call refused for bad input
-/// changes nothing (the instance stays where it was), a diverged step is rolled back with
-/// Discard, and only a panic ends in Fatal. The numbers are the codes of the serialised
-/// format. FMI 3.0 calls StepComplete "Step Mode".
+/// changes no value (under FMI 2.0 the instance stays where it was, under FMI 3.0 it enters
+/// Terminated, [`Version::state_after_error`]), a diverged step is rolled back with Discard, and
+/// only a panic ends in Fatal. The numbers are the codes of the serialised format. FMI 3.0 calls
+/// StepComplete "Step Mode".
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FmiState {
     Instantiated = 0,
@@ -71,16 +90,40 @@ impl FmiState {
 
 use FmiState::*;
 
-const GETTABLE: &[FmiState] = &[InitializationMode, StepComplete, Terminated];
-const SETTABLE: &[FmiState] = &[Instantiated, InitializationMode, StepComplete];
-const LIVE: &[FmiState] = &FmiState::LIVE;
-const STATUS: &[FmiState] = &[StepComplete, Terminated];
-const STEPPING: &[FmiState] = &[StepComplete];
-/// fmi2CancelStep needs a step in progress, which a synchronous FMU never has.
-const NONE: &[FmiState] = &[];
+// The rules of more than one function. A comment names the text each rests on.
 
-/// FMI 3.0 allows setting inputs and tunable values in Terminated too.
-const SETTABLE3: &[FmiState] = &[Instantiated, InitializationMode, StepComplete, Terminated];
+/// FMI 2.0, fmi2Get*: initializationMode, stepComplete, terminated (section 4.2.4; its error and
+/// stepFailed states do not occur here). Not in instantiated.
+const GET_FMI2: &[FmiState] = &[InitializationMode, StepComplete, Terminated];
+/// FMI 3.0, fmi3Get*: also in Instantiated, for variables with a start value (section 2.3.2's
+/// table: "Get variable start values as defined in modelDescription.xml"; which variables have
+/// one is `crate::io`'s check), then Initialization Mode (2.3.3), Step Mode (4.2.1) and
+/// Terminated (2.3.8).
+const GET_FMI3: &[FmiState] = &[Instantiated, InitializationMode, StepComplete, Terminated];
+/// fmi2Set* (FMI 2.0 section 4.2.4: instantiated, initializationMode, stepComplete) and fmi3Set*
+/// (FMI 3.0 sections 2.3.2, 2.3.3 and 4.2.1): the two texts agree. Terminated is not among them
+/// in either: FMI 3.0 section 2.3.8 allows only getters there (fmi3Get{VariableType},
+/// fmi3GetOutputDerivatives, fmi3GetDirectionalDerivative and the derivative queries of other
+/// interfaces), besides what the super state FMU State Settable allows in all its states.
+/// Which variables each state accepts (fixed parameters before initialisation only) is
+/// `crate::io`'s check.
+const SETTABLE: &[FmiState] = &[Instantiated, InitializationMode, StepComplete];
+/// The super state FMU State Settable: every live state (FMI 2.0 section 4.2.4 lists
+/// fmi2SetDebugLogging, fmi2Reset and the FMU-state functions in each of its states; FMI 3.0
+/// section 2.3.1 allows fmi3SetDebugLogging, fmi3Reset and the FMU-state functions in the super
+/// state).
+const LIVE: &[FmiState] = &FmiState::LIVE;
+/// FMI 2.0's status queries and fmi2GetRealOutputDerivatives (section 4.2.4: stepComplete,
+/// terminated, besides the error states), and fmi3GetOutputDerivatives (FMI 3.0 sections 4.2.1
+/// and 2.3.8).
+const STATUS: &[FmiState] = &[StepComplete, Terminated];
+/// fmi2DoStep and fmi2Terminate in stepComplete (FMI 2.0 section 4.2.4); fmi3DoStep in Step Mode
+/// (FMI 3.0 section 4.2.1) and fmi3Terminate in the super state Initialized (2.3.4), which for an
+/// FMU without event mode is Step Mode.
+const STEPPING: &[FmiState] = &[StepComplete];
+/// fmi2CancelStep needs a step in progress, which a synchronous FMU never has; a function the
+/// version does not have.
+const NONE: &[FmiState] = &[];
 
 macro_rules! functions {
     ($($f:ident = $name2:literal $allowed2:expr, $name3:literal $allowed3:expr;)+) => {
@@ -133,21 +176,23 @@ functions! {
     ExitInitializationMode = "fmi2ExitInitializationMode" &[InitializationMode], "fmi3ExitInitializationMode" &[InitializationMode];
     Terminate = "fmi2Terminate" STEPPING, "fmi3Terminate" STEPPING;
     Reset = "fmi2Reset" LIVE, "fmi3Reset" LIVE;
-    GetReal = "fmi2GetReal" GETTABLE, "fmi3GetFloat64" GETTABLE;
-    GetInteger = "fmi2GetInteger" GETTABLE, "fmi3GetInt32" GETTABLE;
-    GetBoolean = "fmi2GetBoolean" GETTABLE, "fmi3GetBoolean" GETTABLE;
-    GetString = "fmi2GetString" GETTABLE, "fmi3GetString" GETTABLE;
-    SetReal = "fmi2SetReal" SETTABLE, "fmi3SetFloat64" SETTABLE3;
-    SetInteger = "fmi2SetInteger" SETTABLE, "fmi3SetInt32" SETTABLE3;
-    SetBoolean = "fmi2SetBoolean" SETTABLE, "fmi3SetBoolean" SETTABLE3;
-    SetString = "fmi2SetString" SETTABLE, "fmi3SetString" SETTABLE3;
+    GetReal = "fmi2GetReal" GET_FMI2, "fmi3GetFloat64" GET_FMI3;
+    GetInteger = "fmi2GetInteger" GET_FMI2, "fmi3GetInt32" GET_FMI3;
+    GetBoolean = "fmi2GetBoolean" GET_FMI2, "fmi3GetBoolean" GET_FMI3;
+    GetString = "fmi2GetString" GET_FMI2, "fmi3GetString" GET_FMI3;
+    SetReal = "fmi2SetReal" SETTABLE, "fmi3SetFloat64" SETTABLE;
+    SetInteger = "fmi2SetInteger" SETTABLE, "fmi3SetInt32" SETTABLE;
+    SetBoolean = "fmi2SetBoolean" SETTABLE, "fmi3SetBoolean" SETTABLE;
+    SetString = "fmi2SetString" SETTABLE, "fmi3SetString" SETTABLE;
     GetFMUstate = "fmi2GetFMUstate" LIVE, "fmi3GetFMUState" LIVE;
     SetFMUstate = "fmi2SetFMUstate" LIVE, "fmi3SetFMUState" LIVE;
     FreeFMUstate = "fmi2FreeFMUstate" LIVE, "fmi3FreeFMUState" LIVE;
     SerializedFMUstateSize = "fmi2SerializedFMUstateSize" LIVE, "fmi3SerializedFMUStateSize" LIVE;
     SerializeFMUstate = "fmi2SerializeFMUstate" LIVE, "fmi3SerializeFMUState" LIVE;
     DeSerializeFMUstate = "fmi2DeSerializeFMUstate" LIVE, "fmi3DeserializeFMUState" LIVE;
-    GetDirectionalDerivative = "fmi2GetDirectionalDerivative" GETTABLE, "fmi3GetDirectionalDerivative" GETTABLE;
+    // Not provided by these FMUs (refused with that reason where the table allows the call):
+    // FMI 2.0 section 4.2.4 and FMI 3.0 sections 2.3.3, 4.2.1 and 2.3.8 (not Instantiated).
+    GetDirectionalDerivative = "fmi2GetDirectionalDerivative" GET_FMI2, "fmi3GetDirectionalDerivative" GET_FMI2;
     SetRealInputDerivatives = "fmi2SetRealInputDerivatives" SETTABLE, "" NONE;
     GetRealOutputDerivatives = "fmi2GetRealOutputDerivatives" STATUS, "fmi3GetOutputDerivatives" STATUS;
     DoStep = "fmi2DoStep" STEPPING, "fmi3DoStep" STEPPING;

@@ -10,6 +10,7 @@ use fmu_decl::{Declared, Unit};
 use crate::access::Fmi2Bool;
 use crate::logger::{LogSink, Logger};
 use crate::snapshot::Snapshot;
+use crate::states::Version;
 use crate::{
     Capabilities, DefaultExperiment, FmiState, Function, Instance, Model, ModelError, ModelInfo,
     StateReader, StateWriter, Status, StepError, StepReport,
@@ -138,6 +139,7 @@ fn toy() -> (Instance<Toy>, Lines) {
     let lines: Lines = Arc::default();
     let sink = lines.clone();
     let log = Logger::new(
+        Version::Fmi2,
         LogSink::Rust(Box::new(move |s, _c, m| {
             sink.lock().unwrap().push((s, m.to_string()))
         })),

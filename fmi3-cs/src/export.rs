@@ -38,11 +38,11 @@ macro_rules! export_fmi3 {
                 _token: *const c_char,
                 _res: *const c_char,
                 _visible: bool,
-                _log: bool,
+                log: bool,
                 env: *mut c_void,
                 logger: Option<LogMessage3>,
             ) -> Fmi3Instance {
-                unsafe { ffi::instantiate_other::<M>("ModelExchange", name, env, logger) }
+                unsafe { ffi::instantiate_other::<M>("ModelExchange", name, log, env, logger) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
@@ -72,14 +72,14 @@ macro_rules! export_fmi3 {
                 _token: *const c_char,
                 _res: *const c_char,
                 _visible: bool,
-                _log: bool,
+                log: bool,
                 env: *mut c_void,
                 logger: Option<LogMessage3>,
                 _clock_update: *const c_void,
                 _lock: *const c_void,
                 _unlock: *const c_void,
             ) -> Fmi3Instance {
-                unsafe { ffi::instantiate_other::<M>("ScheduledExecution", name, env, logger) }
+                unsafe { ffi::instantiate_other::<M>("ScheduledExecution", name, log, env, logger) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3FreeInstance(c: Fmi3Instance) {

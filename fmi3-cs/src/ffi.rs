@@ -54,24 +54,12 @@ pub fn get_version() -> *const c_char {
     c"3.0".as_ptr()
 }
 
-/// Logs `msg` through `logger` (if the importer gave one) for a call that has no instance.
-unsafe fn log_without_instance(
-    logger: Option<LogMessage3>,
-    env: *mut c_void,
-    name: &str,
-    msg: &str,
-) {
-    if let Some(logger) = logger {
-        let mut log = Logger::new(LogSink::C3 { logger, env }, name, false);
-        log.log(Status::Error, msg);
-    }
-}
-
 /// fmi3InstantiateModelExchange and fmi3InstantiateScheduledExecution: this FMU offers
-/// Co-Simulation only.
+/// Co-Simulation only. The reason goes to `logger` if the importer gave one and `logging_on`.
 pub unsafe fn instantiate_other<M: Model>(
     interface: &str,
     name: *const c_char,
+    logging_on: bool,
     env: *mut c_void,
     logger: Option<LogMessage3>,
 ) -> Fmi3Instance {
@@ -81,7 +69,10 @@ pub unsafe fn instantiate_other<M: Model>(
             "fmi3Instantiate{interface}: {} provides Co-Simulation only (use fmi3InstantiateCoSimulation)",
             M::info().model_identifier
         );
-        unsafe { log_without_instance(logger, env, shown, &msg) };
+        if let Some(logger) = logger {
+            let sink = LogSink::C3 { logger, env };
+            Logger::new(Version::Fmi3, sink, shown, logging_on).log(Status::Error, &msg);
+        }
     };
     let _ = catch_unwind(AssertUnwindSafe(body));
     std::ptr::null_mut()
@@ -108,7 +99,7 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
             // FMI 3.0 allows no logger: messages then go nowhere.
             None => LogSink::Rust(Box::new(|_, _, _| {})),
         };
-        let mut log = Logger::new(sink, shown, logging_on);
+        let mut log = Logger::new(Version::Fmi3, sink, shown, logging_on);
         let mut refuse = |msg: String| {
             log.log(Status::Error, &format!("{F}: {msg}"));
             std::ptr::null_mut()
@@ -243,6 +234,11 @@ pub unsafe fn get<M: Model, T: CValue>(
             let time = time_reference(inst.variable_count());
             if T::KIND != Kind::Real || !vrs.contains(&time) {
                 return inst.get(vrs, out);
+            }
+            if inst.state() == FmiState::Instantiated {
+                // The independent variable has no start value (FMI 3.0 section 2.4.7).
+                let why = inst.no_start_value("time");
+                return inst.fail(Status::Error, inst.name(T::GET), &why);
             }
             // A request that includes `time`: the declared variables first, then the time.
             let others: Vec<u32> = vrs.iter().copied().filter(|&v| v != time).collect();

@@ -99,10 +99,11 @@ def test_a_mixed_pair_fmi3_plant_with_fmi2_controller_gives_the_same_signals():
     assert np.array_equal(a.view(np.uint64), b.view(np.uint64))
 
 
-def _running(name, tag, log=None):
+def _running(name, tag, log=None, logging_on=True):
+    """An instance with loggingOn (fmpy's default is off, and FMI 3.0 then calls no logMessage)."""
     md = read_model_description(fmi3(name))
     fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(fmi3(name)), modelIdentifier=name, instanceName=tag)
-    fmu.instantiate(logMessage=log)
+    fmu.instantiate(logMessage=log, loggingOn=logging_on)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     return fmu, vr
 
@@ -161,38 +162,81 @@ def test_fmi3_states_round_trip_and_an_fmi2_state_is_refused_by_its_token():
 def test_fmi3_refuses_bad_calls_with_a_message_naming_the_fmi3_function():
     seen, log = _messages()
     fmu, vr = _running("wmr_controller", "bad", log)
+    instantiated = fmu.getFMUState()
+
+    def last_error():
+        return next(m for status, m in reversed(seen) if status == 3)
     # Illegal call sequence: a step before initialisation.
     with pytest.raises(Exception):
         fmu.doStep(0.0, 1e-3)
-    assert "fmi3DoStep: illegal call sequence: not allowed in state Instantiated (allowed in: StepMode)" in seen[-1][1]
+    assert "fmi3DoStep: illegal call sequence: not allowed in state Instantiated (allowed in: StepMode)" in last_error()
+    # FMI 3.0 section 2.3.1: after fmi3Error the instance is in Terminated, and says so.
+    assert "now in state Terminated" in seen[-1][1]
+    with pytest.raises(Exception):
+        fmu.enterInitializationMode(startTime=0.0)
+    assert "not allowed in state Terminated" in last_error() and "when a call returns fmi3Error" in last_error()
+
+    def refused(call, *words):
+        """`call` fails with a message holding `words`; the state saved before goes on."""
+        with pytest.raises(Exception):
+            call()
+        assert all(w in last_error() for w in words), last_error()
+        fmu.setFMUState(instantiated)
+
+    fmu.setFMUState(instantiated)
     # A NaN and an out-of-range parameter, refused by name.
-    with pytest.raises(Exception):
-        fmu.setFloat64([vr["l1"]], [float("nan")])
-    assert "fmi3SetFloat64" in seen[-1][1] and "`l1`" in seen[-1][1]
-    with pytest.raises(Exception):
-        fmu.setInt32([vr["observer"]], [7])
-    assert "fmi3SetInt32" in seen[-1][1] and "`observer`" in seen[-1][1]
-    # The independent variable cannot be set; a type this FMU has none of is named.
-    with pytest.raises(Exception):
-        fmu.setFloat64([vr["time"]], [1.0])
-    assert "independent variable" in seen[-1][1]
+    refused(lambda: fmu.setFloat64([vr["l1"]], [float("nan")]), "fmi3SetFloat64", "`l1`")
+    refused(lambda: fmu.setInt32([vr["observer"]], [7]), "fmi3SetInt32", "`observer`")
+    # The independent variable cannot be set, nor read before it has a value.
+    refused(lambda: fmu.setFloat64([vr["time"]], [1.0]), "independent variable")
+    refused(lambda: fmu.getFloat64([vr["time"]]), "`time` has no start value")
+    # Start values are read in Instantiated (section 2.3.2).
+    start = {v.name: v.start for v in read_model_description(fmi3("wmr_controller")).modelVariables}
+    assert fmu.getFloat64([vr["l1"]]) == [float(start["l1"])]
     fmu.enterInitializationMode(startTime=0.0)
     fmu.exitInitializationMode()
+    running = fmu.getFMUState()
     # A step that does not start at the FMU's time, and a negative step.
     with pytest.raises(Exception):
         fmu.doStep(0.5, 1e-3)
-    assert "fmi3DoStep" in seen[-1][1] and "use fmi3SetFMUState to go back" in seen[-1][1]
+    assert "fmi3DoStep" in last_error() and "use fmi3SetFMUState to go back" in last_error()
+    fmu.setFMUState(running)
     with pytest.raises(Exception):
         fmu.doStep(0.0, -1e-3)
+    fmu.setFMUState(running)
     # Functions this FMU does not provide say why.
     with pytest.raises(Exception):
         fmu.enterEventMode()
-    assert "fmi3EnterEventMode: this FMU has no event mode" in seen[-1][1]
-    # Still usable after every refusal.
+    assert "fmi3EnterEventMode: this FMU has no event mode" in last_error()
+    # Setting in Terminated is refused (section 2.3.8 allows getters only there).
+    with pytest.raises(Exception):
+        fmu.setFloat64([vr["x"]], [0.1])
+    # The saved state goes on as if no call had failed.
+    fmu.setFMUState(running)
     fmu.setFloat64([vr["x"], vr["y"], vr["phi"]], [0.1, 0.2, 0.0])
     _, terminate, early, last = fmu.doStep(0.0, 1e-3)
     assert (terminate, early, last) == (False, False, pytest.approx(1e-3))
     fmu.terminate()
+    with pytest.raises(Exception):
+        fmu.setFloat64([vr["x"]], [0.1])
+    fmu.freeFMUState(instantiated)
+    fmu.freeFMUState(running)
+    fmu.freeInstance()
+
+
+def test_fmi3_with_logging_off_calls_no_log_message_and_the_status_still_tells():
+    """fmpy's default loggingOn = False: FMI 3.0 section 2.3.1 forbids any logMessage call, so
+    a refusal shows as its status alone (fmpy raises), and logging switched on shows why."""
+    seen, log = _messages()
+    fmu, vr = _running("wmr_plant", "quiet", log, logging_on=False)
+    with pytest.raises(Exception, match="fmi3DoStep failed with status 3"):
+        fmu.doStep(0.0, 1e-3)
+    assert seen == []
+    fmu.reset()
+    fmu.setDebugLogging(True, [])
+    with pytest.raises(Exception):
+        fmu.doStep(0.0, 1e-3)
+    assert any("fmi3DoStep: illegal call sequence" in m for _, m in seen), seen
     fmu.freeInstance()
 
 
@@ -201,10 +245,10 @@ def test_fmi3_refuses_an_instantiation_token_from_another_build_or_version():
     md2 = read_model_description(fmi2("wmr_plant"))
     fmu = FMU3Slave(guid=md2.guid, unzipDirectory=extract(fmi3("wmr_plant")), modelIdentifier="wmr_plant", instanceName="tok")
     with pytest.raises(Exception, match="Failed to instantiate"):
-        fmu.instantiate(logMessage=log)
+        fmu.instantiate(logMessage=log, loggingOn=True)
     assert "instantiationToken" in seen[-1][1] and "another build, version or FMI version" in seen[-1][1]
     fmu = FMU3Slave(guid=read_model_description(fmi3("wmr_plant")).guid, unzipDirectory=extract(fmi3("wmr_plant")),
                     modelIdentifier="wmr_plant", instanceName="ev")
     with pytest.raises(Exception, match="Failed to instantiate"):
-        fmu.instantiate(logMessage=log, eventModeUsed=True)
+        fmu.instantiate(logMessage=log, loggingOn=True, eventModeUsed=True)
     assert "eventModeUsed = true" in seen[-1][1]

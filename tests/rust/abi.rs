@@ -14,7 +14,12 @@ pub type Handle = *mut c_void;
 pub trait Abi: Sync {
     type Log: Default;
     const VERSION: &'static str;
-    fn create(&self, log: &Self::Log) -> Handle;
+    /// A new instance logging into `log`, with `logging_on` as the instantiation's loggingOn.
+    fn create(&self, log: &Self::Log, logging_on: bool) -> Handle;
+    /// Whether a fresh instance with `logging_on` may call the logger for a refused call:
+    /// FMI 3.0 not at all with loggingOn = false (section 2.3.1); this FMU's FMI 2.0 build keeps
+    /// the status categories on (FMI 2.0 section 2.1.5 leaves the choice to the FMU).
+    fn logs_errors_when_created(logging_on: bool) -> bool;
     fn take(log: &Self::Log) -> Vec<String>;
     /// fmi2SetupExperiment; `None` in FMI 3.0, where fmi3EnterInitializationMode takes its
     /// arguments.
@@ -68,11 +73,14 @@ pub trait Abi: Sync {
 impl Abi for Api {
     type Log = Log;
     const VERSION: &'static str = "fmi2";
-    fn create(&self, log: &Log) -> Handle {
+    fn create(&self, log: &Log, logging_on: bool) -> Handle {
         // fmi2-cs copies the callback functions at fmi2Instantiate (src/ffi.rs), so they need
         // not outlive this call.
         let cb = log.callbacks();
-        self.new_instance(c"prop", &cb, false)
+        self.new_instance(c"prop", &cb, logging_on)
+    }
+    fn logs_errors_when_created(_: bool) -> bool {
+        true
     }
     fn take(log: &Log) -> Vec<String> {
         log.take()
@@ -156,8 +164,11 @@ impl Abi for Api {
 impl Abi for Api3 {
     type Log = Log3;
     const VERSION: &'static str = "fmi3";
-    fn create(&self, log: &Log3) -> Handle {
-        self.new_instance(c"prop", log)
+    fn create(&self, log: &Log3, logging_on: bool) -> Handle {
+        self.new_instance_logging(c"prop", log, logging_on)
+    }
+    fn logs_errors_when_created(logging_on: bool) -> bool {
+        logging_on
     }
     fn take(log: &Log3) -> Vec<String> {
         log.take()
@@ -235,4 +246,15 @@ impl Abi for Api3 {
     fn free(&self, c: Handle) {
         unsafe { (self.free_instance)(c) }
     }
+}
+
+/// The instance state stored in a serialised FMU state (its code: 0 Instantiated, 1
+/// InitializationMode, 2 StepComplete / Step Mode, 3 Terminated) and every other byte of it
+/// but the checksum, read by the layout `fmi2_cs::snapshot` documents.
+pub fn split_state(buf: &[u8]) -> (u32, Vec<u8>) {
+    let u32_at = |i: usize| u32::from_le_bytes(buf[i..i + 4].try_into().unwrap());
+    assert_eq!(&buf[..8], fmi2_cs::snapshot::MAGIC);
+    let at = 16 + u32_at(12) as usize;
+    let rest = [&buf[..at], &buf[at + 4..buf.len() - 8]].concat();
+    (u32_at(at), rest)
 }

@@ -5,7 +5,7 @@
 use std::ffi::{CStr, c_char, c_int};
 
 use proptest::prelude::*;
-use wmr_fmu_tests::abi::Abi;
+use wmr_fmu_tests::abi::{Abi, split_state};
 use wmr_fmu_tests::raw::{
     Api, Comp, DISCARD, ERROR, FATAL, Log, OK, State, Vr, WARNING, closed_loop,
 };
@@ -191,6 +191,8 @@ struct Oracle {
     start: f64,
     stop: Option<f64>,
     touched: bool,
+    /// Initialisation ended since the last reset: the outputs have values.
+    ran: bool,
 }
 
 const GETTABLE: [St; 3] = [St::InitializationMode, St::StepComplete, St::Terminated];
@@ -204,14 +206,14 @@ impl Oracle {
             start: 0.0,
             stop: None,
             touched: false,
+            ran: false,
         }
     }
 
-    /// The status a set of value `x` on `vr` must return (`v3`: FMI 3.0, which also allows
-    /// setting in Terminated; a fixed parameter only before initialisation in both).
-    fn set(&self, vars: &[Var], vr: u32, x: f64, kind: Kind, v3: bool) -> c_int {
-        let settable = SETTABLE.contains(&self.st) || (v3 && self.st == St::Terminated);
-        let ok = settable
+    /// The status a set of value `x` on `vr` must return (the same states in both versions; a
+    /// fixed parameter only before initialisation).
+    fn set(&self, vars: &[Var], vr: u32, x: f64, kind: Kind) -> c_int {
+        let ok = SETTABLE.contains(&self.st)
             && vars.get(vr as usize).is_some_and(|v| {
                 v.kind == kind
                     && v.causality != "output"
@@ -223,11 +225,18 @@ impl Oracle {
         if ok { OK } else { ERROR }
     }
 
-    /// The statuses a get of `vr` may return.
-    fn get(&self, vars: &[Var], vr: u32, kind: Kind) -> Vec<c_int> {
+    /// The statuses a get of `vr` may return (`v3`: FMI 3.0, which also reads start values in
+    /// Instantiated, and whose Terminated may be reached before the outputs had values).
+    fn get(&self, vars: &[Var], vr: u32, kind: Kind, v3: bool) -> Vec<c_int> {
         match vars.get(vr as usize) {
+            Some(v) if v3 && self.st == St::Instantiated && v.kind == kind => {
+                vec![if v.causality == "output" { ERROR } else { OK }]
+            }
             Some(v) if GETTABLE.contains(&self.st) && v.kind == kind => {
-                if v.causality == "output" && (self.touched || self.st == St::InitializationMode) {
+                let unsure = self.touched
+                    || self.st == St::InitializationMode
+                    || (self.st == St::Terminated && !self.ran);
+                if v.causality == "output" && unsure {
                     vec![OK, ERROR]
                 } else {
                     vec![OK]
@@ -238,12 +247,27 @@ impl Oracle {
     }
 }
 
-fn run_sequence<A: Abi>(api: &A, id: &str, ops: &[Op]) -> Result<(), TestCaseError> {
+fn run_sequence<A: Abi>(
+    api: &A,
+    id: &str,
+    logging_on: bool,
+    ops: &[Op],
+) -> Result<(), TestCaseError> {
     let vars = variables(id);
     let reals = real_vrs(&vars);
+    // The Reals with a start value, which FMI 3.0 reads in Instantiated too.
+    let started: Vec<Vr> = reals
+        .iter()
+        .copied()
+        .filter(|&v| vars[v as usize].causality != "output")
+        .collect();
     let v3 = A::VERSION == "fmi3";
     let log = A::Log::default();
-    let c = api.create(&log);
+    let c = api.create(&log, logging_on);
+    // Whether an error may reach the logger: the instantiation's loggingOn, then each
+    // SetDebugLogging (which switches every category). Neither reset nor a restored FMU state
+    // changes the logging settings.
+    let mut errors_logged = A::logs_errors_when_created(logging_on);
     prop_assert!(!c.is_null());
     let mut states: Vec<(State, Oracle)> = Vec::new();
     let mut blobs: Vec<(Vec<u8>, Oracle)> = Vec::new();
@@ -253,15 +277,29 @@ fn run_sequence<A: Abi>(api: &A, id: &str, ops: &[Op]) -> Result<(), TestCaseErr
     let mut experiment = (0.0, None);
     for op in ops {
         // Reading the values first: a read refreshes the cached outputs that a snapshot holds.
-        let reals_before = all_reals(api, c, &reals);
+        let readable = if v3 && o.st == St::Instantiated {
+            &started
+        } else {
+            &reals
+        };
+        let reals_before = all_reals(api, c, readable);
         if o.st == St::Instantiated {
-            prop_assert!(reals_before.is_none(), "values read before initialisation");
-        } else if !o.touched && o.st != St::InitializationMode {
+            prop_assert_eq!(
+                reals_before.is_some(),
+                v3,
+                "start values read before initialisation (FMI 3.0 only)"
+            );
+        } else if !o.touched && o.st != St::InitializationMode && (o.ran || !v3) {
             prop_assert!(
                 reals_before.is_some(),
                 "{op:?}: the values of a clean instance are unreadable"
             );
         }
+        if v3 && reals_before.is_none() {
+            // A refused read is an fmi3Error like any other.
+            o.st = St::Terminated;
+        }
+        let _ = A::take(&log);
         let before = api.serialized(c);
         // The statuses this call may return, and the oracle after it (for each status).
         let mut expect: Vec<c_int> = vec![ERROR];
@@ -299,6 +337,7 @@ fn run_sequence<A: Abi>(api: &A, id: &str, ops: &[Op]) -> Result<(), TestCaseErr
                 if o.st == St::InitializationMode {
                     expect = if o.touched { vec![OK, ERROR] } else { vec![OK] };
                     next.st = St::StepComplete;
+                    next.ran = true;
                 }
                 api.exit_init(c)
             }
@@ -315,16 +354,17 @@ fn run_sequence<A: Abi>(api: &A, id: &str, ops: &[Op]) -> Result<(), TestCaseErr
                 api.reset(c)
             }
             Op::SetReal(v, x) => {
-                expect = vec![o.set(&vars, *v, *x, Kind::Real, v3)];
+                expect = vec![o.set(&vars, *v, *x, Kind::Real)];
                 next.touched = true;
                 api.set_real(c, *v, *x)
             }
             Op::GetReal(v) => {
                 expect = if v3 && *v as usize == vars.len() {
-                    // FMI 3.0's independent variable `time`, after the declared ones.
+                    // FMI 3.0's independent variable `time`, after the declared ones: no start
+                    // value, so not in Instantiated.
                     vec![if GETTABLE.contains(&o.st) { OK } else { ERROR }]
                 } else {
-                    o.get(&vars, *v, Kind::Real)
+                    o.get(&vars, *v, Kind::Real, v3)
                 };
                 let (s, out) = api.get_reals(c, &[*v]);
                 if s == OK {
@@ -337,16 +377,16 @@ fn run_sequence<A: Abi>(api: &A, id: &str, ops: &[Op]) -> Result<(), TestCaseErr
                 s
             }
             Op::SetInteger(v, x) => {
-                expect = vec![o.set(&vars, *v, *x as f64, Kind::Integer, v3)];
+                expect = vec![o.set(&vars, *v, *x as f64, Kind::Integer)];
                 next.touched = true;
                 api.set_int(c, *v, *x)
             }
             Op::GetInteger(v) => {
-                expect = o.get(&vars, *v, Kind::Integer);
+                expect = o.get(&vars, *v, Kind::Integer, v3);
                 api.get_int(c, *v)
             }
             Op::GetBoolean(v) => {
-                expect = o.get(&vars, *v, Kind::Boolean);
+                expect = o.get(&vars, *v, Kind::Boolean, v3);
                 api.get_bool(c, *v)
             }
             Op::DoStep(offset, h) => {
@@ -400,8 +440,11 @@ fn run_sequence<A: Abi>(api: &A, id: &str, ops: &[Op]) -> Result<(), TestCaseErr
                     let st = api.state_size(c, s, &mut n);
                     if st == OK {
                         let mut buf = vec![0u8; n];
-                        // A too-small buffer first: refused.
+                        // A too-small buffer first: refused (under FMI 3.0 into Terminated).
                         prop_assert_eq!(api.serialize(c, s, &mut buf, n.saturating_sub(1)), ERROR);
+                        if v3 {
+                            next.st = St::Terminated;
+                        }
                         let st = api.serialize(c, s, &mut buf, n);
                         if st == OK {
                             blobs.push((buf, saved));
@@ -478,14 +521,25 @@ fn run_sequence<A: Abi>(api: &A, id: &str, ops: &[Op]) -> Result<(), TestCaseErr
             },
             Op::DebugLogging(on) => {
                 expect = vec![OK];
+                errors_logged = *on;
                 api.debug_logging(c, *on)
             }
         };
+        let lines = A::take(&log);
+        if !errors_logged {
+            prop_assert!(
+                lines.is_empty(),
+                "{}: {:?} with logging off called the logger: {:?}",
+                A::VERSION,
+                op,
+                lines
+            );
+        }
         prop_assert!(
             status != FATAL,
             "{}: {op:?} returned Fatal: {:?}",
             A::VERSION,
-            A::take(&log)
+            lines
         );
         prop_assert!(
             expect.contains(&status),
@@ -495,20 +549,35 @@ fn run_sequence<A: Abi>(api: &A, id: &str, ops: &[Op]) -> Result<(), TestCaseErr
             o,
             status,
             expect,
-            A::take(&log)
+            lines
         );
         if status == OK || status == WARNING || status == DISCARD {
             o = next;
         }
         if status == ERROR {
-            // A rejected call changes nothing.
-            prop_assert_eq!(
-                api.serialized(c),
-                before,
-                "{}: {:?} returned Error but changed the instance",
-                A::VERSION,
-                op
-            );
+            let after = api.serialized(c);
+            if v3 {
+                // A rejected call changes no value and leaves the instance in Terminated (FMI
+                // 3.0 section 2.3.1).
+                let (state, rest) = split_state(after.as_deref().unwrap());
+                prop_assert_eq!(state, 3, "{:?} returned fmi3Error: not in Terminated", op);
+                prop_assert_eq!(
+                    rest,
+                    split_state(before.as_deref().unwrap()).1,
+                    "{:?} returned fmi3Error but changed a value",
+                    op
+                );
+                o.st = St::Terminated;
+            } else {
+                // A rejected call changes nothing.
+                prop_assert_eq!(
+                    after,
+                    before,
+                    "{}: {:?} returned Error but changed the instance",
+                    A::VERSION,
+                    op
+                );
+            }
         }
         if status == DISCARD {
             prop_assert_eq!(
@@ -557,16 +626,19 @@ fn sequences<A: Abi>(api: &A, id: &str, cases: u32) {
             .map_or(first_int, |i| i as u32 + 1);
         // Sequences biased towards a running instance: a legal prefix, then anything.
         let prefix = [Op::Setup(0.0, None), Op::EnterInit, Op::ExitInit];
+        // Instances with loggingOn on and off (a fifth of them: off must stay off).
         let strategy = (
             any::<bool>(),
+            proptest::bool::weighted(0.8),
             proptest::collection::vec(op(n, first_int..last_int), 1..40),
         )
-            .prop_map(move |(legal_start, ops)| {
-                if legal_start {
+            .prop_map(move |(legal_start, logging_on, ops)| {
+                let ops: Vec<Op> = if legal_start {
                     prefix.iter().cloned().chain(ops).collect()
                 } else {
                     ops
-                }
+                };
+                (logging_on, ops)
             });
         // Seeded, so a run is repeatable; failing cases are kept in
         // tests/rust/hostile.proptest-regressions and replayed first on every later run.
@@ -585,7 +657,9 @@ fn sequences<A: Abi>(api: &A, id: &str, cases: u32) {
         let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &[seed; 32]);
         let mut runner = TestRunner::new_with_rng(config, rng);
         runner
-            .run(&strategy, |ops| run_sequence(api, id, &ops))
+            .run(&strategy, |(logging_on, ops)| {
+                run_sequence(api, id, logging_on, &ops)
+            })
             .unwrap_or_else(|e| panic!("{id} ({}): {e}", A::VERSION));
     }
 }

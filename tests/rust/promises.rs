@@ -193,10 +193,14 @@ fn physical_rules_are_refused_at_initialisation_naming_the_parameter() {
     }
 }
 
-/// Events arrive only when their category is on; errors always do, even when their own
-/// category is switched off; an unknown category is refused.
+/// FMI 2.0's logging, by its text (section 2.1.5): with loggingOn = fmi2False at instantiation
+/// the FMU chooses the categories ("which LogCategories the FMU sets is unspecified"): this one
+/// keeps the statuses other than fmi2OK, so errors arrive and events do not. After that "logger
+/// should only be called for log categories that were enabled": a category switched off by
+/// fmi2SetDebugLogging is silent, errors included, and fmi2SetDebugLogging(fmi2False, 0) silences
+/// all. An unknown category is refused.
 #[test]
-fn debug_logging_filters_by_category_and_errors_always_arrive() {
+fn debug_logging_filters_by_category_errors_included() {
     let api = Api::of("wmr_plant");
     let log = Log::default();
     let cb = log.callbacks();
@@ -206,10 +210,18 @@ fn debug_logging_filters_by_category_and_errors_always_arrive() {
         unsafe { (api.set_debug_logging)(c, on as i32, ptrs.len(), ptrs.as_ptr()) }
     };
     let reset = || assert_eq!(unsafe { (api.reset)(c) }, OK);
+    let refused = || assert_eq!(api.step(c, 0.0, 1e-3), ERROR);
     reset();
     assert!(
         log.take().is_empty(),
         "logEvents is off with loggingOn = false"
+    );
+    refused();
+    assert!(
+        log.take()
+            .iter()
+            .any(|l| l.starts_with("3: fmi2DoStep: illegal call sequence")),
+        "errors arrive with loggingOn = false"
     );
     assert_eq!(set(true, &[c"logEvents"]), OK);
     reset();
@@ -220,14 +232,14 @@ fn debug_logging_filters_by_category_and_errors_always_arrive() {
     );
     assert_eq!(set(false, &[c"logEvents", c"logStatusError"]), OK);
     reset();
-    assert!(log.take().is_empty(), "logEvents switched off again");
-    assert_eq!(api.step(c, 0.0, 1e-3), ERROR);
+    refused();
     assert!(
-        log.take()
-            .iter()
-            .any(|l| l.starts_with("3: fmi2DoStep: illegal call sequence")),
-        "errors arrive with logStatusError off"
+        log.take().is_empty(),
+        "logEvents and logStatusError switched off: no event, no error"
     );
+    assert_eq!(set(true, &[c"logNonsense"]), ERROR);
+    assert!(log.take().is_empty(), "an error with logStatusError off");
+    assert_eq!(set(true, &[c"logStatusError"]), OK);
     assert_eq!(set(true, &[c"logNonsense"]), ERROR);
     assert!(
         log.take()
@@ -237,6 +249,21 @@ fn debug_logging_filters_by_category_and_errors_always_arrive() {
     assert_eq!(set(true, &[]), OK, "all categories on");
     reset();
     assert!(!log.take().is_empty());
+    assert_eq!(set(false, &[]), OK, "all categories off");
+    reset();
+    refused();
+    assert!(log.take().is_empty(), "fmi2SetDebugLogging(fmi2False, 0)");
+    assert_eq!(
+        set(true, &[c"logAll"]),
+        OK,
+        "logAll switches every category on"
+    );
+    reset();
+    refused();
+    let lines = log.take();
+    assert!(
+        lines.iter().any(|l| l.starts_with("0: ")) && lines.iter().any(|l| l.starts_with("3: "))
+    );
     unsafe { (api.free_instance)(c) };
 }
 

@@ -28,7 +28,11 @@ impl Log3 {
     }
 }
 
-unsafe extern "C" fn record(
+/// The logMessage callback that records into the [`Log3`] given as instance environment.
+///
+/// # Safety
+/// `env` is NULL or a live [`Log3`]; `msg` a NUL-terminated string.
+pub unsafe extern "C" fn record(
     env: *mut c_void,
     status: c_int,
     _cat: *const c_char,
@@ -128,14 +132,20 @@ impl Api3 {
         Self::load(&lib, &token)
     }
 
+    /// An instance with loggingOn = true (every category on), so refusals can be read.
     pub fn new_instance(&self, name: &CStr, log: &Log3) -> Inst {
+        self.new_instance_logging(name, log, true)
+    }
+
+    /// An instance with `logging_on` as fmi3InstantiateCoSimulation's loggingOn.
+    pub fn new_instance_logging(&self, name: &CStr, log: &Log3, logging_on: bool) -> Inst {
         unsafe {
             (self.instantiate_cs)(
                 name.as_ptr(),
                 self.token.as_ptr(),
                 c"/tmp/".as_ptr(),
                 false,
-                false,
+                logging_on,
                 false,
                 false,
                 std::ptr::null(),
@@ -182,9 +192,28 @@ impl Api3 {
         unsafe { (self.enter_initialization_mode)(c, false, 0.0, 0.0, false, 0.0) }
     }
 
-    /// A fresh instance driven legally into `st`.
+    /// fmi3DeserializeFMUState of `bytes`, then fmi3SetFMUState: the instance becomes what the
+    /// buffer holds.
+    pub fn restore(&self, c: Inst, bytes: &[u8]) {
+        let mut st: State = std::ptr::null_mut();
+        unsafe {
+            assert_eq!(
+                (self.deserialize_fmu_state)(c, bytes.as_ptr(), bytes.len(), &mut st),
+                OK
+            );
+            assert_eq!((self.set_fmu_state)(c, st), OK);
+            assert_eq!((self.free_fmu_state)(c, &mut st), OK);
+        }
+    }
+
+    /// A fresh instance driven legally into `st` (loggingOn = true).
     pub fn instance_in(&self, log: &Log3, st: St3) -> Inst {
-        let c = self.new_instance(c"inst", log);
+        self.instance_in_logging(log, st, true)
+    }
+
+    /// [`Api3::instance_in`] with `logging_on` at instantiation.
+    pub fn instance_in_logging(&self, log: &Log3, st: St3, logging_on: bool) -> Inst {
+        let c = self.new_instance_logging(c"inst", log, logging_on);
         assert!(!c.is_null(), "{:?}", log.take());
         if st >= St3::InitializationMode {
             assert_eq!(self.enter_init(c), OK);
