@@ -279,6 +279,39 @@ mod tests {
         );
     }
 
+    /// Saturation is symmetric and per wheel: each voltage beyond +-u_max drives the motor as
+    /// +-u_max would, on either side, and one wheel's clipping leaves the other's voltage alone.
+    #[test]
+    fn saturation_clips_both_signs_on_both_wheels() {
+        let params = PlantParams {
+            saturate: true,
+            u_max: 12.0,
+            ..PlantParams::default()
+        };
+        let p = Plant::new(params, 0.0).unwrap();
+        for (u, driven) in [
+            ([30.0, -30.0], [12.0, -12.0]),
+            ([-30.0, 30.0], [-12.0, 12.0]),
+            ([-12.5, 5.0], [-12.0, 5.0]),
+            ([5.0, -12.5], [5.0, -12.0]),
+            ([-12.0, 12.0], [-12.0, 12.0]),
+        ] {
+            assert_eq!(p.drive(u), driven, "{u:?}");
+            assert_eq!(p.saturates(u), u != driven, "{u:?}");
+        }
+        // The motion under a clipped voltage is the motion under the limit itself.
+        let run = |saturate: bool, u: [f64; 2]| {
+            let mut p = Plant::new(PlantParams { saturate, ..params }, 0.0).unwrap();
+            for _ in 0..50 {
+                p.step(u, 1e-3);
+            }
+            *p.state()
+        };
+        assert_eq!(run(true, [-40.0, 20.0]), run(false, [-12.0, 12.0]));
+        assert_eq!(run(true, [7.0, -40.0]), run(false, [7.0, -12.0]));
+        assert_ne!(run(true, [7.0, -40.0]), run(false, [7.0, -40.0]));
+    }
+
     #[test]
     fn substeps_are_bounded() {
         let p = Plant::new(PlantParams::default(), 0.0).unwrap();

@@ -288,6 +288,30 @@ mod tests {
         assert_eq!(out[1], out[0], "before the delay: the first sample");
     }
 
+    /// The resolution rounds to the nearest multiple on both sides of zero alike, x and y with
+    /// quantum_xy, phi with quantum_phi.
+    #[test]
+    fn resolution_is_symmetric_and_per_coordinate() {
+        let p = SensorParams {
+            quantum_xy: 1e-2,
+            quantum_phi: 0.1,
+            ..Default::default()
+        };
+        let s = Sensor::new(p, 0.0, [0.0; 3]).unwrap();
+        for (pose, measured) in [
+            ([0.0149, -0.0149, 0.26], [0.01, -0.01, 0.3]),
+            ([-0.0151, 0.0151, -0.26], [-0.02, 0.02, -0.3]),
+            ([0.004, -0.004, 0.04], [0.0, 0.0, 0.0]),
+        ] {
+            let got = s.sample(pose);
+            for i in 0..3 {
+                assert!((got[i] - measured[i]).abs() < 1e-15, "{pose:?}: {got:?}");
+            }
+            let mirrored = s.sample(pose.map(|x| -x));
+            assert_eq!(mirrored, got.map(|x| -x), "{pose:?}");
+        }
+    }
+
     #[test]
     fn noise_has_its_standard_deviation_and_a_seed_repeats_it() {
         let p = SensorParams {
