@@ -60,12 +60,12 @@ def test_invalid_parameter_is_refused_at_exit_initialization_and_nothing_is_lost
     ctrl = master.Fmu(CONTROLLER, "c")
     try:
         ctrl.slave.setupExperiment(startTime=0.0)
-        ctrl.set("gamma1", 1.5)  # inside its declared range, but 0 < gamma1 < 1 is required by (29)
+        ctrl.set("gamma1", 1.0)  # on its declared max, but 0 < gamma1 < 1 is required by (29)
         ctrl.slave.enterInitializationMode()
         ctrl.slave.setReal(ctrl.vr(["x", "y"]), [0.1, 0.2])
         with pytest.raises(master.FMICallException):
             ctrl.slave.exitInitializationMode()
-        assert "parameter `gamma1` = 1.5: must satisfy 0 < value < 1" in ctrl.messages[-1][1]
+        assert "parameter `gamma1` = 1: must satisfy 0 < value < 1" in ctrl.messages[-1][1]
         # Still in initialisation mode with every value kept: fix the parameter and go on.
         ctrl.set("gamma1", 0.8)
         ctrl.slave.exitInitializationMode()

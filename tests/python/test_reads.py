@@ -2,31 +2,10 @@
 master may read, leaves every signal of every FMU bit-identical, in both FMI versions. Checked
 on each FMU alone (an FMU state restored and the second half rerun under other read patterns)
 and on the closed loop in Gauss-Seidel and Jacobi order with random extra reads."""
-import math
-import os
-
 import numpy as np
 import pytest
 
-from conftest import FMU_DIR
-from units import Unit
-
-H = 1e-3
-VERSIONS = {"2.0": FMU_DIR, "3.0": os.path.join(FMU_DIR, "fmi3")}
-
-
-def path(version, name):
-    return os.path.join(VERSIONS[version], f"{name}.fmu")
-
-
-def inputs(name, k):
-    """Deterministic inputs at point k: voltages for the plant, a pose near the reference
-    circle for the controller and the sensor."""
-    t = k * H
-    if name == "wmr_plant":
-        return {"u1": 1.0 + math.sin(3 * t), "u2": 0.5 * math.cos(2 * t)}
-    return {"x": 0.1 + 0.5 * math.sin(t), "y": 0.2 + 0.5 * (1 - math.cos(t)), "phi": 0.9 * t}
-
+from units import H, VERSIONS, Unit, initialised, inputs, path
 
 # Each FMU with parameters that give its state something to carry (the controller in both
 # output timings and with its prefilter; the sensor's noise, losses and delay line).
@@ -68,14 +47,6 @@ def drive(unit, name, k0, k1, reads):
     return np.array(unit.get(unit.outputs()))
 
 
-def started(version, name, params, tag):
-    u = Unit(path(version, name), tag)
-    for n, v in {**params, **inputs(name, 0)}.items():
-        u.set(n, v)
-    u.fmu.exitInitializationMode()
-    return u
-
-
 def bits(a):
     return np.asarray(a, dtype=float).view(np.uint64).tolist()
 
@@ -84,7 +55,7 @@ def bits(a):
 @pytest.mark.parametrize("name, params", CASES)
 def test_a_restored_state_reruns_to_the_same_bits_whatever_the_reads(version, name, params):
     half, end = 300, 600
-    u = started(version, name, params, "reads")
+    u = initialised(version, name, params, "reads")
     drive(u, name, 0, half, Reads("every"))
     state = u.get_state()
     ends = {"none": drive(u, name, half, end, Reads("none"))}
@@ -92,7 +63,7 @@ def test_a_restored_state_reruns_to_the_same_bits_whatever_the_reads(version, na
         u.set_state(state)
         ends[f"{kind}{seed}"] = drive(u, name, half, end, Reads(kind, seed))
     u.close()
-    fresh = started(version, name, params, "fresh")
+    fresh = initialised(version, name, params, "fresh")
     ends["fresh, no reads"] = drive(fresh, name, 0, end, Reads("none"))
     fresh.close()
     want = bits(ends["none"])
@@ -103,7 +74,7 @@ def test_a_restored_state_reruns_to_the_same_bits_whatever_the_reads(version, na
 def closed_loop(version, scheme, extra):
     """2 s of the closed loop: the plant's outputs and the controller's at the master's own reads
     every point, with `extra` reads (a Reads) before and after every call of the exchange."""
-    plant = started(version, "wmr_plant", {}, f"p-{scheme}")
+    plant = initialised(version, "wmr_plant", {}, f"p-{scheme}")
     ctrl = Unit(path(version, "wmr_controller"), f"c-{scheme}")
     for n, v in zip(["x", "y", "phi"], plant.get(["x", "y", "phi"])):
         ctrl.set(n, v)

@@ -140,9 +140,9 @@ fn physical_rules_are_refused_at_initialisation_naming_the_parameter() {
         (
             "wmr_controller",
             "gamma1",
-            1.5,
+            1.0,
             0.8,
-            "`gamma1` = 1.5: must satisfy 0 < value < 1",
+            "`gamma1` = 1: must satisfy 0 < value < 1",
         ),
         (
             "wmr_controller",

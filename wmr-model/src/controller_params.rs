@@ -128,8 +128,8 @@ pub struct ControllerParams {
     #[var(name = "beta1", start = 1.0, min = POSITIVE, description = "Sliding surface gain beta1 (eq. 29)")]
     #[var(name = "beta2", start = 1.0, min = POSITIVE, description = "Sliding surface gain beta2 (eq. 29)")]
     pub beta: [f64; 2],
-    #[var(name = "gamma1", start = 0.8, min = POSITIVE, description = "Terminal exponent gamma1, 0 < gamma1 < 1 (eq. 29)")]
-    #[var(name = "gamma2", start = 0.8, min = POSITIVE, description = "Terminal exponent gamma2, 0 < gamma2 < 1 (eq. 29)")]
+    #[var(name = "gamma1", start = 0.8, min = POSITIVE, max = 1.0, description = "Terminal exponent gamma1, 0 < gamma1 < 1 (eq. 29)")]
+    #[var(name = "gamma2", start = 0.8, min = POSITIVE, max = 1.0, description = "Terminal exponent gamma2, 0 < gamma2 < 1 (eq. 29)")]
     pub gamma: [f64; 2],
     /// k_i1, the linear reaching gains of (31): [k11, k21].
     #[var(name = "k11", start = 5.0, min = POSITIVE, description = "Linear reaching gain k11 (eq. 31)")]
@@ -140,7 +140,7 @@ pub struct ControllerParams {
     #[var(name = "k22", start = 5.0, min = POSITIVE, description = "Power reaching gain k22 (eq. 31)")]
     pub k_pow: [f64; 2],
     /// Reaching exponent rho, 0 < rho < 1 (eq. 31)
-    #[var(start = 0.3, min = POSITIVE)]
+    #[var(start = 0.3, min = POSITIVE, max = 1.0)]
     pub rho: f64,
     #[var(name = "eta1", start = 0.1, min = POSITIVE, description = "Robust margin eta1 (eq. 32)")]
     #[var(name = "eta2", start = 0.1, min = POSITIVE, description = "Robust margin eta2 (eq. 32)")]

@@ -102,7 +102,7 @@ pub struct RobotParams {
     /// Motor torque constant
     #[var(name = "K_T", unit = "N.m/A", start = 0.2639, min = POSITIVE)]
     pub k_t: f64,
-    /// Back-emf constant
+    /// Back-emf constant (not used by the controller: the terms a12 v, a22 omega of eq. 4 it enters are inside g1, g2, which the fuzzy systems approximate)
     #[var(name = "K_b", unit = "V.s/rad", start = 0.019, min = 0.0)]
     pub k_b: f64,
     /// Armature resistance
