@@ -324,11 +324,23 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
-    /// A model built from the present values, or the logged error naming the parameter.
+    /// A model built from the present values, or the logged error naming the parameter. The
+    /// rules are checked on leaving initialisation mode and whenever an output is read in it;
+    /// a refusal in a getter says so.
     pub(crate) fn configured(&mut self, f: Function) -> Result<Box<M>, Status> {
         match M::configure(&self.vars, self.start_time) {
             Ok(m) => Ok(Box::new(m)),
-            Err(e) => Err(self.fail(Status::Error, self.name(f), &e.0)),
+            Err(e) if f == Function::ExitInitializationMode => {
+                Err(self.fail(Status::Error, self.name(f), &e.0))
+            }
+            Err(e) => {
+                let why = format!(
+                    "the outputs cannot be calculated in initialisation mode: {} (the parameters' rules are checked when an output is read here and at {})",
+                    e.0,
+                    self.name(Function::ExitInitializationMode)
+                );
+                Err(self.fail(Status::Error, self.name(f), &why))
+            }
         }
     }
 

@@ -34,9 +34,9 @@ def cmd_run(args):
     from .system import System
 
     system = System.load(args.system)
-    res = master.run(args.fmu_dir, stop=args.stop, step=args.step, parameter_set=args.config,
-                     sets=args.set, progress=True, system=system, scheme=args.scheme)
-    with Staged(args.out) as tmp:
+    with Staged(args.out) as tmp:  # an --out that cannot be written fails before the run
+        res = master.run(args.fmu_dir, stop=args.stop, step=args.step, parameter_set=args.config,
+                         sets=args.set, progress=True, system=system, scheme=args.scheme)
         m = write_run(res, args.config, tmp, with_figures=not args.no_figures)
     print(json.dumps(m, indent=2))
 

@@ -326,6 +326,8 @@ def communication_points(stop, step, steps=None):
         raise MasterError(f"--step {step}: the communication step must be a positive number")
     if not (np.isfinite(stop) and stop > 0):
         raise MasterError(f"--stop {stop}: the stop time must be a positive number")
+    if (step if steps is None else steps[0]) > stop * (1 + 1e-9):
+        raise MasterError(f"--step {step} is longer than the run (0 to {stop} s): no step would be taken")
     if steps is None:
         n = int(round(stop / step))
         return (np.arange(n + 1) * step).tolist(), [float(step)] * n

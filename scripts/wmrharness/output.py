@@ -9,6 +9,7 @@ import shutil
 import tempfile
 
 from . import metrics, plots
+from .system import MasterError
 
 
 def write_csv(res, path):
@@ -39,8 +40,11 @@ class Staged:
 
     def __enter__(self):
         parent = os.path.dirname(self.final)
-        os.makedirs(parent, exist_ok=True)
-        self.tmp = tempfile.mkdtemp(prefix=".partial-", dir=parent)
+        try:
+            os.makedirs(parent, exist_ok=True)
+            self.tmp = tempfile.mkdtemp(prefix=".partial-", dir=parent)
+        except OSError as e:
+            raise MasterError(f"--out {self.final}: cannot write there ({e.strerror})") from None
         return self.tmp
 
     def __exit__(self, exc_type, exc, tb):

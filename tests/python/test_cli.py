@@ -34,8 +34,10 @@ def test_run_writes_csv_metrics_and_figures(tmp_path):
         (["--set", "controller.observer=1.5"], "not an integer"),
         (["--set", "robot.m=3"], "no component 'robot'"),
         (["--set", "plant.m=-40"], "`m` = -40 is outside its range (0, inf)"),
-        (["--set", "controller.gamma1=1.5"], "parameter `gamma1` = 1.5: must satisfy 0 < value < 1"),
+        (["--set", "controller.gamma1=1.5"], "`gamma1` = 1.5 is outside its range (0, 1]"),
+        (["--set", "controller.gamma1=1"], "parameter `gamma1` = 1: must satisfy 0 < value < 1"),
         (["--step", "-0.001"], "positive"),
+        (["--step", "1"], "--step 1.0 is longer than the run (0 to 0.5 s)"),
         (["--config", "fast"], "unknown parameter set 'fast' (one of proposed, ism, hgo, output_error, long_step, pose_noise)"),
     ],
 )
@@ -47,6 +49,13 @@ def test_bad_input_is_named_exit_2_and_nothing_written(tmp_path, args, needle):
     assert len(lines) == 1 and lines[0].startswith("error:") and needle in lines[0], r.stderr
     assert not out.exists()
     assert os.listdir(tmp_path) == []
+
+
+def test_an_out_folder_that_cannot_be_written_is_named_before_the_run():
+    r = cli("run", "--out", "/proc/wmr-run")
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    assert r.stderr.strip() == "error: --out /proc/wmr-run: cannot write there (No such file or directory)", r.stderr
+    assert r.stdout == ""
 
 
 def test_the_interface_page_is_generated_from_the_built_fmus():

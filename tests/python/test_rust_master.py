@@ -45,7 +45,7 @@ def test_rust_master_equals_fmpy_master_to_the_last_bit(tmp_path, args):
             assert mr[k] == mp[k], k
 
 
-@pytest.mark.parametrize("args, needle", [(["--set", "plant.mass=3"], '"mass"'), (["--step", "-1"], "positive"), (["--config", "fast"], "unknown parameter set"), (["--bogus"], "unknown option"), (["--set", "plant.m=-40"], "`m` = -40 is outside its range (0, inf)"), (["--set", "controller.gamma1=1"], "parameter `gamma1` = 1: must satisfy 0 < value < 1"), (["--set", "controller.gamma1=1.5"], "`gamma1` = 1.5 is outside its range (0, 1]")])
+@pytest.mark.parametrize("args, needle", [(["--set", "plant.mass=3"], '"mass"'), (["--step", "-1"], "positive"), (["--config", "fast"], "unknown parameter set"), (["--bogus"], "unknown option"), (["--set", "plant.m=-40"], "`m` = -40 is outside its range (0, inf)"), (["--set", "controller.gamma1=1"], "parameter `gamma1` = 1: must satisfy 0 < value < 1"), (["--set", "controller.gamma1=1.5"], "`gamma1` = 1.5 is outside its range (0, 1]"), (["--step", "1", "--stop", "0.5"], "--step 1 is longer than the run (0 to 0.5 s)")])
 def test_rust_master_bad_input_is_named_exit_2_and_nothing_written(tmp_path, args, needle):
     out = tmp_path / "run"
     r = rust("--stop", "0.5", "--out", str(out), *args)

@@ -171,6 +171,17 @@ fn physical_rules_are_refused_at_initialisation_naming_the_parameter() {
             "{id}.{name} is inside its range"
         );
         api.enter_init(c);
+        // Reading an output in initialisation mode checks the rules too, and says so.
+        let output = vr(&md, if id == "wmr_plant" { "x" } else { "u1" });
+        assert_eq!(api.get(c, &[output]).0, ERROR, "{id}.{name}");
+        let lines = log.take();
+        assert!(
+            lines.iter().any(|l| l.starts_with(
+                "3: fmi2GetReal: the outputs cannot be calculated in initialisation mode: parameter "
+            ) && l.contains(want)
+                && l.contains("checked when an output is read here and at fmi2ExitInitializationMode")),
+            "{id}.{name}: {lines:?}"
+        );
         assert_eq!(
             unsafe { (api.exit_initialization_mode)(c) },
             ERROR,

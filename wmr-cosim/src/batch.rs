@@ -130,7 +130,7 @@ impl<'a> Batch<'a> {
         let system = self.system;
         let fmus = self.fmus;
         let prepared = (|| {
-            check_times(r.stop, r.step)?;
+            check_times(system, r.stop, r.step)?;
             let bindings = system
                 .bindings(&r.parameter_set, &r.sets)
                 .map_err(UsageError)?;

@@ -425,7 +425,7 @@ pub fn run_paced(
     sets: &[String],
     mut pacer: Option<pacing::Pacer>,
 ) -> Result<(Trace, Option<pacing::Pacer>), UsageError> {
-    check_times(stop, step)?;
+    check_times(system, stop, step)?;
     let bindings = system.bindings(set, sets).map_err(UsageError)?;
     let times = communication_points(system, stop, step);
     let mut s = Session::start(system, fmus, &bindings, times.last().copied(), Read::All)?;
@@ -434,16 +434,23 @@ pub fn run_paced(
     Ok((trace, pacer))
 }
 
-/// The stop time and step of a run, or the error naming the bad one.
-pub fn check_times(stop: f64, step: f64) -> Result<(), UsageError> {
+/// The stop time and step of a run of `system`, or the error naming the bad one: a positive
+/// step no longer than the run, a stop time after the system's start time.
+pub fn check_times(system: &System, stop: f64, step: f64) -> Result<(), UsageError> {
+    let t0 = system.experiment.start;
     if !(step.is_finite() && step > 0.0) {
         return Err(UsageError(format!(
             "--step {step}: the communication step must be a positive number"
         )));
     }
-    if !(stop.is_finite() && stop > 0.0) {
+    if !(stop.is_finite() && stop > t0) {
         return Err(UsageError(format!(
-            "--stop {stop}: the stop time must be a positive number"
+            "--stop {stop}: the stop time must be a number after the start time {t0}"
+        )));
+    }
+    if step > (stop - t0) * (1.0 + 1e-9) {
+        return Err(UsageError(format!(
+            "--step {step} is longer than the run ({t0} to {stop} s): no step would be taken"
         )));
     }
     Ok(())
