@@ -1,6 +1,6 @@
-//! [`export_fmi2!`]: the `#[no_mangle] extern "C"` symbols of one model type.
+//! [`export_fmi2!`](crate::export_fmi2): the `#[no_mangle] extern "C"` symbols of one model type.
 
-/// Emits the 34 FMI 2.0 common and Co-Simulation functions for one [`Model`] type. Invoke once,
+/// Emits the 34 FMI 2.0 common and Co-Simulation functions for one [`fmu_core::Model`] type. Invoke once,
 /// in the `cdylib` crate of the FMU.
 #[macro_export]
 macro_rules! export_fmi2 {
@@ -204,7 +204,7 @@ macro_rules! export_fmi2 {
                 unsafe {
                     ffi::unsupported::<M>(
                         c,
-                        $crate::states::Function::GetDirectionalDerivative,
+                        $crate::fmu_core::states::Function::GetDirectionalDerivative,
                         "not provided (providesDirectionalDerivative = false)",
                     )
                 }
@@ -220,7 +220,7 @@ macro_rules! export_fmi2 {
                 unsafe {
                     ffi::unsupported::<M>(
                         c,
-                        $crate::states::Function::SetRealInputDerivatives,
+                        $crate::fmu_core::states::Function::SetRealInputDerivatives,
                         "not supported (canInterpolateInputs = false): inputs are held over a step",
                     )
                 }
@@ -236,7 +236,7 @@ macro_rules! export_fmi2 {
                 unsafe {
                     ffi::unsupported::<M>(
                         c,
-                        $crate::states::Function::GetRealOutputDerivatives,
+                        $crate::fmu_core::states::Function::GetRealOutputDerivatives,
                         "not supported (maxOutputDerivativeOrder = 0)",
                     )
                 }
@@ -255,7 +255,7 @@ macro_rules! export_fmi2 {
                 unsafe {
                     ffi::unsupported::<M>(
                         c,
-                        $crate::states::Function::CancelStep,
+                        $crate::fmu_core::states::Function::CancelStep,
                         "no asynchronous step to cancel (canRunAsynchronuously = false)",
                     )
                 }
@@ -269,7 +269,7 @@ macro_rules! export_fmi2 {
                 unsafe {
                     ffi::get_status::<M>(
                         c,
-                        $crate::states::Function::GetStatus,
+                        $crate::fmu_core::states::Function::GetStatus,
                         k,
                         v as *mut c_void,
                     )
@@ -292,7 +292,7 @@ macro_rules! export_fmi2 {
                 unsafe {
                     ffi::get_status::<M>(
                         c,
-                        $crate::states::Function::GetIntegerStatus,
+                        $crate::fmu_core::states::Function::GetIntegerStatus,
                         k,
                         v as *mut c_void,
                     )
@@ -315,7 +315,7 @@ macro_rules! export_fmi2 {
                 unsafe {
                     ffi::get_status::<M>(
                         c,
-                        $crate::states::Function::GetStringStatus,
+                        $crate::fmu_core::states::Function::GetStringStatus,
                         k,
                         v as *mut c_void,
                     )

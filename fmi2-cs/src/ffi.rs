@@ -1,4 +1,4 @@
-//! The C boundary: generic bodies of the 34 `fmi2*` functions, and [`export_fmi2!`] that emits
+//! The C boundary: generic bodies of the 34 `fmi2*` functions, and [`export_fmi2!`](crate::export_fmi2) that emits
 //! them as `#[no_mangle] extern "C"` symbols for one model type.
 //!
 //! # Safety
@@ -11,123 +11,20 @@
 
 #![allow(clippy::missing_safety_doc)]
 
-use std::any::Any;
-use std::ffi::{CStr, c_char, c_int, c_void};
+use std::ffi::{c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use crate::access::{CValue, Fmi2Bool};
-use crate::instance::Instance;
-use crate::logger::{LogSink, Logger};
-use crate::model::Model;
-use crate::states::{Function, Version};
+use fmu_core::access::CValue;
+use fmu_core::boundary::{cstr, into_component, null_arg, slice, slice_mut, with};
+use fmu_core::logger::{LogSink, Logger};
+use fmu_core::states::{Function, Version};
+use fmu_core::{Instance, Model};
+
+use crate::access::Fmi2Bool;
 use crate::types::*;
 
-pub use crate::ffi_state::*;
-
-/// The instance behind an fmi2Component, with a tag that tells our instances from foreign
-/// pointers (another model's instance, a freed one).
-#[repr(C)]
-pub struct Handle<M: Model> {
-    tag: u64,
-    instance: Instance<M>,
-}
-
-/// The tag of `M`'s instances and states: a hash of its model identifier.
-pub(crate) fn tag_of<M: Model>(salt: u64) -> u64 {
-    M::info()
-        .model_identifier
-        .bytes()
-        .fold(0xcbf2_9ce4_8422_2325 ^ salt, |h, b| {
-            (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
-        })
-}
-
-pub(crate) const FREED: u64 = 0xdead_dead_dead_dead;
-
-fn panic_message(p: &(dyn Any + Send)) -> String {
-    p.downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| p.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "unknown panic payload".into())
-}
-
-pub unsafe fn cstr<'a>(p: *const c_char) -> Option<&'a str> {
-    if p.is_null() {
-        None
-    } else {
-        unsafe { CStr::from_ptr(p) }.to_str().ok()
-    }
-}
-
-/// The instance behind `c`, if it is one of `M`'s live instances.
-unsafe fn instance<'a, M: Model>(c: Fmi2Component) -> Option<&'a mut Handle<M>> {
-    if c.is_null() || !(c as usize).is_multiple_of(std::mem::align_of::<Handle<M>>()) {
-        return None;
-    }
-    let h = unsafe { &mut *(c as *mut Handle<M>) };
-    (h.tag == tag_of::<M>(0)).then_some(h)
-}
-
-/// Runs `f` on the instance behind `c` inside the panic barrier; the status it returns passes
-/// through [`Instance::returned`], so what an error does to the state is decided in one place.
-pub unsafe fn with<M: Model>(
-    c: Fmi2Component,
-    func: Function,
-    f: impl FnOnce(&mut Instance<M>) -> Status,
-) -> c_int {
-    unsafe { with_named::<M>(c, |inst| inst.name(func), f) }
-}
-
-/// [`with`] for a function the table does not hold (one a version adds that this layer does
-/// not provide): `name` gives its C name for the panic message.
-pub unsafe fn with_named<M: Model>(
-    c: Fmi2Component,
-    name: impl FnOnce(&Instance<M>) -> &'static str,
-    f: impl FnOnce(&mut Instance<M>) -> Status,
-) -> c_int {
-    let Some(h) = (unsafe { instance::<M>(c) }) else {
-        return Status::Error as c_int;
-    };
-    let inst: *mut Instance<M> = &mut h.instance;
-    match catch_unwind(AssertUnwindSafe(|| {
-        let inst = unsafe { &mut *inst };
-        let status = f(inst);
-        inst.returned(status)
-    })) {
-        Ok(s) => s as c_int,
-        Err(p) => {
-            let inst = unsafe { &mut *inst };
-            let name = name(inst);
-            inst.on_panic(name, &panic_message(&*p)) as c_int
-        }
-    }
-}
-
-/// A slice from a C array, empty when `n` is 0 (the pointer may then be NULL); `None` when the
-/// pointer is NULL for a non-empty array.
-pub unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
-    if n == 0 {
-        Some(&[])
-    } else if p.is_null() || !(p as usize).is_multiple_of(std::mem::align_of::<T>()) {
-        None
-    } else {
-        Some(unsafe { std::slice::from_raw_parts(p, n) })
-    }
-}
-
-pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
-    if n == 0 {
-        Some(&mut [])
-    } else if p.is_null() || !(p as usize).is_multiple_of(std::mem::align_of::<T>()) {
-        None
-    } else {
-        Some(unsafe { std::slice::from_raw_parts_mut(p, n) })
-    }
-}
-
-pub fn null_arg<M: Model>(inst: &mut Instance<M>, func: Function, what: &str) -> Status {
-    inst.fail(Status::Error, inst.name(func), &format!("{what} is NULL"))
-}
+pub use fmu_core::boundary::free_instance;
+pub use fmu_core::fmu_state::*;
 
 pub fn get_types_platform() -> *const c_char {
     c"default".as_ptr()
@@ -208,44 +105,13 @@ pub unsafe fn instantiate<M: Model>(
     catch_unwind(AssertUnwindSafe(body)).unwrap_or(std::ptr::null_mut())
 }
 
-/// The component handle of a new instance (freed by [`free_instance`]).
-pub fn into_component<M: Model>(instance: Instance<M>) -> Fmi2Component {
-    Box::into_raw(Box::new(Handle {
-        tag: tag_of::<M>(0),
-        instance,
-    })) as Fmi2Component
-}
-
-pub unsafe fn free_instance<M: Model>(c: Fmi2Component) {
-    if let Some(h) = unsafe { instance::<M>(c) } {
-        h.tag = FREED;
-        let boxed = unsafe { Box::from_raw(c as *mut Handle<M>) };
-        let _ = catch_unwind(AssertUnwindSafe(move || drop(boxed)));
-    }
-}
-
 pub unsafe fn set_debug_logging<M: Model>(
     c: Fmi2Component,
     on: Fmi2Boolean,
     n: usize,
     categories: *const Fmi2String,
 ) -> c_int {
-    const F: Function = Function::SetDebugLogging;
-    unsafe {
-        with::<M>(c, F, |inst| {
-            let Some(cats) = slice(categories, n) else {
-                return null_arg(inst, F, "categories");
-            };
-            let mut names = Vec::with_capacity(n);
-            for &p in cats {
-                match cstr(p) {
-                    Some(s) => names.push(s),
-                    None => return null_arg(inst, F, "a category name"),
-                }
-            }
-            inst.set_debug_logging(on != FMI2_FALSE, &names)
-        })
-    }
+    unsafe { fmu_core::boundary::set_debug_logging::<M>(c, on != FMI2_FALSE, n, categories) }
 }
 
 pub unsafe fn setup_experiment<M: Model>(
@@ -267,25 +133,9 @@ pub unsafe fn setup_experiment<M: Model>(
     }
 }
 
-macro_rules! simple {
-    ($fn:ident, $method:ident, $f:ident) => {
-        pub unsafe fn $fn<M: Model>(c: Fmi2Component) -> c_int {
-            unsafe { with::<M>(c, Function::$f, |inst| inst.$method()) }
-        }
-    };
-}
-simple!(
-    enter_initialization_mode,
-    enter_initialization_mode,
-    EnterInitializationMode
-);
-simple!(
-    exit_initialization_mode,
-    exit_initialization_mode,
-    ExitInitializationMode
-);
-simple!(terminate, terminate, Terminate);
-simple!(reset, reset, Reset);
+pub use fmu_core::boundary::{
+    enter_initialization_mode, exit_initialization_mode, reset, terminate,
+};
 
 /// fmi2GetReal, fmi2GetInteger, fmi2GetBoolean (`T` = [`Fmi2Bool`] for fmi2Boolean arrays).
 pub unsafe fn get<M: Model, T: CValue>(
@@ -400,11 +250,41 @@ pub unsafe fn get_status<M: Model>(
     }
 }
 
+/// fmi2GetRealStatus of `inst`: fmi2LastSuccessfulTime is provided, any other kind is Discard.
+pub fn real_status<M: Model>(inst: &mut Instance<M>, kind: c_int, out: &mut f64) -> Status {
+    const F: Function = Function::GetRealStatus;
+    if let Err(s) = inst.require(F) {
+        return s;
+    }
+    if kind == FMI2_LAST_SUCCESSFUL_TIME {
+        *out = inst.last_successful_time();
+        Status::Ok
+    } else {
+        let why = format!("status kind {kind} is not provided (only fmi2LastSuccessfulTime)");
+        inst.fail(Status::Discard, inst.name(F), &why)
+    }
+}
+
+/// fmi2GetBooleanStatus of `inst`: fmi2Terminated is provided, any other kind is Discard.
+pub fn boolean_status<M: Model>(inst: &mut Instance<M>, kind: c_int, out: &mut bool) -> Status {
+    const F: Function = Function::GetBooleanStatus;
+    if let Err(s) = inst.require(F) {
+        return s;
+    }
+    if kind == FMI2_TERMINATED {
+        *out = inst.terminated();
+        Status::Ok
+    } else {
+        let why = format!("status kind {kind} is not provided (only fmi2Terminated)");
+        inst.fail(Status::Discard, inst.name(F), &why)
+    }
+}
+
 pub unsafe fn get_real_status<M: Model>(c: Fmi2Component, kind: c_int, out: *mut f64) -> c_int {
     const F: Function = Function::GetRealStatus;
     unsafe {
         with::<M>(c, F, |inst| match out.as_mut() {
-            Some(o) => inst.real_status(kind, o),
+            Some(o) => real_status(inst, kind, o),
             None => null_arg(inst, F, "value"),
         })
     }
@@ -420,7 +300,7 @@ pub unsafe fn get_boolean_status<M: Model>(
         with::<M>(c, F, |inst| match out.as_mut() {
             Some(o) => {
                 let mut b = false;
-                let s = inst.boolean_status(kind, &mut b);
+                let s = boolean_status(inst, kind, &mut b);
                 if s == Status::Ok {
                     *o = b as Fmi2Boolean;
                 }

@@ -16,8 +16,8 @@ use std::ffi::{c_char, c_int, c_void};
 use fmu_decl::{Declared, Kind};
 
 use crate::ffi;
-use crate::model::Model;
 use crate::types::{CallbackFunctions, CallbackLogger};
+use fmu_core::Model;
 
 thread_local! {
     static COUNTING: Cell<bool> = const { Cell::new(false) };

@@ -8,12 +8,11 @@ use std::sync::{Arc, Mutex};
 use fmu_decl::{Declared, Unit};
 
 use crate::access::Fmi2Bool;
-use crate::logger::{LogSink, Logger};
-use crate::snapshot::Snapshot;
-use crate::states::Version;
-use crate::{
+use fmu_core::logger::{LogSink, Logger};
+use fmu_core::snapshot::Snapshot;
+use fmu_core::{
     Capabilities, DefaultExperiment, FmiState, Function, Instance, Model, ModelError, ModelInfo,
-    StateReader, StateWriter, Status, StepError, StepReport,
+    StateReader, StateWriter, Status, StepError, StepReport, Version,
 };
 
 #[derive(Debug, Clone, PartialEq, Declared)]
@@ -161,11 +160,11 @@ fn running() -> (Instance<Toy>, Lines) {
 fn last_successful_time_and_terminated(i: &mut Instance<Toy>) -> (f64, bool) {
     let (mut t, mut term) = (f64::NAN, false);
     assert_eq!(
-        i.real_status(crate::types::FMI2_LAST_SUCCESSFUL_TIME, &mut t),
+        crate::ffi::real_status(i, crate::types::FMI2_LAST_SUCCESSFUL_TIME, &mut t),
         Status::Ok
     );
     assert_eq!(
-        i.boolean_status(crate::types::FMI2_TERMINATED, &mut term),
+        crate::ffi::boolean_status(i, crate::types::FMI2_TERMINATED, &mut term),
         Status::Ok
     );
     (t, term)
@@ -181,7 +180,7 @@ fn last(l: &Lines) -> String {
 
 #[test]
 fn table_is_valid_and_value_references_follow_the_declaration() {
-    crate::description::check::<Toy>().unwrap();
+    fmu_core::declaration::check::<Toy>().unwrap();
     let md = crate::description::model_description::<Toy>().unwrap();
     for (name, vr) in [
         ("u", U),

@@ -17,30 +17,7 @@ pub type Fmi2Byte = c_char;
 pub const FMI2_TRUE: Fmi2Boolean = 1;
 pub const FMI2_FALSE: Fmi2Boolean = 0;
 
-/// fmi2Status.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Status {
-    Ok = 0,
-    Warning = 1,
-    Discard = 2,
-    Error = 3,
-    Fatal = 4,
-    Pending = 5,
-}
-
-impl Status {
-    pub fn name(self) -> &'static str {
-        match self {
-            Status::Ok => "fmi2OK",
-            Status::Warning => "fmi2Warning",
-            Status::Discard => "fmi2Discard",
-            Status::Error => "fmi2Error",
-            Status::Fatal => "fmi2Fatal",
-            Status::Pending => "fmi2Pending",
-        }
-    }
-}
+pub use fmu_core::Status;
 
 /// fmi2Type.
 pub const FMI2_MODEL_EXCHANGE: c_int = 0;
@@ -52,9 +29,7 @@ pub const FMI2_PENDING_STATUS: c_int = 1;
 pub const FMI2_LAST_SUCCESSFUL_TIME: c_int = 2;
 pub const FMI2_TERMINATED: c_int = 3;
 
-/// fmi2CallbackLogger: `void (*)(env, instanceName, status, category, message, ...)`.
-pub type CallbackLogger =
-    unsafe extern "C" fn(Fmi2ComponentEnvironment, Fmi2String, c_int, Fmi2String, Fmi2String, ...);
+pub use fmu_core::logger::CallbackLogger;
 
 /// fmi2CallbackFunctions.
 #[repr(C)]

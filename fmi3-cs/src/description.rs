@@ -5,10 +5,10 @@
 //! through a `Float64Type` of that unit named after it (`declaredType`), as the Reference FMUs
 //! do, rather than as a `unit` attribute on the variable.
 
-use fmi2_cs::description::{
+use fmu_core::declaration::{
     check_table, default_experiment, initial, log_categories, output_dependencies, unit_definitions,
 };
-use fmi2_cs::model::{Model, ModelInfo};
+use fmu_core::{Model, ModelInfo};
 use fmu_decl::{Causality, Kind, OwnedValue, Variable};
 use model_description::fmi3 as md;
 
@@ -67,7 +67,7 @@ fn var(v: &Variable, vr: u32) -> md::Variable {
 
 /// The FMI 3.0 model description with its content-derived instantiation token.
 pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
-    // Built here, not taken from a process-wide cache (see fmi2_cs::description).
+    // Built here, not taken from a process-wide cache (see fmi2-cs's description).
     let table = &fmu_decl::build_table::<M::Vars>();
     check_table::<M>(table)?;
     let info: &ModelInfo = M::info();

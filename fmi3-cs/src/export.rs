@@ -1,9 +1,9 @@
-//! [`export_fmi3!`]: the `#[no_mangle] extern "C"` symbols of FMI 3.0 for one model type.
+//! [`export_fmi3!`](crate::export_fmi3): the `#[no_mangle] extern "C"` symbols of FMI 3.0 for one model type.
 //! Every function of `fmi3Functions.h` is exported: the Co-Simulation subset over the shared
-//! instance, the FMU-state functions of fmi2-cs, and the rest (Model Exchange, Scheduled
+//! instance, the FMU-state functions of the core, and the rest (Model Exchange, Scheduled
 //! Execution, event mode, clocks, configuration mode, derivatives) as fmi3Error with the reason.
 
-/// Emits all FMI 3.0 functions for one [`fmi2_cs::Model`] type. Invoke once, in the `cdylib`
+/// Emits all FMI 3.0 functions for one [`fmu_core::Model`] type. Invoke once, in the `cdylib`
 /// crate of the FMU, beside `fmi2_cs::export_fmi2!`: one library then serves both versions.
 #[macro_export]
 macro_rules! export_fmi3 {
@@ -13,9 +13,10 @@ macro_rules! export_fmi3 {
             use super::*;
             use std::ffi::{c_char, c_int, c_void};
             use $crate::ffi::{self, Fmi3Bool, Fmi3Instance, Fmi3ValueReference};
-            use $crate::fmi2_cs::ffi as ffi2;
-            use $crate::fmi2_cs::logger::LogMessage3;
-            use $crate::fmi2_cs::states::Function;
+            use $crate::fmu_core::boundary as core;
+            use $crate::fmu_core::fmu_state;
+            use $crate::fmu_core::logger::LogMessage3;
+            use $crate::fmu_core::states::Function;
             type M = $model;
             type Vr = *const Fmi3ValueReference;
 
@@ -30,7 +31,7 @@ macro_rules! export_fmi3 {
                 n: usize,
                 cats: *const *const c_char,
             ) -> c_int {
-                unsafe { ffi2::set_debug_logging::<M>(c, on as c_int, n, cats) }
+                unsafe { core::set_debug_logging::<M>(c, on, n, cats) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3InstantiateModelExchange(
@@ -83,7 +84,7 @@ macro_rules! export_fmi3 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3FreeInstance(c: Fmi3Instance) {
-                unsafe { ffi2::free_instance::<M>(c) }
+                unsafe { core::free_instance::<M>(c) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3EnterInitializationMode(
@@ -100,15 +101,15 @@ macro_rules! export_fmi3 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3ExitInitializationMode(c: Fmi3Instance) -> c_int {
-                unsafe { ffi2::exit_initialization_mode::<M>(c) }
+                unsafe { core::exit_initialization_mode::<M>(c) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3Terminate(c: Fmi3Instance) -> c_int {
-                unsafe { ffi2::terminate::<M>(c) }
+                unsafe { core::terminate::<M>(c) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3Reset(c: Fmi3Instance) -> c_int {
-                unsafe { ffi2::reset::<M>(c) }
+                unsafe { core::reset::<M>(c) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetFloat64(c: Fmi3Instance, vr: Vr, nvr: usize, v: *mut f64, nv: usize) -> c_int {
@@ -216,27 +217,27 @@ macro_rules! export_fmi3 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetFMUState(c: Fmi3Instance, s: *mut *mut c_void) -> c_int {
-                unsafe { ffi2::get_fmu_state::<M>(c, s) }
+                unsafe { fmu_state::get_fmu_state::<M>(c, s) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetFMUState(c: Fmi3Instance, s: *mut c_void) -> c_int {
-                unsafe { ffi2::set_fmu_state::<M>(c, s) }
+                unsafe { fmu_state::set_fmu_state::<M>(c, s) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3FreeFMUState(c: Fmi3Instance, s: *mut *mut c_void) -> c_int {
-                unsafe { ffi2::free_fmu_state::<M>(c, s) }
+                unsafe { fmu_state::free_fmu_state::<M>(c, s) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SerializedFMUStateSize(c: Fmi3Instance, s: *mut c_void, size: *mut usize) -> c_int {
-                unsafe { ffi2::serialized_fmu_state_size::<M>(c, s, size) }
+                unsafe { fmu_state::serialized_fmu_state_size::<M>(c, s, size) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SerializeFMUState(c: Fmi3Instance, s: *mut c_void, out: *mut u8, size: usize) -> c_int {
-                unsafe { ffi2::serialize_fmu_state::<M>(c, s, out as *mut c_char, size) }
+                unsafe { fmu_state::serialize_fmu_state::<M>(c, s, out as *mut c_char, size) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3DeserializeFMUState(c: Fmi3Instance, data: *const u8, size: usize, s: *mut *mut c_void) -> c_int {
-                unsafe { ffi2::deserialize_fmu_state::<M>(c, data as *const c_char, size, s) }
+                unsafe { fmu_state::deserialize_fmu_state::<M>(c, data as *const c_char, size, s) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3DoStep(

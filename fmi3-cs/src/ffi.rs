@@ -1,26 +1,25 @@
 //! The C boundary of FMI 3.0: generic bodies of the `fmi3*` functions over the same
 //! [`Instance`] the FMI 2.0 functions drive (created with [`Version::Fmi3`], so messages name
 //! FMI 3.0 functions and the FMI 3.0 column of the state table applies), and [`crate::export_fmi3!`]
-//! that emits them. The FMU-state functions have the same shape in both versions and are
-//! fmi2-cs's own.
+//! that emits them. The FMU-state functions have the same shape in both versions and are the
+//! core's.
 //!
 //! # Safety
 //! Each function takes the arguments the FMI 3.0 standard defines for its `fmi3*` namesake: an
 //! instance returned by this model's fmi3InstantiateCoSimulation and arrays of the stated
 //! lengths. NULL arrays of non-zero length are refused. Every body runs inside the panic
-//! barrier of fmi2-cs.
+//! barrier of the core.
 
 #![allow(clippy::missing_safety_doc, clippy::too_many_arguments)]
 
 use std::ffi::{c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use fmi2_cs::access::CValue;
-use fmi2_cs::ffi::{cstr, into_component, null_arg, slice, slice_mut, with, with_named};
-use fmi2_cs::logger::{LogMessage3, LogSink, Logger};
-use fmi2_cs::states::{FmiState, Function, Version};
-use fmi2_cs::types::Status;
-use fmi2_cs::{Instance, Model};
+use fmu_core::access::CValue;
+use fmu_core::boundary::{cstr, into_component, null_arg, slice, slice_mut, with, with_named};
+use fmu_core::logger::{LogMessage3, LogSink, Logger};
+use fmu_core::states::{FmiState, Function, Version};
+use fmu_core::{Instance, Model, Status};
 use fmu_decl::{Kind, Value};
 
 use crate::description::{model_description_xml, time_reference};

@@ -1,14 +1,14 @@
-//! A model-free FMI 3.0 Co-Simulation export layer.
+//! The FMI 3.0 Co-Simulation layer over [`fmu_core`].
 //!
-//! The same [`fmi2_cs::Model`] a model implements for FMI 2.0 is exported as FMI 3.0 by
-//! invoking [`export_fmi3!`] beside `fmi2_cs::export_fmi2!` in its `cdylib` crate: one library
-//! then has both function sets, and `pack` writes two archives around it with their own
-//! `modelDescription.xml`. Everything version-independent is fmi2-cs's: the instance and its
-//! life cycle, the one state table (with an FMI 3.0 column), the checks of every value
-//! reference, type and value, snapshots and their serialisation, rollback of a failed step, the
-//! logger and the panic barrier. This crate adds what FMI 3.0 says differently: the C
-//! signatures ([`ffi`], [`export`]), the FMI 3.0 description ([`description`], with the
-//! independent variable `time`), and the archive layout ([`pack`]).
+//! The [`fmu_core::Model`] a model implements is exported as FMI 3.0 by invoking
+//! [`export_fmi3!`] beside `fmi2_cs::export_fmi2!` in its `cdylib` crate: one library then has
+//! both function sets, and its `pack` binary writes an archive per version around it, each
+//! with its own `modelDescription.xml`. Everything version-independent is the core's: the
+//! instance and its life cycle, the one state table (with an FMI 3.0 column), the checks of
+//! every value reference, type and value, snapshots and their serialisation, rollback of a
+//! failed step, the logger and the panic barrier. This crate adds what FMI 3.0 says
+//! differently: the C signatures ([`ffi`], [`export`]), the FMI 3.0 description
+//! ([`description`], with the independent variable `time`), and the archive layout ([`pack`]).
 //!
 //! What an FMU of this layer declares in FMI 3.0: Co-Simulation only, no event mode, no early
 //! return (a step always completes or is discarded whole: the models step in one call and have
@@ -21,4 +21,4 @@ pub mod export;
 pub mod ffi;
 pub mod pack;
 
-pub use fmi2_cs;
+pub use fmu_core;

@@ -3,10 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
-use fmi2_cs::Model;
-use fmi2_cs::pack::{
-    documentation_html, library_beside_executable, out_dir_argument, pack_into, report, write_fmu,
-};
+use fmu_core::Model;
+use fmu_core::archive::{documentation_html, write_fmu};
 
 use crate::description::model_description_xml;
 
@@ -26,15 +24,7 @@ pub fn pack<M: Model>(library: &Path, out_dir: &Path) -> Result<PathBuf, String>
     Ok(fmu)
 }
 
-/// The command line of each FMU crate's `pack` binary: `pack [OUT_DIR]` packs the shared
-/// library beside the executable as FMI 2.0 into OUT_DIR (default `target/fmu`) and as FMI 3.0
-/// into OUT_DIR/fmi3.
-pub fn pack_main<M: Model>() -> std::process::ExitCode {
-    let out = out_dir_argument();
-    report(library_beside_executable::<M>().and_then(|lib| {
-        Ok(vec![
-            pack_into::<M>(&lib, &out)?,
-            pack::<M>(&lib, &out.join("fmi3"))?,
-        ])
-    }))
+/// [`pack`] into `out`/fmi3, the place of the FMI 3.0 archives beside the FMI 2.0 ones.
+pub fn pack_into<M: Model>(library: &Path, out: &Path) -> Result<PathBuf, String> {
+    pack::<M>(library, &out.join("fmi3"))
 }

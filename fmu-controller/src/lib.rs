@@ -15,7 +15,7 @@
 //! and 2 hgo_eps with the high-gain observer) are not taken: fmi2Discard, and the instance stays
 //! at the step's start so a master can retry with a shorter step.
 
-use fmi2_cs::{
+use fmu_core::{
     Capabilities, DefaultExperiment, Model, ModelError, ModelInfo, StateReader, StateWriter,
     StepError, StepReport,
 };
@@ -224,7 +224,7 @@ fmi2_cs::export_fmi2!(WmrController);
 #[cfg(not(feature = "idle"))]
 fmi3_cs::export_fmi3!(WmrController);
 #[cfg(feature = "idle")]
-fmi2_cs::export_fmi2!(fmi2_cs::idle::Idle<WmrController>);
+fmi2_cs::export_fmi2!(fmu_core::idle::Idle<WmrController>);
 
 #[cfg(test)]
 mod tests {
@@ -233,7 +233,7 @@ mod tests {
 
     #[test]
     fn declaration_is_consistent_and_its_defaults_are_section_v() {
-        fmi2_cs::description::check::<WmrController>().unwrap();
+        fmu_core::declaration::check::<WmrController>().unwrap();
         assert_eq!(
             ControllerVars::default().params,
             ControllerParams::default()

@@ -3,7 +3,7 @@
 //! in [`PlantVars`]: the inputs and outputs here, the parameters in `wmr_model`'s
 //! [`PlantParams`] (the robot block is the same declaration the controller uses).
 
-use fmi2_cs::{
+use fmu_core::{
     Capabilities, DefaultExperiment, Model, ModelError, ModelInfo, StateReader, StateWriter,
     StepError, StepReport,
 };
@@ -148,7 +148,7 @@ fmi2_cs::export_fmi2!(WmrPlant);
 #[cfg(not(feature = "idle"))]
 fmi3_cs::export_fmi3!(WmrPlant);
 #[cfg(feature = "idle")]
-fmi2_cs::export_fmi2!(fmi2_cs::idle::Idle<WmrPlant>);
+fmi2_cs::export_fmi2!(fmu_core::idle::Idle<WmrPlant>);
 
 #[cfg(test)]
 mod tests {
@@ -156,7 +156,7 @@ mod tests {
 
     #[test]
     fn declaration_is_consistent_and_its_defaults_are_section_v() {
-        fmi2_cs::description::check::<WmrPlant>().unwrap();
+        fmu_core::declaration::check::<WmrPlant>().unwrap();
         let names: Vec<_> = PlantVars::table().iter().map(|v| v.name).collect();
         assert_eq!(
             names[..9],

@@ -2,7 +2,7 @@
 //! lost samples) as an FMI 2.0 Co-Simulation FMU, between the plant and the controller. With
 //! every parameter at its default the outputs equal the inputs exactly.
 
-use fmi2_cs::{
+use fmu_core::{
     Capabilities, DefaultExperiment, Model, ModelError, ModelInfo, StateReader, StateWriter,
     StepError, StepReport,
 };
@@ -149,7 +149,7 @@ mod tests {
 
     #[test]
     fn declaration_is_consistent() {
-        fmi2_cs::description::check::<WmrSensor>().unwrap();
+        fmu_core::declaration::check::<WmrSensor>().unwrap();
         let names: Vec<_> = SensorVars::table().iter().map(|v| v.name).collect();
         assert_eq!(
             names[..6],

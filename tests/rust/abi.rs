@@ -250,10 +250,10 @@ impl Abi for Api3 {
 
 /// The instance state stored in a serialised FMU state (its code: 0 Instantiated, 1
 /// InitializationMode, 2 StepComplete / Step Mode, 3 Terminated) and every other byte of it
-/// but the checksum, read by the layout `fmi2_cs::snapshot` documents.
+/// but the checksum, read by the layout `fmu_core::snapshot` documents.
 pub fn split_state(buf: &[u8]) -> (u32, Vec<u8>) {
     let u32_at = |i: usize| u32::from_le_bytes(buf[i..i + 4].try_into().unwrap());
-    assert_eq!(&buf[..8], fmi2_cs::snapshot::MAGIC);
+    assert_eq!(&buf[..8], fmu_core::snapshot::MAGIC);
     let at = 16 + u32_at(12) as usize;
     let rest = [&buf[..at], &buf[at + 4..buf.len() - 8]].concat();
     (u32_at(at), rest)

@@ -7,7 +7,7 @@
 //! (FMI 3.0 section 2.3.1), from where the FMU state saved before it restores to the byte.
 use std::ffi::{c_char, c_int};
 
-use fmi2_cs::{FmiState, Function, states::Version};
+use fmu_core::{FmiState, Function, states::Version};
 use model_description::VariableKind;
 use wmr_fmu_tests::abi::{Abi, split_state};
 use wmr_fmu_tests::raw3::{Api3, ERROR, FATAL, Inst, Log3, OK, St3, Vr};

@@ -949,7 +949,7 @@ fn ten_thousand_instance_lifetimes_do_not_grow_memory() {
 /// format documented in fmi2-cs/src/snapshot.rs.
 #[test]
 fn resealed_state_buffers_are_refused_for_what_is_wrong_in_them() {
-    use fmi2_cs::snapshot::fnv1a;
+    use fmu_core::snapshot::fnv1a;
     let (plant, ctrl) = (Api::of("wmr_plant"), Api::of("wmr_controller"));
     let log = Log::default();
     let cb = log.callbacks();

@@ -3,7 +3,7 @@
 //! every state the table forbids.
 use std::ffi::{c_char, c_int};
 
-use fmi2_cs::{FmiState, Function};
+use fmu_core::{FmiState, Function};
 use wmr_fmu_tests::abi::Abi;
 use wmr_fmu_tests::raw::{Api, Comp, DISCARD, ERROR, Log, OK, St, Vr, instance_in};
 use wmr_fmu_tests::{IDS, description, vr};

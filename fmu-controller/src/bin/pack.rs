@@ -1,4 +1,8 @@
 //! Packs target/<profile>/libwmr_controller.so into OUT_DIR/wmr_controller.fmu (default target/fmu), and as FMI 3.0 into OUT_DIR/fmi3.
 fn main() -> std::process::ExitCode {
-    fmi3_cs::pack::pack_main::<wmr_controller::WmrController>()
+    type M = wmr_controller::WmrController;
+    fmu_core::archive::pack_main::<M>(&[
+        fmi2_cs::pack::pack_into::<M>,
+        fmi3_cs::pack::pack_into::<M>,
+    ])
 }

@@ -1,4 +1,8 @@
 //! Packs target/<profile>/libwmr_sensor.so into OUT_DIR/wmr_sensor.fmu (default target/fmu), and as FMI 3.0 into OUT_DIR/fmi3.
 fn main() -> std::process::ExitCode {
-    fmi3_cs::pack::pack_main::<wmr_sensor::WmrSensor>()
+    type M = wmr_sensor::WmrSensor;
+    fmu_core::archive::pack_main::<M>(&[
+        fmi2_cs::pack::pack_into::<M>,
+        fmi3_cs::pack::pack_into::<M>,
+    ])
 }

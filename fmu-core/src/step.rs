@@ -4,7 +4,7 @@
 use crate::instance::{Instance, time_tolerance};
 use crate::model::{Model, StepError};
 use crate::states::Function;
-use crate::types::Status;
+use crate::status::Status;
 
 impl<M: Model> Instance<M> {
     /// The reason why a step from `t` by `h` may not even be tried, if any.
@@ -119,42 +119,6 @@ impl<M: Model> Instance<M> {
                 };
                 self.fail(Status::Discard, self.name(F), &msg)
             }
-        }
-    }
-
-    /// fmi2GetRealStatus.
-    pub fn real_status(&mut self, kind: i32, out: &mut f64) -> Status {
-        const F: Function = Function::GetRealStatus;
-        if let Err(s) = self.require(F) {
-            return s;
-        }
-        if kind == crate::types::FMI2_LAST_SUCCESSFUL_TIME {
-            *out = self.last_successful_time;
-            Status::Ok
-        } else {
-            self.fail(
-                Status::Discard,
-                self.name(F),
-                &format!("status kind {kind} is not provided (only fmi2LastSuccessfulTime)"),
-            )
-        }
-    }
-
-    /// fmi2GetBooleanStatus.
-    pub fn boolean_status(&mut self, kind: i32, out: &mut bool) -> Status {
-        const F: Function = Function::GetBooleanStatus;
-        if let Err(s) = self.require(F) {
-            return s;
-        }
-        if kind == crate::types::FMI2_TERMINATED {
-            *out = self.terminated;
-            Status::Ok
-        } else {
-            self.fail(
-                Status::Discard,
-                self.name(F),
-                &format!("status kind {kind} is not provided (only fmi2Terminated)"),
-            )
         }
     }
 

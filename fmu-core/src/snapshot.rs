@@ -1,7 +1,7 @@
 //! FMU-state snapshots (fmi2GetFMUstate / fmi2SetFMUstate) and their serialised form.
 //!
 //! Format (little endian, pointer-free), version 2:
-//! `b"FMI2CSST"`, u32 format version, u32 GUID length + GUID bytes (ties a buffer to one model
+//! `b"FMUSTATE"`, u32 format version, u32 GUID length + GUID bytes (ties a buffer to one model
 //! and interface version), u8 state, u8 terminated, f64 start time, u8 stop-defined + f64 stop
 //! time, f64 time, f64 last successful time, u8 fixed-step-defined + f64 fixed step, u32 number
 //! of variables, then per variable a type tag (0 Real, 1 Integer, 2 Boolean, 3 String) and its
@@ -16,9 +16,10 @@ use crate::instance::Instance;
 use crate::model::{Model, ModelError};
 use crate::record::{StateReader, StateWriter};
 use crate::states::{FmiState, Function};
-use crate::types::Status;
+use crate::status::Status;
 
-pub const MAGIC: &[u8; 8] = b"FMI2CSST";
+/// The first bytes of every serialised FMU state of this core (either FMI version).
+pub const MAGIC: &[u8; 8] = b"FMUSTATE";
 pub const FORMAT_VERSION: u32 = 2;
 
 /// A copy of everything an instance is.

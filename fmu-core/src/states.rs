@@ -97,7 +97,7 @@ use FmiState::*;
 const GET_FMI2: &[FmiState] = &[InitializationMode, StepComplete, Terminated];
 /// FMI 3.0, fmi3Get*: also in Instantiated, for variables with a start value (section 2.3.2's
 /// table: "Get variable start values as defined in modelDescription.xml"; which variables have
-/// one is `crate::io`'s check), then Initialization Mode (2.3.3), Step Mode (4.2.1) and
+/// one is the getters' check), then Initialization Mode (2.3.3), Step Mode (4.2.1) and
 /// Terminated (2.3.8).
 const GET_FMI3: &[FmiState] = &[Instantiated, InitializationMode, StepComplete, Terminated];
 /// fmi2Set* (FMI 2.0 section 4.2.4: instantiated, initializationMode, stepComplete) and fmi3Set*
@@ -106,7 +106,7 @@ const GET_FMI3: &[FmiState] = &[Instantiated, InitializationMode, StepComplete, 
 /// fmi3GetOutputDerivatives, fmi3GetDirectionalDerivative and the derivative queries of other
 /// interfaces), besides what the super state FMU State Settable allows in all its states.
 /// Which variables each state accepts (fixed parameters before initialisation only) is
-/// `crate::io`'s check.
+/// the setters' check.
 const SETTABLE: &[FmiState] = &[Instantiated, InitializationMode, StepComplete];
 /// The super state FMU State Settable: every live state (FMI 2.0 section 4.2.4 lists
 /// fmi2SetDebugLogging, fmi2Reset and the FMU-state functions in each of its states; FMI 3.0

@@ -10,7 +10,7 @@ use crate::access::{CValue, shown};
 use crate::instance::Instance;
 use crate::model::Model;
 use crate::states::{FmiState, Function};
-use crate::types::Status;
+use crate::status::Status;
 
 /// The message for the first output of `vars` that is a non-finite Real, if any.
 pub(crate) fn non_finite_output<M: Model>(

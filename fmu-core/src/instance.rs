@@ -1,11 +1,11 @@
 //! One FMU instance: the Co-Simulation state machine over a [`Model`], in safe Rust, for the
-//! FMI version it was created through. [`crate::ffi`] (and fmi3-cs) turn C calls into calls of
+//! FMI version it was created through. The layers fmi2-cs and fmi3-cs turn C calls into calls of
 //! these methods; getters and setters are in [`crate::io`], the step and the status queries in
 //! [`crate::step`].
 //!
 //! Policy for bad input (a value reference that does not exist, a NaN, a parameter outside its
 //! bounds, a call in the wrong state, a step that does not start at the FMU's time): the call
-//! returns Error, logs "<function>: <reason>" naming the variable (if logging is on), and changes
+//! returns Error, logs `<function>: <reason>` naming the variable (if logging is on), and changes
 //! no value. Under FMI 2.0 the instance stays where it was and usable; under FMI 3.0 it enters
 //! Terminated, as that standard says ([`Instance::returned`]), from where fmi3Reset or
 //! fmi3SetFMUState go on. A step the model cannot take, or whose result leaves the model's
@@ -19,7 +19,7 @@ use fmu_decl::Variable;
 use crate::logger::Logger;
 use crate::model::Model;
 use crate::states::{FmiState, Function, Version};
-use crate::types::Status;
+use crate::status::Status;
 use FmiState::*;
 
 /// Relative and absolute tolerance on a communication point (libcosim counts time in integer
@@ -139,13 +139,14 @@ impl<M: Model> Instance<M> {
         &self.vars
     }
 
-    pub(crate) fn event(&mut self, msg: &str) {
+    /// Logs `msg` as a life-cycle event (category logEvents).
+    pub fn event(&mut self, msg: &str) {
         if self.log.is_enabled(Status::Ok) {
             self.log.log(Status::Ok, msg);
         }
     }
 
-    /// Logs "<func>: <msg>" with `status` and returns it.
+    /// Logs `<func>: <msg>` with `status` and returns it.
     pub fn fail(&mut self, status: Status, func: &str, msg: &str) -> Status {
         self.log.log(status, &format!("{func}: {msg}"));
         status

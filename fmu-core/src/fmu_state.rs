@@ -1,16 +1,19 @@
-//! The C boundary of FMU states: fmi2GetFMUstate, fmi2SetFMUstate, fmi2FreeFMUstate and their
-//! serialisation. A state handle carries a tag, like an instance, so a pointer from another
-//! model or one already freed is refused.
+//! The C boundary of FMU states, the same in both versions: Get/Set/FreeFMUState and their
+//! serialisation (fmi2GetFMUstate, fmi3GetFMUState, ...). A state handle carries a tag, like an
+//! instance, so a pointer from another model or one already freed is refused.
 
 #![allow(clippy::missing_safety_doc)]
 
-use std::ffi::c_int;
+use std::ffi::{c_int, c_void};
 
-use crate::ffi::{FREED, null_arg, slice, slice_mut, tag_of, with};
+use crate::boundary::{FREED, InstancePtr, null_arg, slice, slice_mut, tag_of, with};
 use crate::model::Model;
 use crate::snapshot::Snapshot;
 use crate::states::Function;
-use crate::types::*;
+use crate::status::Status;
+
+/// An FMU state as the importer holds it (fmi2FMUstate, fmi3FMUState).
+pub type FmuStatePtr = *mut c_void;
 
 #[repr(C)]
 pub(crate) struct StateHandle<M: Model> {
@@ -18,7 +21,7 @@ pub(crate) struct StateHandle<M: Model> {
     snapshot: Snapshot<M>,
 }
 
-pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> c_int {
+pub unsafe fn get_fmu_state<M: Model>(c: InstancePtr, state: *mut FmuStatePtr) -> c_int {
     const F: Function = Function::GetFMUstate;
     unsafe {
         with::<M>(c, F, |inst| {
@@ -40,7 +43,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState
                     *state = Box::into_raw(Box::new(StateHandle {
                         tag: tag_of::<M>(1),
                         snapshot,
-                    })) as Fmi2FmuState;
+                    })) as FmuStatePtr;
                     Status::Ok
                 }
                 Err(s) => s,
@@ -49,7 +52,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState
     }
 }
 
-unsafe fn state_handle<'a, M: Model>(s: Fmi2FmuState) -> Option<&'a mut StateHandle<M>> {
+unsafe fn state_handle<'a, M: Model>(s: FmuStatePtr) -> Option<&'a mut StateHandle<M>> {
     if s.is_null() || !(s as usize).is_multiple_of(std::mem::align_of::<StateHandle<M>>()) {
         return None;
     }
@@ -57,7 +60,7 @@ unsafe fn state_handle<'a, M: Model>(s: Fmi2FmuState) -> Option<&'a mut StateHan
     (h.tag == tag_of::<M>(1)).then_some(h)
 }
 
-pub unsafe fn set_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuState) -> c_int {
+pub unsafe fn set_fmu_state<M: Model>(c: InstancePtr, state: FmuStatePtr) -> c_int {
     const F: Function = Function::SetFMUstate;
     unsafe {
         with::<M>(c, F, |inst| match state_handle::<M>(state) {
@@ -71,7 +74,7 @@ pub unsafe fn set_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuState) -> 
     }
 }
 
-pub unsafe fn free_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> c_int {
+pub unsafe fn free_fmu_state<M: Model>(c: InstancePtr, state: *mut FmuStatePtr) -> c_int {
     const F: Function = Function::FreeFMUstate;
     unsafe {
         with::<M>(c, F, |inst| {
@@ -102,8 +105,8 @@ pub unsafe fn free_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuStat
 }
 
 pub unsafe fn serialized_fmu_state_size<M: Model>(
-    c: Fmi2Component,
-    state: Fmi2FmuState,
+    c: InstancePtr,
+    state: FmuStatePtr,
     size: *mut usize,
 ) -> c_int {
     const F: Function = Function::SerializedFMUstateSize;
@@ -128,9 +131,9 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
 }
 
 pub unsafe fn serialize_fmu_state<M: Model>(
-    c: Fmi2Component,
-    state: Fmi2FmuState,
-    out: *mut Fmi2Byte,
+    c: InstancePtr,
+    state: FmuStatePtr,
+    out: *mut std::ffi::c_char,
     size: usize,
 ) -> c_int {
     const F: Function = Function::SerializeFMUstate;
@@ -167,10 +170,10 @@ pub unsafe fn serialize_fmu_state<M: Model>(
 }
 
 pub unsafe fn deserialize_fmu_state<M: Model>(
-    c: Fmi2Component,
-    data: *const Fmi2Byte,
+    c: InstancePtr,
+    data: *const std::ffi::c_char,
     size: usize,
-    state: *mut Fmi2FmuState,
+    state: *mut FmuStatePtr,
 ) -> c_int {
     const F: Function = Function::DeSerializeFMUstate;
     unsafe {
@@ -186,7 +189,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
                         *state = Box::into_raw(Box::new(StateHandle {
                             tag: tag_of::<M>(1),
                             snapshot,
-                        })) as Fmi2FmuState;
+                        })) as FmuStatePtr;
                     }
                     Status::Ok
                 }

@@ -7,7 +7,7 @@
 use std::ffi::{CString, c_void};
 
 use crate::states::Version;
-use crate::types::{CallbackLogger, Status};
+use crate::status::Status;
 
 /// The log categories declared in every model description.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -70,6 +70,16 @@ impl LogCategory {
         }
     }
 }
+
+/// fmi2CallbackLogger: `void (*)(env, instanceName, status, category, message, ...)`.
+pub type CallbackLogger = unsafe extern "C" fn(
+    *mut c_void,
+    *const std::ffi::c_char,
+    std::ffi::c_int,
+    *const std::ffi::c_char,
+    *const std::ffi::c_char,
+    ...
+);
 
 /// A Rust log callback: (status, category, message).
 pub type RustLogger = Box<dyn FnMut(Status, &str, &str) + Send>;

@@ -1,0 +1,57 @@
+//! The C value types of the getters and setters (f64 and i32 in both versions; each version's
+//! Boolean is its layer's own type): how each maps to a declared variable's value.
+
+use fmu_decl::{Kind, Value};
+
+use crate::states::Function;
+
+/// A C value type with its own value-reference space: fmi2Real / fmi3Float64, fmi2Integer /
+/// fmi3Int32, and each version's Boolean.
+pub trait CValue: Copy + 'static {
+    const KIND: Kind;
+    const GET: Function;
+    const SET: Function;
+    /// From a value of kind [`CValue::KIND`].
+    fn from_value(v: Value<'_>) -> Self;
+    /// To a value, or the value and why it is not one ("NaN is not a finite number").
+    fn to_value(self) -> Result<Value<'static>, String>;
+}
+
+impl CValue for f64 {
+    const KIND: Kind = Kind::Real;
+    const GET: Function = Function::GetReal;
+    const SET: Function = Function::SetReal;
+    fn from_value(v: Value<'_>) -> Self {
+        match v {
+            Value::Real(x) => x,
+            _ => f64::NAN,
+        }
+    }
+    fn to_value(self) -> Result<Value<'static>, String> {
+        if self.is_finite() {
+            Ok(Value::Real(self))
+        } else {
+            Err(format!("{self} is not a finite number"))
+        }
+    }
+}
+
+impl CValue for i32 {
+    const KIND: Kind = Kind::Integer;
+    const GET: Function = Function::GetInteger;
+    const SET: Function = Function::SetInteger;
+    fn from_value(v: Value<'_>) -> Self {
+        match v {
+            Value::Integer(i) => i,
+            _ => 0,
+        }
+    }
+    fn to_value(self) -> Result<Value<'static>, String> {
+        Ok(Value::Integer(self))
+    }
+}
+
+/// A value as a message shows it.
+pub fn shown(v: Value<'_>) -> String {
+    v.to_owned().to_string()
+}

@@ -1,0 +1,108 @@
+//! What every FMI version's `modelDescription.xml` states alike, from a model's [`ModelInfo`] and
+//! declared variables: the declaration's checks, unit definitions, log categories, the default
+//! experiment, `initial` and the outputs' dependencies. Each version's layer writes its own
+//! document from these.
+
+use fmu_decl::{Causality, Variable};
+use model_description as md;
+
+use crate::logger::LogCategory;
+use crate::model::{Model, ModelInfo};
+
+/// Checks the model's declaration: the table's invariants and that every unit is declared.
+pub fn check<M: Model>() -> Result<(), String> {
+    check_table::<M>(&fmu_decl::build_table::<M::Vars>())
+}
+
+pub fn check_table<M: Model>(table: &[Variable]) -> Result<(), String> {
+    fmu_decl::check_table(table)?;
+    let info = M::info();
+    for v in table {
+        if let Some(u) = v.unit
+            && !info.units.iter().any(|x| x.name == u)
+        {
+            return Err(format!(
+                "variable `{}`: unit `{u}` is not among the model's unit definitions",
+                v.name
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The unit definitions of the units `table` uses (None if it uses none). Shared by every FMI
+/// version's description.
+pub fn unit_definitions(info: &ModelInfo, table: &[Variable]) -> Option<md::UnitDefinitions> {
+    let units: Vec<md::Unit> = info
+        .units
+        .iter()
+        .filter(|u| table.iter().any(|v| v.unit == Some(u.name)))
+        .map(|u| md::Unit {
+            name: u.name.to_string(),
+            base_unit: md::BaseUnit {
+                kg: u.kg,
+                m: u.m,
+                s: u.s,
+                a: u.a,
+                rad: u.rad,
+            },
+        })
+        .collect();
+    (!units.is_empty()).then_some(md::UnitDefinitions { units })
+}
+
+/// The log categories every description declares.
+pub fn log_categories() -> md::LogCategories {
+    md::LogCategories {
+        categories: LogCategory::ALL
+            .iter()
+            .map(|c| md::Category {
+                name: c.name().into(),
+                description: Some(c.description().into()),
+            })
+            .collect(),
+    }
+}
+
+pub fn default_experiment(info: &ModelInfo) -> md::DefaultExperiment {
+    md::DefaultExperiment {
+        start_time: Some(info.default_experiment.start),
+        stop_time: Some(info.default_experiment.stop),
+        tolerance: None,
+        step_size: Some(info.default_experiment.step),
+    }
+}
+
+/// The `initial` attribute of a variable of `causality` (both versions use the same rule).
+pub fn initial(causality: Causality) -> Option<&'static str> {
+    match causality {
+        Causality::Parameter => Some("exact"),
+        Causality::Input => None,
+        Causality::Output => Some("calculated"),
+    }
+}
+
+/// Per output of `table` (in table order): its position and the positions of the variables
+/// its value depends on directly (the declared `depends`). Both versions' `ModelStructure`.
+pub fn output_dependencies(table: &[Variable]) -> Result<Vec<(usize, Vec<usize>)>, String> {
+    let position = |name: &str| {
+        table
+            .iter()
+            .position(|v| v.name == name)
+            .ok_or_else(|| format!("unknown variable `{name}`"))
+    };
+    table
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Output)
+        .map(|(i, v)| {
+            Ok((
+                i,
+                v.depends_on
+                    .iter()
+                    .map(|d| position(d))
+                    .collect::<Result<_, String>>()?,
+            ))
+        })
+        .collect()
+}
