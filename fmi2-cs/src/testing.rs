@@ -190,16 +190,8 @@ pub fn hot_path_allocations<M: Model>(
 /// this (test) build generates for `M`, byte for byte, with the same GUID: the description is a
 /// function of the declaration alone, whatever the build.
 pub fn assert_packed_description_is_generated<M: Model>(packed: &std::path::Path) {
-    use std::io::Read;
-    let file = std::fs::File::open(packed)
-        .unwrap_or_else(|e| panic!("{}: {e} (run scripts/build-fmus first)", packed.display()));
-    let mut xml = String::new();
-    zip::ZipArchive::new(file)
-        .unwrap()
-        .by_name("modelDescription.xml")
-        .unwrap()
-        .read_to_string(&mut xml)
-        .unwrap();
+    let xml = model_description::xml_in_fmu(packed)
+        .unwrap_or_else(|e| panic!("{e} (run scripts/build-fmus first)"));
     let (here, guid) = crate::description::model_description_xml::<M>().unwrap();
     assert_eq!(here, xml, "{}", packed.display());
     assert!(xml.contains(&format!("guid=\"{guid}\"")));

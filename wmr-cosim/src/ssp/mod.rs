@@ -5,7 +5,7 @@
 //! by [`read_ssp`] so `wmr-cosim --ssp` runs the file the tools run.
 
 use std::fmt::Write as _;
-use std::io::{Read, Write};
+use std::io::Write;
 use std::path::Path;
 
 use model_description::{ModelDescription, VariableKind};
@@ -22,15 +22,8 @@ const OSP: &str = "http://opensimulationplatform.com/MSMI/OSPSystemStructure";
 
 /// The modelDescription.xml inside a `.fmu`.
 pub fn read_description(fmu: &Path) -> Result<ModelDescription, String> {
-    let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", fmu.display());
-    let file = std::fs::File::open(fmu).map_err(|e| fail(&e))?;
-    let mut zip = zip::ZipArchive::new(file).map_err(|e| fail(&e))?;
-    let mut xml = String::new();
-    zip.by_name("modelDescription.xml")
-        .map_err(|e| fail(&e))?
-        .read_to_string(&mut xml)
-        .map_err(|e| fail(&e))?;
-    ModelDescription::from_xml(&xml).map_err(|e| fail(&e))
+    let xml = model_description::xml_in_fmu(fmu)?;
+    ModelDescription::from_xml(&xml).map_err(|e| format!("{}: {e}", fmu.display()))
 }
 
 fn type_element(prefix: &str, kind: &VariableKind) -> String {

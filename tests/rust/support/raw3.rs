@@ -93,13 +93,9 @@ pub fn fmu3_path(id: &str) -> PathBuf {
 
 /// The instantiation token and the library of the FMI 3.0 archive of `id`, extracted.
 pub fn extract3(id: &str) -> (String, PathBuf) {
-    let mut zip = zip::ZipArchive::new(std::fs::File::open(fmu3_path(id)).unwrap()).unwrap();
-    let mut xml = String::new();
-    zip.by_name("modelDescription.xml")
-        .unwrap()
-        .read_to_string(&mut xml)
-        .unwrap();
+    let xml = model_description::xml_in_fmu(&fmu3_path(id)).unwrap();
     let md = model_description::fmi3::ModelDescription::from_xml(&xml).unwrap();
+    let mut zip = zip::ZipArchive::new(std::fs::File::open(fmu3_path(id)).unwrap()).unwrap();
     let mut so = Vec::new();
     zip.by_name(&format!("binaries/x86_64-linux/{id}.so"))
         .unwrap()

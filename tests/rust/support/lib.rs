@@ -57,13 +57,7 @@ pub fn fmus_of(system: &wmr_system::System) -> Vec<wmr_cosim::Fmu> {
 
 /// The model description inside a `.fmu`, read with this project's own reader.
 pub fn description(id: &str) -> ModelDescription {
-    let mut zip = zip::ZipArchive::new(std::fs::File::open(fmu_path(id)).unwrap()).unwrap();
-    let mut xml = String::new();
-    zip.by_name("modelDescription.xml")
-        .unwrap()
-        .read_to_string(&mut xml)
-        .unwrap();
-    ModelDescription::from_xml(&xml).unwrap()
+    ModelDescription::from_xml(&model_description::xml_in_fmu(&fmu_path(id)).unwrap()).unwrap()
 }
 
 /// Value reference of the variable `name`.
