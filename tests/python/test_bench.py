@@ -147,7 +147,7 @@ def test_the_hil_ssp_is_valid():
 
 
 def test_the_robustness_study_runs_in_its_quick_mode(tmp_path):
-    from wmrharness import robustness
+    from wmrharness.studies import robustness
 
     quick = [("noise", [("1 mm / 1 mrad", {"sensor.sigma_xy": 1e-3, "sensor.sigma_phi": 1e-3})]),
              ("saturation", [("2 V", {"plant.saturate": "true", "plant.u_max": 2.0})])]

@@ -8,7 +8,7 @@ import os
 import pytest
 
 from conftest import FMU_DIR
-from wmrharness import beyond
+from wmrharness.studies import beyond
 
 
 def test_a_target_is_met_only_by_a_value_that_satisfies_it():

@@ -1,4 +1,5 @@
-"""The master's command line: good runs write everything, bad input writes nothing."""
+"""The master's command line, the console script the package installs: good runs write
+everything, bad input writes nothing, and it runs from any folder."""
 import json
 import os
 import subprocess
@@ -6,13 +7,15 @@ import sys
 
 import pytest
 
-from conftest import ROOT
+from conftest import FMU_DIR, ROOT
 
-ENV = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "scripts"))
+WMRHARNESS = os.path.join(os.path.dirname(sys.executable), "wmrharness")  # pip install -e .
+# A user's environment: nothing of the project on the path, no folder given by a variable.
+ENV = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "WMR_FMU_DIR", "WMR_SYSTEMS_DIR", "WMR_COSIM")}
 
 
-def cli(*args):
-    return subprocess.run([sys.executable, "-m", "wmrharness", *args], capture_output=True, text=True, env=ENV, cwd=ROOT)
+def cli(*args, cwd=ROOT):
+    return subprocess.run([WMRHARNESS, *args], capture_output=True, text=True, env=ENV, cwd=cwd)
 
 
 def test_run_writes_csv_metrics_and_figures(tmp_path):
@@ -49,6 +52,21 @@ def test_bad_input_is_named_exit_2_and_nothing_written(tmp_path, args, needle):
     assert len(lines) == 1 and lines[0].startswith("error:") and needle in lines[0], r.stderr
     assert not out.exists()
     assert os.listdir(tmp_path) == []
+
+
+def test_the_console_script_runs_from_a_folder_outside_the_checkout(tmp_path):
+    system = os.path.join(ROOT, "systems", "wmr_closed_loop.toml")
+    r = cli("--fmu-dir", FMU_DIR, "run", "--system", system, "--stop", "0.2", "--no-figures", "--out", "run",
+            cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["samples"] == 201
+    assert (tmp_path / "run" / "signals.csv").is_file()
+    # Without them it says where it looked: the working folder, which has no build.
+    r = cli("run", "--stop", "0.2", "--out", "run2", cwd=tmp_path)
+    assert r.returncode == 2
+    assert r.stderr.strip() == f"error: {tmp_path}/systems/wmr_closed_loop.toml: [Errno 2] No such file or directory: " \
+        f"'{tmp_path}/systems/wmr_closed_loop.toml'", r.stderr
+    assert not (tmp_path / "run2").exists()
 
 
 def test_an_out_folder_that_cannot_be_written_is_named_before_the_run():

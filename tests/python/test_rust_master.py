@@ -9,7 +9,7 @@ import pytest
 from conftest import FMU_DIR, ROOT
 
 BIN = os.path.join(ROOT, "target", "release", "wmr-cosim")
-ENV = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "scripts"))
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
 
 
 @pytest.fixture(scope="module", autouse=True)

@@ -1,6 +1,7 @@
 """Sweeps on Dask (`python -m wmrharness sweep`): the spec, the batch engine, and whole sweeps on
-a LocalCluster and on a scheduler and workers started here as processes on 127.0.0.1, one of
-them killed mid-sweep."""
+a LocalCluster and on a stock scheduler and workers started here as processes on 127.0.0.1 (in
+a folder outside the checkout, `wmrharness` unimportable in them), one of them killed
+mid-sweep."""
 import os
 import signal
 import socket
@@ -15,8 +16,11 @@ from conftest import FMU_DIR, ROOT
 from wmrharness import master, metrics
 from wmrharness.sweep import engine, spec as specs, sweep
 
-ENV = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "scripts"))
-DASK = os.path.join(os.path.dirname(sys.executable), "dask")
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+# A process of a stock cluster: dask's own command line, with `wmrharness` unimportable as on a
+# machine that has only dask (the project's package is installed in this venv).
+STOCK = ("import sys; sys.modules['wmrharness'] = None; "
+         "from distributed.cli.dask_{0} import main; sys.argv[0] = 'dask {0}'; main()")
 SYSTEM = os.path.join(ROOT, "systems", "wmr_closed_loop.toml")
 FMUS = [os.path.join(FMU_DIR, f"{n}.fmu") for n in ("wmr_plant", "wmr_controller")]
 
@@ -204,10 +208,13 @@ class Cluster:
     def __init__(self, tmp_path, workers=2):
         self.address = f"tcp://127.0.0.1:{_free_port()}"
         self.logs = tmp_path
-        self.procs = [self._spawn("scheduler", [DASK, "scheduler", "--host", "127.0.0.1", "--port",
-                                               self.address.rsplit(":", 1)[1], "--no-dashboard"])]
-        self.workers = [self._spawn(f"worker{i}", [DASK, "worker", self.address, "--nworkers", "1", "--nthreads", "1",
-                                                  "--no-dashboard", "--host", "127.0.0.1", "--name", f"w{i}"])
+        self.home = tmp_path / "cluster"  # outside the checkout
+        self.home.mkdir()
+        self.procs = [self._spawn("scheduler", [sys.executable, "-c", STOCK.format("scheduler"), "--host", "127.0.0.1",
+                                               "--port", self.address.rsplit(":", 1)[1], "--no-dashboard"])]
+        self.workers = [self._spawn(f"worker{i}", [sys.executable, "-c", STOCK.format("worker"), self.address,
+                                                  "--nworkers", "1", "--nthreads", "1", "--no-dashboard",
+                                                  "--host", "127.0.0.1", "--name", f"w{i}"])
                         for i in range(workers)]
         self.procs += self.workers
         from distributed import Client
@@ -223,7 +230,7 @@ class Cluster:
 
     def _spawn(self, name, cmd):
         log = open(self.logs / f"{name}.log", "wb")
-        return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=ENV, cwd=ROOT)
+        return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=ENV, cwd=self.home)
 
     def close(self):
         for p in reversed(self.procs):

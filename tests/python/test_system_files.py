@@ -11,7 +11,7 @@ from lxml import etree
 
 from conftest import FMU_DIR
 from wmrharness.system import System
-from wmrharness.tools import libcosim
+from wmrharness.studies.tools import libcosim
 
 SSP = os.path.join(FMU_DIR, "wmr_closed_loop.ssp")
 OSP = os.path.join(FMU_DIR, "osp")

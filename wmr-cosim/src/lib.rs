@@ -1,6 +1,6 @@
 //! A Gauss-Seidel co-simulation master on the `fmi` crate for any system of `systems/` (the
 //! closed loop of section V by default), with the call order of the fmpy master
-//! (`scripts/wmrharness/master.py`), so both give bit-identical signals.
+//! (`src/wmrharness/master.py`), so both give bit-identical signals.
 //!
 //! The wiring is the system description's ([`wmr_system::Wiring`]): per communication point
 //! t_k = k h, each component in order gets the inputs fed by components before it and is read;

@@ -100,7 +100,7 @@ pub fn run_points(
 }
 
 /// Numbers the paper reports, and a few more, computed from a run. The definitions are those of
-/// the fmpy harness (`scripts/wmrharness/metrics.py`); a window the run does not reach gives
+/// the fmpy harness (`src/wmrharness/metrics.py`); a window the run does not reach gives
 /// `None`. The position errors e_i are those of the plant's pose against the reference at the
 /// same communication point (14); e_theta_i, the voltages and the estimates are the
 /// controller's outputs.

@@ -7,11 +7,10 @@ from __future__ import annotations
 import csv
 import os
 
-from . import master, metrics
-from .output import Staged
-from .system import SYSTEMS_DIR, System
+from .. import master, metrics
+from ..output import Staged
+from ..system import System, system_path
 
-HIL = os.path.join(SYSTEMS_DIR, "wmr_hil_loop.toml")
 
 # (condition, level label, overrides). Noise is x/y in m with the matching phi in rad.
 CONDITIONS = [
@@ -29,7 +28,7 @@ def _items(overrides):
 def study(fmu_dir, stop=20.0, step=1e-3, conditions=CONDITIONS):
     """Rows: configuration, condition, level, and the three numbers (None when a run fails)."""
     closed = System.load()
-    hil = System.load(HIL)
+    hil = System.load(system_path("wmr_hil_loop"))
     rows = []
     for config in closed.parameter_sets:
         # The configuration's controller settings, applied on the bench loop.

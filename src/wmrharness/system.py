@@ -8,8 +8,13 @@ import os
 import tomllib
 from dataclasses import dataclass
 
-SYSTEMS_DIR = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "systems"))
-CLOSED_LOOP = os.path.join(SYSTEMS_DIR, "wmr_closed_loop.toml")
+from . import paths
+
+
+def system_path(name: str) -> str:
+    """The system file systems/<name>.toml of the project ([`paths.systems_dir`])."""
+    return os.path.join(paths.systems_dir(), f"{name}.toml")
+
 
 
 class MasterError(ValueError):
@@ -71,7 +76,9 @@ class System:
                 self.endpoint(key)
 
     @classmethod
-    def load(cls, path: str = CLOSED_LOOP) -> "System":
+    def load(cls, path: str | None = None) -> "System":
+        """The system file at `path` (default: the closed loop of section V)."""
+        path = path or system_path("wmr_closed_loop")
         try:
             with open(path, "rb") as f:
                 return cls(tomllib.load(f), path)

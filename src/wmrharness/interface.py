@@ -59,8 +59,8 @@ def fmi3_table(fmu_dir: str, system: System) -> str:
 def tables(fmu_dir: str, system: System | None = None) -> str:
     """One table per FMU of the system (by default the bench loop, which has every FMU of the
     project), in component order, then the table of their FMI 3.0 builds."""
-    from .system import SYSTEMS_DIR
+    from .system import system_path
 
-    system = system or System.load(os.path.join(SYSTEMS_DIR, "wmr_hil_loop.toml"))
+    system = system or System.load(system_path("wmr_hil_loop"))
     parts = [table(os.path.join(fmu_dir, f"{c.fmu}.fmu")) for c in system.components]
     return "\n\n".join(parts + [fmi3_table(fmu_dir, system)]) + "\n"

@@ -24,8 +24,6 @@ import json
 import os
 import sys
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-DEFAULT_FMU_DIR = os.path.normpath(os.path.join(HERE, "..", "..", "target", "fmu"))
 
 
 def cmd_run(args):
@@ -42,7 +40,7 @@ def cmd_run(args):
 
 
 def cmd_reproduce(args):
-    from .reproduce import reproduce
+    from .studies.reproduce import reproduce
 
     reproduce(args.fmu_dir, out=args.out, step=args.step)
 
@@ -54,7 +52,7 @@ def cmd_interface(args):
 
 
 def cmd_schemes(args):
-    from .tools import schemes_table
+    from .studies.tools import schemes_table
 
     table = schemes_table(args.fmu_dir)
     text = ("# The controller in masters that exchange before and after stepping\n\n"
@@ -69,7 +67,7 @@ def cmd_schemes(args):
 
 
 def cmd_robustness(args):
-    from .robustness import run_study
+    from .studies.robustness import run_study
 
     run_study(args.fmu_dir, args.out, stop=args.stop)
     print(open(os.path.join(args.out, "ROBUSTNESS.md")).read(), end="")
@@ -84,25 +82,29 @@ def cmd_sweep(args):
 
 
 def cmd_beyond(args):
-    from .beyond import run_study
+    from .studies.beyond import run_study
 
     run_study(args.fmu_dir, args.out, stop=args.stop, mc_runs=args.mc_runs, mc_stop=args.mc_stop, workers=args.workers)
     print(open(os.path.join(args.out, "BEYOND.md")).read(), end="")
 
 
 def main(argv=None):
+    from . import paths
     from .master import SCHEMES
-    from .system import CLOSED_LOOP, MasterError
+    from .system import MasterError
 
     p = argparse.ArgumentParser(prog="wmrharness", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--fmu-dir", default=DEFAULT_FMU_DIR, help="folder with the systems' .fmu files")
+    p.add_argument("--fmu-dir", default=paths.fmu_dir(),
+                   help="folder with the systems' .fmu files (default: $WMR_FMU_DIR, else target/fmu of the checkout "
+                        "the command runs in)")
     sub = p.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="run one system")
     r.add_argument("--stop", type=float, default=20.0, help="stop time [s]")
     r.add_argument("--step", type=float, default=1e-3, help="communication step [s]")
     r.add_argument("--config", default="proposed", help="parameter set of the system (closed loop: proposed, ism, hgo of section V; output_error, long_step, pose_noise)")
     r.add_argument("--set", action="append", default=[], metavar="COMPONENT.NAME=VALUE", help="override a parameter")
-    r.add_argument("--system", default=CLOSED_LOOP, help="system description (TOML)")
+    r.add_argument("--system", help="system description (TOML; default: systems/wmr_closed_loop.toml, or in "
+                                    "$WMR_SYSTEMS_DIR)")
     r.add_argument("--scheme", default="gauss-seidel", choices=SCHEMES,
                    help="exchange order: Gauss-Seidel, Jacobi, or Jacobi reading every output again after setting the inputs")
     r.add_argument("--out", default="results/run", help="output folder")

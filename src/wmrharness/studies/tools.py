@@ -10,8 +10,7 @@ import tempfile
 
 import numpy as np
 
-ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
-WMR_COSIM = os.path.join(ROOT, "target", "release", "wmr-cosim")
+from .. import paths
 
 
 def libcosim(fmu_dir: str, source: str = "ssp", output_timing: int | None = None, h: float = 1e-3, stop: float = 20.0):
@@ -24,7 +23,7 @@ def libcosim(fmu_dir: str, source: str = "ssp", output_timing: int | None = None
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
 
-    from .metrics import tracking_error
+    from ..metrics import tracking_error
 
     log_output_level(CosimLogLevel.WARNING)
     if source == "ssp":
@@ -62,7 +61,7 @@ def libcosim(fmu_dir: str, source: str = "ssp", output_timing: int | None = None
 def wmr_cosim(fmu_dir: str, scheme: str, output_timing: int, h: float):
     """The same two numbers from the Rust master."""
     with tempfile.TemporaryDirectory() as d:
-        r = subprocess.run([WMR_COSIM, "--fmu-dir", fmu_dir, "--step", repr(h), "--scheme", scheme,
+        r = subprocess.run([paths.wmr_cosim(), "--fmu-dir", fmu_dir, "--step", repr(h), "--scheme", scheme,
                             "--set", f"controller.output_timing={output_timing}", "--out", os.path.join(d, "run")],
                            capture_output=True, text=True, check=True)
     m = json.loads(r.stdout)

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..system import SYSTEMS_DIR, MasterError, System
+from ..system import MasterError, System, system_path
 
 SCHEMES = ("gauss-seidel", "jacobi")
 
@@ -150,7 +150,7 @@ def _system_path(where, name, spec_dir):
         raise SpecError(f"{where}: expected the name of a system of systems/ or a path to one")
     if name.endswith(".toml"):
         return os.path.normpath(os.path.join(spec_dir, name))
-    return os.path.join(SYSTEMS_DIR, f"{name}.toml")
+    return system_path(name)
 
 
 def parse(data: dict, path: str = "<spec>") -> Spec:

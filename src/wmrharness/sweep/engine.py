@@ -1,6 +1,8 @@
-"""The worker side of a sweep: the FMUs and the system file as they travel (a Package), and the
-engine that runs them, `wmr-cosim --batch`, kept alive per worker process so the FMUs are
-loaded once and every run after the first starts from fmi2Reset.
+"""The worker side of a sweep: the FMUs, the system file and the engine binary as they travel (a
+Package), and the engine that runs them, `wmr-cosim --batch`, kept alive per worker thread so
+the FMUs are loaded once and every run after the first starts from fmi2Reset. A worker needs
+nothing of the project: the task functions travel by value (`sweep.by_value`), their arguments
+and results are plain data, and the package holds the rest.
 
 The engine is the Rust master rather than the fmpy one: in the same session a 20 s run of
 section V takes about a quarter of the time (scripts/bench-sweep measures both), and it runs in
@@ -17,26 +19,29 @@ import tempfile
 import threading
 from dataclasses import dataclass
 
+from .. import paths
 from ..system import MasterError
 
-REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", ".."))
-
-
-def engine_path() -> str:
-    """wmr-cosim on this host: $WMR_COSIM, else the release build of this checkout."""
-    return os.environ.get("WMR_COSIM") or os.path.join(REPO, "target", "release", "wmr-cosim")
+# The engine's name inside a package.
+ENGINE = "wmr-cosim"
 
 
 @dataclass(frozen=True)
 class Package:
-    """The files a run needs, by name (system.toml and the FMUs), and their SHA-256 digest."""
+    """The files a run needs, by name (system.toml, the FMUs and the engine binary), and their
+    SHA-256 digest."""
 
     files: tuple  # ((name, bytes), ...) sorted by name
     digest: str
 
     @classmethod
-    def of(cls, system_path: str, fmu_paths) -> "Package":
-        files = {"system.toml": open(system_path, "rb").read()}
+    def of(cls, system_path: str, fmu_paths, engine: str | None = None) -> "Package":
+        """The package of a system file, its FMUs and the engine (default: [`paths.wmr_cosim`])."""
+        engine = engine or paths.wmr_cosim()
+        if not os.access(engine, os.X_OK):
+            raise MasterError(f"{engine}: no wmr-cosim here (build it with cargo build --release "
+                              "-p wmr-cosim, or set WMR_COSIM)")
+        files = {"system.toml": open(system_path, "rb").read(), ENGINE: open(engine, "rb").read()}
         for p in fmu_paths:
             files[os.path.basename(p)] = open(p, "rb").read()
         h = hashlib.sha256()
@@ -55,6 +60,7 @@ class Package:
         for name, data in self.files:
             with open(os.path.join(tmp, name), "wb") as f:
                 f.write(data)
+        os.chmod(os.path.join(tmp, ENGINE), 0o755)
         try:
             os.rename(tmp, final)
         except OSError:  # another worker of this host was first
@@ -65,12 +71,9 @@ class Package:
 class Engine:
     """One `wmr-cosim --batch` process over an unpacked package; restarted after a crash."""
 
-    def __init__(self, folder: str, exe: str | None = None):
+    def __init__(self, folder: str):
         self.folder = folder
-        self.exe = exe or engine_path()
-        if not os.access(self.exe, os.X_OK):
-            raise MasterError(f"{self.exe}: no wmr-cosim here (build it with cargo build --release "
-                              "-p wmr-cosim, or set WMR_COSIM)")
+        self.exe = os.path.join(folder, ENGINE)
         self.proc = None
 
     def _start(self):
@@ -104,22 +107,22 @@ class Engine:
             self.proc = None
 
 
-def hold(package: Package) -> Package:
-    """A Dask task that holds the package: a task, not scattered data, so the scheduler can
-    make it again when the workers holding it die."""
-    return package
+def hold(files: tuple, digest: str) -> tuple:
+    """A Dask task that holds a package as plain data (`Package.files`, `Package.digest`): a
+    task, not scattered data, so the scheduler can make it again when the workers holding it
+    die."""
+    return files, digest
 
 
-# Per worker thread: the engine of each package it has run (a worker with several threads runs
-# one engine per thread, so no two tasks share one).
-_ENGINES: dict = {}
-
-
-def run_batch(package: Package, requests: list) -> list:
+def run_batch(package: tuple, requests: list) -> list:
     """A Dask task: the answers to `requests`, in order, on this worker thread's engine for
-    `package` (made at its first task)."""
+    `package` (the result of [`hold`]), made at its first task. The engines live on the worker
+    (one per package and thread, so no two tasks share one) and end with its process."""
+    from distributed import get_worker
+
+    package = Package(*package)
+    engines = get_worker().__dict__.setdefault("wmr_engines", {})
     key = (package.digest, threading.get_ident())
-    engine = _ENGINES.get(key)
-    if engine is None:
-        engine = _ENGINES[key] = Engine(package.unpack())
-    return [engine.run(r) for r in requests]
+    if key not in engines:
+        engines[key] = Engine(package.unpack())
+    return [engines[key].run(r) for r in requests]

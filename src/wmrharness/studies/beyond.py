@@ -17,12 +17,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import master, metrics
-from .output import Staged
-from .system import SYSTEMS_DIR, System
+from .. import master, metrics, paths
+from ..output import Staged
+from ..system import System, system_path
 
-HIL = os.path.join(SYSTEMS_DIR, "wmr_hil_loop.toml")
-MONTE_CARLO_SPEC = os.path.join(os.path.dirname(SYSTEMS_DIR), "examples", "sweep-monte-carlo.toml")
+HIL = "wmr_hil_loop"
+
+
+def monte_carlo_spec() -> str:
+    """examples/sweep-monte-carlo.toml of the project (beside its systems/)."""
+    return os.path.join(os.path.dirname(paths.systems_dir()), "examples", "sweep-monte-carlo.toml")
 NOISE = ["sensor.sigma_xy=1e-3", "sensor.sigma_phi=1e-3"]
 
 
@@ -109,7 +113,7 @@ def _law_items(problem: Problem, law: str) -> list:
 
 
 def measure(problem: Problem, fmu_dir, stop=20.0) -> Measured:
-    system = System.load(problem.system) if problem.system else System.load()
+    system = System.load(system_path(problem.system)) if problem.system else System.load()
     out = Measured(problem)
     for law in LAWS:
         for seed in problem.seeds:
@@ -204,9 +208,10 @@ def monte_carlo_specs(runs=None, stop=None) -> list:
     """(problem key, law, spec) for the Monte-Carlo sweep of each problem's loop: the draws of
     examples/sweep-monte-carlo.toml (plant mass, inertia, friction), the loop's step and settings,
     and on the bench loop the sensor's seed drawn too."""
-    from .sweep import spec as specs
+    from ..sweep import spec as specs
 
-    with open(MONTE_CARLO_SPEC, "rb") as f:
+    spec_path = monte_carlo_spec()
+    with open(spec_path, "rb") as f:
         base = tomllib.load(f)
     out = []
     for p in PROBLEMS:
@@ -224,13 +229,13 @@ def monte_carlo_specs(runs=None, stop=None) -> list:
                 data["monte_carlo"]["runs"] = runs
             if p.seeds != (None,):
                 data["monte_carlo"]["parameters"]["sensor.seed"] = {"dist": "integers", "low": 1, "high": 1_000_000}
-            out.append((p.key, law, specs.parse(data, MONTE_CARLO_SPEC)))
+            out.append((p.key, law, specs.parse(data, spec_path)))
     return out
 
 
 def monte_carlo(fmu_dir, out_dir, runs=None, stop=None, workers=None) -> dict:
     """Runs every spec of monte_carlo_specs on one local cluster: (key, law) -> Outcome."""
-    from . import sweep
+    from .. import sweep
 
     done = {}
     with sweep.connect(workers=workers) as (client, n):
@@ -241,7 +246,7 @@ def monte_carlo(fmu_dir, out_dir, runs=None, stop=None, workers=None) -> dict:
 
 
 def monte_carlo_table(done: dict) -> list:
-    from .sweep import report
+    from ..sweep import report
 
     lines = ["| problem | controller | runs finished | paper's bound after 3.124 s holds | time into the bound [s]: "
              "median / 95 % (never) | max \\|e_i\\| last 5 s: median / 95 % / max "

@@ -27,6 +27,7 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 
+from . import paths
 from .system import Binding, MasterError, System, show  # noqa: F401 (re-exported)
 
 
@@ -183,7 +184,7 @@ class Session:
             fmus = []
             try:
                 for c in system.components:
-                    fmus.append(Fmu(os.path.join(fmu_dir, f"{c.fmu}.fmu"), c.name))
+                    fmus.append(Fmu(os.path.join(fmu_dir or paths.fmu_dir(), f"{c.fmu}.fmu"), c.name))
             except Exception:
                 for f in fmus:
                     f.close()

@@ -4,8 +4,10 @@ The client expands the spec into runs (`spec.py`), packs the system file and its
 (`engine.Package`), and submits batches of runs as tasks; each worker runs them on its own
 `wmr-cosim --batch` engine (`engine.py`). Without a scheduler address the cluster is a
 `distributed.LocalCluster` of processes on this machine; with one, the workers of that cluster
-run the batches. The FMUs travel with the tasks, so the workers need no shared folder, only this
-project's environment (the harness importable and wmr-cosim built, or $WMR_COSIM).
+run the batches. Everything a run needs travels with the tasks: the FMUs, the system file and the
+wmr-cosim binary in the package, and the task functions by value (`by_value`), so a stock
+scheduler and stock workers (dask and its dependencies, nothing of the project, started in any
+folder) run any sweep. The workers must be Linux x86-64, like the engine binary.
 
 A run that fails is a row with its status and message. A task of a worker that dies is run
 again elsewhere (its runs are answered from the same requests, so the table is the same).
@@ -25,6 +27,30 @@ __all__ = ["sweep", "run", "connect", "Outcome"]
 # Tasks whose worker died are re-run; after this many deaths one task is given up (the
 # scheduler's allowed-failures then decides too).
 RETRIES = 3
+
+
+class by_value:
+    """A task function that travels in the task graph by value: unpickled with cloudpickle
+    alone, so a scheduler and workers without `wmrharness` run it."""
+
+    def __init__(self, f):
+        self.f = f
+
+    def __call__(self, *args):
+        return self.f(*args)
+
+    def __reduce__(self):
+        import cloudpickle
+
+        import wmrharness
+
+        registered = "wmrharness" in cloudpickle.list_registry_pickle_by_value()
+        cloudpickle.register_pickle_by_value(wmrharness)
+        try:
+            return cloudpickle.loads, (cloudpickle.dumps(self.f),)
+        finally:
+            if not registered:
+                cloudpickle.unregister_pickle_by_value(wmrharness)
 
 
 def _batches(requests, size):
@@ -93,8 +119,9 @@ def run(client, n_workers, spec, out, fmu_dir, batch=None, progress=True, schedu
     requests = [spec.request(r) for r in runs]
     started = time.perf_counter()
     size = batch or max(1, min(50, len(requests) // (4 * max(1, n_workers)) or 1))
-    pkg = client.submit(engine.hold, package, key=f"wmr-package-{package.digest[:16]}", pure=False)
-    futures = [client.submit(engine.run_batch, pkg, chunk, retries=RETRIES, pure=False,
+    pkg = client.submit(by_value(engine.hold), package.files, package.digest,
+                        key=f"wmr-package-{package.digest[:16]}", pure=False)
+    futures = [client.submit(by_value(engine.run_batch), pkg, chunk, retries=RETRIES, pure=False,
                              key=f"wmr-runs-{package.digest[:12]}-{chunk[0]['id']}-{chunk[-1]['id']}")
                for chunk in _batches(requests, size)]
     answers = {}

@@ -6,8 +6,8 @@ import json
 import os
 from string import Template
 
-from . import master, metrics, plots
-from .output import Staged, write_run
+from .. import master, metrics, plots
+from ..output import Staged, write_run
 
 TEMPLATE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "templates", "REPRODUCTION.md")
 

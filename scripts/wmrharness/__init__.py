@@ -1,1 +1,0 @@
-"""Closed-loop harness for wmr_plant.fmu and wmr_controller.fmu on fmpy's FMU2Slave API."""
