@@ -320,23 +320,32 @@ class Result:
         return self.signals[name]
 
 
-def communication_points(stop, step, steps=None):
-    """Times and step sizes: uniform points are k*h and every step is exactly h (no accumulated
-    rounding); a variable pattern `steps` is repeated and accumulated."""
+def _number(x) -> str:
+    """A float as Rust's Display writes the usual ones (1, 0.5, 0.001)."""
+    text = repr(float(x))
+    return text[:-2] if text.endswith(".0") else text
+
+
+def communication_points(stop, step, steps=None, start=0.0):
+    """Times and step sizes from `start` (the system's start time) to `stop`: uniform points are
+    start + k*h and every step is exactly h (no accumulated rounding); a variable pattern
+    `steps` is repeated and accumulated. The rules and messages are wmr-cosim's."""
     if not (np.isfinite(step) and step > 0):
-        raise MasterError(f"--step {step}: the communication step must be a positive number")
-    if not (np.isfinite(stop) and stop > 0):
-        raise MasterError(f"--stop {stop}: the stop time must be a positive number")
-    if (step if steps is None else steps[0]) > stop * (1 + 1e-9):
-        raise MasterError(f"--step {step} is longer than the run (0 to {stop} s): no step would be taken")
+        raise MasterError(f"--step {_number(step)}: the communication step must be a positive number")
+    if not (np.isfinite(stop) and stop > start):
+        raise MasterError(f"--stop {_number(stop)}: the stop time must be a number after the start time "
+                          f"{_number(start)}")
+    if (step if steps is None else steps[0]) > (stop - start) * (1 + 1e-9):
+        raise MasterError(f"--step {_number(step)} is longer than the run ({_number(start)} to {_number(stop)} s): "
+                          "no step would be taken")
     if steps is None:
-        n = int(round(stop / step))
-        return (np.arange(n + 1) * step).tolist(), [float(step)] * n
+        n = int(round((stop - start) / step))
+        return (start + np.arange(n + 1) * step).tolist(), [float(step)] * n
     pattern = np.asarray(steps, dtype=float)
-    reps = int(np.ceil(stop / pattern.sum())) + 1
+    reps = int(np.ceil((stop - start) / pattern.sum())) + 1
     hs = np.tile(pattern, reps)
-    times = np.concatenate([[0.0], np.cumsum(hs)])
-    times = times[times <= stop + 1e-9 * max(1.0, stop)]  # the FMUs' own time tolerance
+    times = start + np.concatenate([[0.0], np.cumsum(hs)])
+    times = times[times <= stop + 1e-9 * max(1.0, abs(stop))]  # the FMUs' own time tolerance
     return times.tolist(), hs[: len(times) - 1].tolist()
 
 
@@ -346,7 +355,7 @@ def run(fmu_dir=None, stop: float = 20.0, step: float = 1e-3, parameter_set: str
     """Runs `system` (the closed loop of section V by default) from 0 to `stop` with parameter set
     `parameter_set` and the `component.NAME=VALUE` overrides `sets`, exchanging under `scheme`."""
     system = system or System.load()
-    times, hs = communication_points(stop, step, steps)
+    times, hs = communication_points(stop, step, steps, start=float(system.experiment["start"]))
     bindings = system.bindings(parameter_set, sets)
     session = Session(system, bindings, stop=times[-1], fmu_dir=fmu_dir, fmus=fmus, scheme=scheme)
     try:

@@ -40,7 +40,7 @@ def test_run_writes_csv_metrics_and_figures(tmp_path):
         (["--set", "controller.gamma1=1.5"], "`gamma1` = 1.5 is outside its range (0, 1]"),
         (["--set", "controller.gamma1=1"], "parameter `gamma1` = 1: must satisfy 0 < value < 1"),
         (["--step", "-0.001"], "positive"),
-        (["--step", "1"], "--step 1.0 is longer than the run (0 to 0.5 s)"),
+        (["--step", "1"], "--step 1 is longer than the run (0 to 0.5 s)"),
         (["--config", "fast"], "unknown parameter set 'fast' (one of proposed, ism, hgo, output_error, long_step, pose_noise)"),
     ],
 )

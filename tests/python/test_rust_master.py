@@ -26,6 +26,27 @@ def fmpy_master(*args):
     return subprocess.run([sys.executable, "-m", "wmrharness", "--fmu-dir", FMU_DIR, "run", "--no-figures", *args], capture_output=True, text=True, env=ENV, cwd=ROOT)
 
 
+def test_both_masters_start_at_the_systems_start_time(tmp_path):
+    """A system whose experiment starts at 2 s: the same points from 2 s, the same bits."""
+    text = open(os.path.join(ROOT, "systems", "wmr_closed_loop.toml")).read()
+    assert "\nstart = 0.0\n" in text
+    system = tmp_path / "late.toml"
+    system.write_text(text.replace("\nstart = 0.0\n", "\nstart = 2.0\n"))
+    r, p = tmp_path / "rust", tmp_path / "py"
+    args = ["--system", str(system), "--stop", "3", "--config", "ism"]
+    a = rust(*args, "--out", str(r))
+    assert a.returncode == 0, a.stderr
+    b = fmpy_master(*args, "--out", str(p))
+    assert b.returncode == 0, b.stderr
+    rows = (r / "signals.csv").read_text().splitlines()
+    assert rows[1].startswith("2.0,") and rows[-1].startswith("3.0,") and len(rows) == 1002, rows[-1]
+    assert (r / "signals.csv").read_bytes() == (p / "signals.csv").read_bytes()
+    # A stop time before the start is refused by both, in the same words.
+    for run in (rust, fmpy_master):
+        bad = run("--system", str(system), "--stop", "1", "--out", str(tmp_path / "bad"))
+        assert bad.returncode == 2 and "the stop time must be a number after the start time 2" in bad.stderr, bad.stderr
+
+
 @pytest.mark.parametrize("args", [["--stop", "20"], ["--stop", "4", "--config", "ism", "--set", "plant.m=40", "--set", "controller.k1=1.5"], ["--stop", "3", "--config", "hgo", "--step", "5e-4"]])
 def test_rust_master_equals_fmpy_master_to_the_last_bit(tmp_path, args):
     r, p = tmp_path / "rust", tmp_path / "py"
