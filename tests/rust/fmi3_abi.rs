@@ -453,21 +453,8 @@ fn logging_off_calls_no_log_message_and_a_category_off_silences_it() {
         );
         unsafe { (api.free_instance)(c) };
         // A refused instantiation with loggingOn = false says nothing either.
-        let foreign = |logging_on: bool| unsafe {
-            (api.instantiate_cs)(
-                c"bad".as_ptr(),
-                c"{not-the-token}".as_ptr(),
-                c"/tmp/".as_ptr(),
-                false,
-                logging_on,
-                false,
-                false,
-                std::ptr::null(),
-                0,
-                log.env(),
-                Some(wmr_fmu_tests::raw3::record),
-                std::ptr::null(),
-            )
+        let foreign = |logging_on: bool| {
+            api.instantiate_with_token(c"bad", c"{not-the-token}", &log, logging_on)
         };
         assert!(foreign(false).is_null());
         assert!(

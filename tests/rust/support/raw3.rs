@@ -28,11 +28,7 @@ impl Log3 {
     }
 }
 
-/// The logMessage callback that records into the [`Log3`] given as instance environment.
-///
-/// # Safety
-/// `env` is NULL or a live [`Log3`]; `msg` a NUL-terminated string.
-pub unsafe extern "C" fn record(
+unsafe extern "C" fn record(
     env: *mut c_void,
     status: c_int,
     _cat: *const c_char,
@@ -135,10 +131,22 @@ impl Api3 {
 
     /// An instance with `logging_on` as fmi3InstantiateCoSimulation's loggingOn.
     pub fn new_instance_logging(&self, name: &CStr, log: &Log3, logging_on: bool) -> Inst {
+        self.instantiate_with_token(name, &self.token, log, logging_on)
+    }
+
+    /// fmi3InstantiateCoSimulation with the instantiation token `token` (this build's, or
+    /// another to be refused).
+    pub fn instantiate_with_token(
+        &self,
+        name: &CStr,
+        token: &CStr,
+        log: &Log3,
+        logging_on: bool,
+    ) -> Inst {
         unsafe {
             (self.instantiate_cs)(
                 name.as_ptr(),
-                self.token.as_ptr(),
+                token.as_ptr(),
                 c"/tmp/".as_ptr(),
                 false,
                 logging_on,
