@@ -1,18 +1,18 @@
-"""A co-simulation master on fmpy for the systems of `systems/*.toml` (the wiring of the closed
-loop of section V lives there, not here), Gauss-Seidel by default.
-
-Per communication point, components are visited in the system's order: each first gets the
-inputs fed by components visited before it (so a direct-feedthrough output reflects them), then
-its outputs are read; inputs fed by later components are set after every component was read and
-held over the step; then every component steps from t to t + h. The Rust master (wmr-cosim, over
-the wmr-system crate) makes the same calls in the same order, so both give the same signals.
+"""A co-simulation master on fmpy for the systems of `systems/*.toml`: an importer of the FMUs
+of its own, which makes every FMI call of a run from a plan the Rust master resolves
+(`wmr-cosim --plan`, [`plan`]): the components and the outputs recorded, the bindings with value
+reference and type, the calls of the exchange in initialisation mode and at every point in the
+order of the scheme (Gauss-Seidel by default), the communication points and the signal names.
+The system file is read, checked and wired in one place (the wmr-system crate); both masters
+then make the same calls in the same order and give the same signals, bit for bit.
 """
 from __future__ import annotations
 
 import ctypes
-import math
+import json
 import os
 import shutil
+import subprocess
 import sys
 from dataclasses import dataclass, field
 
@@ -28,7 +28,7 @@ from fmpy.fmi2 import (
 )
 
 from . import paths
-from .system import Binding, MasterError, System, show  # noqa: F401 (re-exported)
+from .system import MasterError, System, show  # noqa: F401 (re-exported)
 
 
 class Fmu:
@@ -121,70 +121,53 @@ def _callbacks(name: str, sink: list):
     return _CALLBACKS
 
 
-def resolve(system: System, fmus, b: Binding):
-    """A binding checked against the component's description: (fmu, name, value of the declared
-    type), or a MasterError naming what was wrong (the messages of the Rust master)."""
-    comp = system.components[b.component].name
-    text = b.value if isinstance(b.value, str) else show(b.value)
-    key = f"{comp}.{b.name}={text}"
-    var = fmus[b.component].vars.get(b.name)
-    if var is None or var.causality != "parameter":
-        raise MasterError(f"--set {key!r}: {comp} has no parameter named {b.name!r}")
-    v = b.value
-    if var.type == "Integer":
-        if isinstance(v, bool) or not isinstance(v, int):
-            raise MasterError(f"--set {key!r}: {text!r} is not an integer")
-    elif var.type == "Real":
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise MasterError(f"--set {key!r}: {text!r} is not a number")
-        v = float(v)
-        if not math.isfinite(v):
-            raise MasterError(f"--set {key!r}: {text!r} is not a finite number")
-    elif var.type == "Boolean":
-        if not isinstance(v, bool):
-            raise MasterError(f"--set {key!r}: {text!r} is not true or false")
-    else:
-        raise MasterError(f"--set {key!r}: String parameters are not set by this master")
-    return fmus[b.component], b.name, v
-
-
-class _Group:
-    """The inputs of one component set in one phase: value references, and per input the
-    (component, output index) it comes from."""
-
-    def __init__(self):
-        self.vrs, self.sources = [], []
-
-    def freeze(self):
-        n = len(self.vrs)
-        self.c_vrs = (ctypes.c_uint * n)(*self.vrs)
-        self.values = (ctypes.c_double * n)()
-        self.n = n
-
-
-# How the exchange is ordered, as wmr-cosim's --scheme: Gauss-Seidel (this module's docstring),
-# Jacobi (every output read, then every input set: masters that step every FMU at once), and
-# Jacobi with every output read again after the inputs were set.
+# How the exchange is ordered, as wmr-cosim's --scheme: Gauss-Seidel (components in order, each
+# reading the inputs fed by those before it), Jacobi (every output read, then every input set:
+# masters that step every FMU at once), and Jacobi with every output read again after the
+# inputs were set.
 SCHEMES = ("gauss-seidel", "jacobi", "jacobi-reread")
 
 
-class Session:
-    """A system's FMUs initialised and wired: `exchange()` at a communication point, `step(t, h)`
-    over a step, `close()` at the end. FMUs handed in (`fmus`) are used as they are and left
-    open; otherwise they are instantiated from `fmu_dir` and freed by `close()`. `scheme` is one
-    of SCHEMES."""
+def plan(system=None, parameter_set: str = "proposed", sets=(), stop: float = 20.0, step: float = 1e-3,
+         scheme: str = "gauss-seidel", fmu_dir=None) -> dict:
+    """The run of `system` (a path or a System; default: the closed loop of section V) from its
+    start to `stop` with step `step`, parameter set `parameter_set` and the
+    `component.NAME=VALUE` overrides `sets`, under `scheme`, resolved by `wmr-cosim --plan`
+    against the FMUs of `fmu_dir`. Bad input is a MasterError with the Rust master's message."""
+    if scheme not in SCHEMES:
+        raise MasterError(f"unknown scheme {scheme!r} ({', '.join(SCHEMES)})")
+    system = system.origin if isinstance(system, System) else system
+    exe = paths.wmr_cosim()
+    if not os.access(exe, os.X_OK):
+        raise MasterError(f"{exe}: no wmr-cosim here (build it with cargo build --release -p wmr-cosim, "
+                          "or set WMR_COSIM)")
+    args = [exe, "--plan", "--fmu-dir", fmu_dir or paths.fmu_dir(), "--stop", repr(float(stop)),
+            "--step", repr(float(step)), "--config", parameter_set, "--scheme", scheme,
+            "--system", system or os.path.join(paths.systems_dir(), "wmr_closed_loop.toml")]
+    for item in sets:
+        args += ["--set", item]
+    r = subprocess.run(args, capture_output=True, text=True)
+    if r.returncode != 0:
+        message = r.stderr.strip().splitlines()[-1] if r.stderr.strip() else f"exit status {r.returncode}"
+        raise MasterError(message.removeprefix("error: "))
+    return json.loads(r.stdout)
 
-    def __init__(self, system: System, bindings, stop=None, fmu_dir=None, fmus=None, scheme="gauss-seidel"):
-        if scheme not in SCHEMES:
-            raise MasterError(f"unknown scheme {scheme!r} ({', '.join(SCHEMES)})")
-        self.system = system
-        self.scheme = scheme
+
+class Session:
+    """A run's FMUs initialised and wired from a [`plan`]: `exchange()` at a communication point,
+    `step(t, h)` over a step, `close()` at the end. FMUs handed in (`fmus`, in the plan's
+    component order) are used as they are and left open; otherwise they are instantiated from
+    `fmu_dir` and freed by `close()`. `stop` overrides the plan's stop time given to
+    fmi2SetupExperiment (a run of other steps than the plan's)."""
+
+    def __init__(self, plan: dict, fmu_dir=None, fmus=None, stop=None):
+        self.plan = plan
         self.owned = fmus is None
         if fmus is None:
             fmus = []
             try:
-                for c in system.components:
-                    fmus.append(Fmu(os.path.join(fmu_dir or paths.fmu_dir(), f"{c.fmu}.fmu"), c.name))
+                for c in plan["components"]:
+                    fmus.append(Fmu(os.path.join(fmu_dir or paths.fmu_dir(), f"{c['fmu']}.fmu"), c["name"]))
             except Exception:
                 for f in fmus:
                     f.close()
@@ -192,68 +175,38 @@ class Session:
         self.fmus = list(fmus)
         try:
             self._wire()
-            self._initialize(bindings, stop)
+            self._initialize(plan["stop"] if stop is None else stop)
         except Exception:
             self.close()
             raise
 
     def _wire(self):
-        self.read = [f.outputs() for f in self.fmus]
-        early = [_Group() for _ in self.fmus]
-        late = [_Group() for _ in self.fmus]
-        for src_key, dst_key in self.system.connections:
-            src, out = self.system.endpoint(src_key)
-            dst, inp = self.system.endpoint(dst_key)
-            if out not in self.read[src]:
-                raise MasterError(f"connection {src_key} -> {dst_key}: no output {out!r}")
-            g = early[dst] if src < dst else late[dst]
-            g.vrs.append(self.fmus[dst].vr([inp])[0])
-            g.sources.append((src, self.read[src].index(out)))
+        self.read = [c["outputs"] for c in self.plan["components"]]
         # Every component's outputs are a slice of one buffer, so a row is recorded in one copy.
         widths = [len(r) for r in self.read]
         self.buffer = (ctypes.c_double * max(1, sum(widths)))()
         self.row = np.ctypeslib.as_array(self.buffer)[: sum(widths)]
         offsets = np.cumsum([0] + widths)
         self.outputs = [(ctypes.c_double * w).from_buffer(self.buffer, 8 * int(o)) for w, o in zip(widths, offsets)]
-        # The exchange as a flat plan of (component, C function, arguments, copies before it):
-        # the fmpy wrappers raise FMICallException on a refusal.
-        plan = []
-
-        def add_set(i, g):
-            if g.vrs:
-                g.freeze()
-                s = self.fmus[i].slave
-                copies = [(g.values, j, self.outputs[c], k) for j, (c, k) in enumerate(g.sources)]
-                plan.append((i, s.fmi2SetReal, (s.component, g.c_vrs, g.n, g.values), copies))
-
-        def add_get(i):
-            s = self.fmus[i].slave
-            c_vrs = (ctypes.c_uint * widths[i])(*self.fmus[i].vr(self.read[i]))
-            plan.append((i, s.fmi2GetReal, (s.component, c_vrs, widths[i], self.outputs[i]), ()))
-
-        n = len(self.fmus)
-        if self.scheme == "gauss-seidel":
-            for i in range(n):
-                add_set(i, early[i])
-                add_get(i)
-            for i in range(n):
-                add_set(i, late[i])
-        else:
-            # Jacobi: every output read, then every input set from those values (one group
-            # per component); jacobi-reread then reads every output again.
-            for i in range(n):
-                add_get(i)
-            for i in range(n):
-                both = _Group()
-                for g in (early[i], late[i]):
-                    both.vrs += g.vrs
-                    both.sources += g.sources
-                add_set(i, both)
-            if self.scheme == "jacobi-reread":
-                for i in range(n):
-                    add_get(i)
-        self._plan = plan
+        self._init_calls = self._compile(self.plan["initialization"])
+        self._calls = self._compile(self.plan["exchange"])
         self._steps = [(i, f.slave.fmi2DoStep, f.slave.component) for i, f in enumerate(self.fmus)]
+
+    def _compile(self, calls):
+        """The plan's calls as (component, C function, arguments, copies before it); the fmpy
+        wrappers raise FMICallException on a refusal."""
+        compiled = []
+        for call in calls:
+            i = call["get"] if "get" in call else call["set"]
+            s, n = self.fmus[i].slave, len(call["vrs"])
+            c_vrs = (ctypes.c_uint * n)(*call["vrs"])
+            if "get" in call:
+                compiled.append((i, s.fmi2GetReal, (s.component, c_vrs, n, self.outputs[i]), ()))
+            else:
+                values = (ctypes.c_double * n)()
+                copies = [(values, j, self.outputs[c], k) for j, (c, k) in enumerate(call["from"])]
+                compiled.append((i, s.fmi2SetReal, (s.component, c_vrs, n, values), copies))
+        return compiled
 
     def _call(self, i, f, *args):
         try:
@@ -261,30 +214,33 @@ class Session:
         except FMICallException as e:
             raise self.fmus[i].refusal(str(e)) from None
 
-    def _initialize(self, bindings, stop):
-        t0 = float(self.system.experiment["start"])
+    def _initialize(self, stop):
         for i, f in enumerate(self.fmus):
-            self._call(i, f.slave.setupExperiment, None, t0, None if stop is None else float(stop))
-        for b in bindings:
-            fmu, name, value = resolve(self.system, self.fmus, b)
-            self._call(self.fmus.index(fmu), fmu.set, name, value)
+            self._call(i, f.slave.setupExperiment, None, float(self.plan["start"]), float(stop))
+        setters = {"Real": "setReal", "Integer": "setInteger", "Boolean": "setBoolean"}
+        for b in self.plan["bindings"]:
+            i = b["component"]
+            self._call(i, getattr(self.fmus[i].slave, setters[b["type"]]), [b["vr"]], [b["value"]])
         for i, f in enumerate(self.fmus):
             self._call(i, f.slave.enterInitializationMode)
-        self.exchange()
+        self._run(self._init_calls)
         for i, f in enumerate(self.fmus):
             self._call(i, f.slave.exitInitializationMode)
             f.running = True
 
-    def exchange(self):
-        """Sets and reads every connected variable at the present communication point."""
+    def _run(self, calls):
         i = 0
         try:
-            for i, fn, args, copies in self._plan:
+            for i, fn, args, copies in calls:
                 for dst, j, src, k in copies:
                     dst[j] = src[k]
                 fn(*args)
         except FMICallException as e:
             raise self.fmus[i].refusal(str(e)) from None
+
+    def exchange(self):
+        """Sets and reads every connected variable at the present communication point."""
+        self._run(self._calls)
 
     def step(self, t, h):
         i = 0
@@ -300,7 +256,7 @@ class Session:
         self.exchange()
 
     def signal_names(self):
-        return [f"{c.signal_prefix}{o}" for c, outs in zip(self.system.components, self.read) for o in outs]
+        return list(self.plan["signals"])
 
     def close(self):
         if self.owned:
@@ -320,28 +276,12 @@ class Result:
         return self.signals[name]
 
 
-def _number(x) -> str:
-    """A float as Rust's Display writes the usual ones (1, 0.5, 0.001)."""
-    text = repr(float(x))
-    return text[:-2] if text.endswith(".0") else text
-
-
-def communication_points(stop, step, steps=None, start=0.0):
-    """Times and step sizes from `start` (the system's start time) to `stop`: uniform points are
-    start + k*h and every step is exactly h (no accumulated rounding); a variable pattern
-    `steps` is repeated and accumulated. The rules and messages are wmr-cosim's."""
-    if not (np.isfinite(step) and step > 0):
-        raise MasterError(f"--step {_number(step)}: the communication step must be a positive number")
-    if not (np.isfinite(stop) and stop > start):
-        raise MasterError(f"--stop {_number(stop)}: the stop time must be a number after the start time "
-                          f"{_number(start)}")
-    if (step if steps is None else steps[0]) > (stop - start) * (1 + 1e-9):
-        raise MasterError(f"--step {_number(step)} is longer than the run ({_number(start)} to {_number(stop)} s): "
-                          "no step would be taken")
-    if steps is None:
-        n = int(round((stop - start) / step))
-        return (start + np.arange(n + 1) * step).tolist(), [float(step)] * n
+def pattern_points(start, stop, steps):
+    """Times and step sizes from `start` to `stop` for a pattern of steps repeated and
+    accumulated (a test of variable communication steps; uniform runs take the plan's points)."""
     pattern = np.asarray(steps, dtype=float)
+    if not (pattern.size and np.all(np.isfinite(pattern)) and np.all(pattern > 0)):
+        raise MasterError(f"steps {list(steps)}: every step must be a positive number")
     reps = int(np.ceil((stop - start) / pattern.sum())) + 1
     hs = np.tile(pattern, reps)
     times = start + np.concatenate([[0.0], np.cumsum(hs)])
@@ -350,14 +290,21 @@ def communication_points(stop, step, steps=None, start=0.0):
 
 
 def run(fmu_dir=None, stop: float = 20.0, step: float = 1e-3, parameter_set: str = "proposed",
-        sets=(), steps=None, progress: bool = False, fmus=None, system: System | None = None,
-        scheme: str = "gauss-seidel") -> Result:
-    """Runs `system` (the closed loop of section V by default) from 0 to `stop` with parameter set
-    `parameter_set` and the `component.NAME=VALUE` overrides `sets`, exchanging under `scheme`."""
-    system = system or System.load()
-    times, hs = communication_points(stop, step, steps, start=float(system.experiment["start"]))
-    bindings = system.bindings(parameter_set, sets)
-    session = Session(system, bindings, stop=times[-1], fmu_dir=fmu_dir, fmus=fmus, scheme=scheme)
+        sets=(), steps=None, progress: bool = False, fmus=None, system=None,
+        scheme: str = "gauss-seidel", resolved: dict | None = None) -> Result:
+    """Runs `system` (a path or a System; the closed loop of section V by default) from its
+    start to `stop` with parameter set `parameter_set` and the `component.NAME=VALUE` overrides
+    `sets`, exchanging under `scheme`: with step `step`, or with the pattern of steps `steps`.
+    `resolved`: the [`plan`] of the run, if the caller has it already (then the options it
+    stands for are not read). FMUs handed in (`fmus`) are planned from their folder."""
+    if fmu_dir is None and fmus:
+        fmu_dir = os.path.dirname(fmus[0].path)
+    p = resolved or plan(system, parameter_set, sets, stop, step if steps is None else min(steps), scheme, fmu_dir)
+    if steps is None:
+        times, hs = p["times"], [p["step"]] * (len(p["times"]) - 1)
+    else:
+        times, hs = pattern_points(p["start"], stop, steps)
+    session = Session(p, fmu_dir=fmu_dir, fmus=fmus, stop=times[-1])
     try:
         n = len(times)
         width = sum(len(r) for r in session.read)

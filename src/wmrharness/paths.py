@@ -1,11 +1,12 @@
 """Where the harness finds the project's files: the built FMUs, the system files and the Rust
-master. Each is an environment variable if set, else the folder of that name in the working
+master (which also resolves every run's plan for the fmpy master). Each is an environment variable if set, else the folder of that name in the working
 directory or the nearest parent that has one (a checkout, wherever in it the command runs),
 else that folder under the working directory (so the error names where it looked). The package
 never looks beside its own files: installed, it has none of the project's."""
 from __future__ import annotations
 
 import os
+import shutil
 
 
 def _found(relative: str, variable: str) -> str:
@@ -34,5 +35,9 @@ def systems_dir() -> str:
 
 
 def wmr_cosim() -> str:
-    """$WMR_COSIM, else target/release/wmr-cosim (cargo build --release -p wmr-cosim)."""
-    return _found(os.path.join("target", "release", "wmr-cosim"), "WMR_COSIM")
+    """$WMR_COSIM, else target/release/wmr-cosim (cargo build --release -p wmr-cosim), else a
+    wmr-cosim on the PATH (cargo install --path wmr-cosim)."""
+    found = _found(os.path.join("target", "release", "wmr-cosim"), "WMR_COSIM")
+    if not os.path.exists(found) and shutil.which("wmr-cosim"):
+        return shutil.which("wmr-cosim")
+    return found

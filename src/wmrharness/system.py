@@ -59,6 +59,7 @@ def show(value) -> str:
 
 class System:
     def __init__(self, data: dict, origin: str):
+        self.origin = origin  # the file it was read from
         try:
             self.name = data["name"]
             self.description = data["description"]

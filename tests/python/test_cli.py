@@ -14,8 +14,8 @@ WMRHARNESS = os.path.join(os.path.dirname(sys.executable), "wmrharness")  # pip 
 ENV = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "WMR_FMU_DIR", "WMR_SYSTEMS_DIR", "WMR_COSIM")}
 
 
-def cli(*args, cwd=ROOT):
-    return subprocess.run([WMRHARNESS, *args], capture_output=True, text=True, env=ENV, cwd=cwd)
+def cli(*args, cwd=ROOT, **env):
+    return subprocess.run([WMRHARNESS, *args], capture_output=True, text=True, env={**ENV, **env}, cwd=cwd)
 
 
 def test_run_writes_csv_metrics_and_figures(tmp_path):
@@ -32,16 +32,17 @@ def test_run_writes_csv_metrics_and_figures(tmp_path):
 @pytest.mark.parametrize(
     "args, needle",
     [
-        (["--set", "plant.mass=3"], "'mass'"),
-        (["--set", "controller.k1=abc"], "'abc' is not a number"),
+        # The plan's checks (wmr-cosim --plan), in the Rust master's words.
+        (["--set", "plant.mass=3"], 'plant has no parameter named "mass"'),
+        (["--set", "controller.k1=abc"], '"abc" is not a number'),
         (["--set", "controller.observer=1.5"], "not an integer"),
-        (["--set", "robot.m=3"], "no component 'robot'"),
+        (["--set", "robot.m=3"], 'no component "robot" (components: plant, controller)'),
         (["--set", "plant.m=-40"], "`m` = -40 is outside its range (0, inf)"),
         (["--set", "controller.gamma1=1.5"], "`gamma1` = 1.5 is outside its range (0, 1]"),
         (["--set", "controller.gamma1=1"], "parameter `gamma1` = 1: must satisfy 0 < value < 1"),
         (["--step", "-0.001"], "positive"),
         (["--step", "1"], "--step 1 is longer than the run (0 to 0.5 s)"),
-        (["--config", "fast"], "unknown parameter set 'fast' (one of proposed, ism, hgo, output_error, long_step, pose_noise)"),
+        (["--config", "fast"], 'unknown parameter set "fast" (one of proposed, ism, hgo, output_error, long_step, pose_noise)'),
     ],
 )
 def test_bad_input_is_named_exit_2_and_nothing_written(tmp_path, args, needle):
@@ -57,7 +58,7 @@ def test_bad_input_is_named_exit_2_and_nothing_written(tmp_path, args, needle):
 def test_the_console_script_runs_from_a_folder_outside_the_checkout(tmp_path):
     system = os.path.join(ROOT, "systems", "wmr_closed_loop.toml")
     r = cli("--fmu-dir", FMU_DIR, "run", "--system", system, "--stop", "0.2", "--no-figures", "--out", "run",
-            cwd=tmp_path)
+            cwd=tmp_path, WMR_COSIM=os.path.join(ROOT, "target", "release", "wmr-cosim"))
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["samples"] == 201
     assert (tmp_path / "run" / "signals.csv").is_file()

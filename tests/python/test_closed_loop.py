@@ -70,7 +70,7 @@ def _plant_alone(steps, stop):
         f.slave.setReal(f.vr(["u1", "u2"]), [1.0, 0.5])
         f.slave.enterInitializationMode()
         f.slave.exitInitializationMode()
-        times, hs = master.communication_points(stop, 1e-3, steps)
+        times, hs = master.pattern_points(0.0, stop, steps or [1e-3])
         out = {}
         for t, h in zip(times, hs):
             f.slave.doStep(t, h)
@@ -123,8 +123,7 @@ def _pair(tag):
 
 
 def _session(pair, stop):
-    system = master.System.load()
-    return master.Session(system, system.bindings("proposed"), stop=stop, fmus=pair)
+    return master.Session(master.plan(stop=stop, fmu_dir=FMU_DIR), fmus=pair)
 
 
 def test_two_instances_alive_in_one_process_match_a_solo_run():

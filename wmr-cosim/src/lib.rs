@@ -13,6 +13,7 @@ pub mod batch;
 mod fmu_log;
 mod output;
 pub mod pacing;
+pub mod plan;
 pub mod ssp;
 
 use fmi::fmi2::Fmi2Error;

@@ -8,6 +8,7 @@
 //!                                            [--scheme gauss-seidel|jacobi|jacobi-reread]
 //!                                            [--realtime [--speed X] [--progress]]
 //!     wmr-cosim --batch [--system FILE | --ssp FILE] [--fmu-dir DIR]
+//!     wmr-cosim --plan [the options of a run]
 //!
 //! `--config` (or `--parameter-set`) names a parameter set of the system; with `--ssp` the
 //! system, its FMUs and its parameter sets (the SSV files) come from the SSP archive.
@@ -17,7 +18,9 @@
 //! deadline misses and the lateness at the end (and every second with `--progress`).
 //!
 //! `--batch` answers run requests (JSON lines on standard input) over one set of instances,
-//! reset between runs: the engine of `python -m wmrharness sweep` (see `batch.rs`).
+//! reset between runs: the engine of `python -m wmrharness sweep` (see `batch.rs`). `--plan`
+//! prints the run the other options describe, resolved (see `plan.rs`): what the fmpy master
+//! makes its calls from.
 //!
 //! Writes DIR/signals.csv (the same text as the fmpy master's) and DIR/metrics.json, and prints
 //! the metrics and the wall time. Bad input: a one-line error, exit code 2, nothing written.
@@ -42,6 +45,7 @@ struct Args {
     speed: f64,
     progress: bool,
     batch: bool,
+    plan: bool,
 }
 
 fn parse() -> Result<Args, UsageError> {
@@ -59,6 +63,7 @@ fn parse() -> Result<Args, UsageError> {
         speed: 1.0,
         progress: false,
         batch: false,
+        plan: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -66,6 +71,7 @@ fn parse() -> Result<Args, UsageError> {
             "--realtime" => Some(&mut a.realtime),
             "--progress" => Some(&mut a.progress),
             "--batch" => Some(&mut a.batch),
+            "--plan" => Some(&mut a.plan),
             _ => None,
         };
         if let Some(on) = switch {
@@ -74,7 +80,7 @@ fn parse() -> Result<Args, UsageError> {
         }
         if flag == "-h" || flag == "--help" {
             println!(
-                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi|jacobi-reread] [--realtime [--speed X] [--progress]]\n       wmr-cosim --batch [--system FILE.toml | --ssp FILE.ssp] [--fmu-dir DIR]   (run requests as JSON lines on stdin)"
+                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi|jacobi-reread] [--realtime [--speed X] [--progress]]\n       wmr-cosim --batch [--system FILE.toml | --ssp FILE.ssp] [--fmu-dir DIR]   (run requests as JSON lines on stdin)\n       wmr-cosim --plan [the options of a run]   (the run resolved as JSON, for the fmpy master)"
             );
             std::process::exit(0);
         }
@@ -135,6 +141,11 @@ fn main_() -> Result<(), UsageError> {
         }
     };
     let fmus = Fmu::open_all(system, &fmu_dir)?;
+    if a.plan {
+        let p = wmr_cosim::plan::plan(system, &fmus, a.stop, a.step, a.scheme, &a.config, &a.sets)?;
+        println!("{p}");
+        return Ok(());
+    }
     if a.batch {
         let stdin = std::io::stdin().lock();
         let stdout = std::io::stdout().lock();

@@ -232,7 +232,7 @@ pub fn parse_literal(text: &str) -> Literal {
 
 mod wiring;
 
-pub use wiring::{Scheme, Slave, Wiring};
+pub use wiring::{Call, Phase, Scheme, Slave, Wiring};
 
 #[cfg(test)]
 mod tests {

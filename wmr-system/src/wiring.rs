@@ -1,5 +1,7 @@
 //! The exchange at a communication point, over any [`Slave`]: a system's connections resolved
-//! to value references, in Gauss-Seidel or Jacobi order.
+//! to value references, in Gauss-Seidel or Jacobi order. The order is one list of calls per
+//! scheme ([`Scheme::order`]); this crate's exchange runs it, and [`Wiring::calls`] hands it,
+//! with the value references, to a master in another language (`wmr-cosim --plan`).
 
 use crate::System;
 
@@ -8,12 +10,22 @@ use crate::System;
 pub enum Scheme {
     /// Components in order, each reading the inputs fed by those before it: [`Wiring::exchange`].
     GaussSeidel,
-    /// All outputs read, then all inputs set: [`Wiring::exchange_jacobi`].
+    /// All outputs read, then all inputs set, as masters that step every FMU at once do
+    /// (libcosim's fixed-step algorithm): a direct-feedthrough output reflects the inputs of the
+    /// previous point.
     Jacobi,
     /// Jacobi, then every output read again after the inputs were set (as FMI allows, and as
-    /// some engines do to record what the outputs show after the exchange):
-    /// [`Wiring::exchange_jacobi_reread`].
+    /// some engines do to record what the outputs show after the exchange; the inputs set stay
+    /// those of the first read).
     JacobiReread,
+}
+
+/// One call of an exchange: set component `component`'s inputs fed by components before it
+/// (`late` = false) or after it (`late` = true) from the outputs last read, or read its outputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    Set { component: usize, late: bool },
+    Get { component: usize },
 }
 
 impl Scheme {
@@ -23,6 +35,36 @@ impl Scheme {
         ("jacobi", Scheme::Jacobi),
         ("jacobi-reread", Scheme::JacobiReread),
     ];
+}
+
+impl Scheme {
+    /// The calls of one exchange of `n` components under this scheme, in order.
+    pub fn order(self, n: usize) -> Vec<Phase> {
+        use Phase::*;
+        let gets = (0..n).map(|component| Get { component });
+        let sets = (0..n).flat_map(|component| [false, true].map(|late| Set { component, late }));
+        match self {
+            // Each component gets the inputs of those before it, then is read; inputs fed by
+            // later components are set after every component was read.
+            Scheme::GaussSeidel => (0..n)
+                .flat_map(|component| {
+                    [
+                        Set {
+                            component,
+                            late: false,
+                        },
+                        Get { component },
+                    ]
+                })
+                .chain((0..n).map(|component| Set {
+                    component,
+                    late: true,
+                }))
+                .collect(),
+            Scheme::Jacobi => gets.chain(sets).collect(),
+            Scheme::JacobiReread => gets.clone().chain(sets).chain(gets).collect(),
+        }
+    }
 }
 
 impl std::str::FromStr for Scheme {
@@ -70,6 +112,21 @@ pub struct Wiring {
     values: Vec<Vec<f64>>,
     early: Vec<Group>,
     late: Vec<Group>,
+    /// [`Scheme::order`] of each scheme, by its index in [`Scheme::ALL`].
+    orders: [Vec<Phase>; 3],
+}
+
+/// One call of an exchange with its value references ([`Wiring::calls`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Call {
+    /// Read `vrs` (the component's recorded outputs, in order).
+    Get { component: usize, vrs: Vec<u32> },
+    /// Set `vrs[j]` to output `sources[j].1` of component `sources[j].0`, as last read.
+    Set {
+        component: usize,
+        vrs: Vec<u32>,
+        sources: Vec<(usize, usize)>,
+    },
 }
 
 impl Wiring {
@@ -114,20 +171,37 @@ impl Wiring {
             values,
             early,
             late,
+            orders: Scheme::ALL.map(|(_, scheme)| scheme.order(n)),
         })
     }
 
-    /// One exchange at a communication point (also in initialisation mode); afterwards
-    /// [`Wiring::outputs`] holds every component's outputs at this point.
+    /// One Gauss-Seidel exchange at a communication point (also in initialisation mode);
+    /// afterwards [`Wiring::outputs`] holds every component's outputs at this point.
     pub fn exchange<S: Slave>(&mut self, slaves: &mut [S]) -> Result<(), (usize, S::Error)> {
-        for (i, slave) in slaves.iter_mut().enumerate() {
-            Self::set_group(&mut self.early[i], &self.values, slave).map_err(|e| (i, e))?;
-            slave
-                .get_real(&self.outputs[i], &mut self.values[i])
-                .map_err(|e| (i, e))?;
-        }
-        for (i, slave) in slaves.iter_mut().enumerate() {
-            Self::set_group(&mut self.late[i], &self.values, slave).map_err(|e| (i, e))?;
+        self.exchange_with(Scheme::GaussSeidel, slaves)
+    }
+
+    /// One exchange under `scheme`: the calls of [`Scheme::order`].
+    pub fn exchange_with<S: Slave>(
+        &mut self,
+        scheme: Scheme,
+        slaves: &mut [S],
+    ) -> Result<(), (usize, S::Error)> {
+        let order = &self.orders[scheme as usize];
+        for &phase in order {
+            match phase {
+                Phase::Get { component: i } => slaves[i]
+                    .get_real(&self.outputs[i], &mut self.values[i])
+                    .map_err(|e| (i, e))?,
+                Phase::Set { component: i, late } => {
+                    let g = if late {
+                        &mut self.late[i]
+                    } else {
+                        &mut self.early[i]
+                    };
+                    Self::set_group(g, &self.values, &mut slaves[i]).map_err(|e| (i, e))?;
+                }
+            }
         }
         Ok(())
     }
@@ -146,49 +220,30 @@ impl Wiring {
         slave.set_real(&g.vrs, &g.values)
     }
 
-    /// The Jacobi exchange, as masters that step every FMU at once do (libcosim's fixed-step
-    /// algorithm): every component's outputs are read first, then every input is set from
-    /// them. A direct-feedthrough output therefore reflects the inputs of the previous point.
-    pub fn exchange_jacobi<S: Slave>(&mut self, slaves: &mut [S]) -> Result<(), (usize, S::Error)> {
-        for (i, slave) in slaves.iter_mut().enumerate() {
-            slave
-                .get_real(&self.outputs[i], &mut self.values[i])
-                .map_err(|e| (i, e))?;
-        }
-        for (i, slave) in slaves.iter_mut().enumerate() {
-            Self::set_group(&mut self.early[i], &self.values, slave).map_err(|e| (i, e))?;
-            Self::set_group(&mut self.late[i], &self.values, slave).map_err(|e| (i, e))?;
-        }
-        Ok(())
-    }
-
-    /// [`Wiring::exchange_jacobi`], then every component's outputs read again: with outputs
-    /// that depend on inputs, the values after the exchange are what the master records (the
-    /// inputs set stay those of the first read).
-    pub fn exchange_jacobi_reread<S: Slave>(
-        &mut self,
-        slaves: &mut [S],
-    ) -> Result<(), (usize, S::Error)> {
-        self.exchange_jacobi(slaves)?;
-        for (i, slave) in slaves.iter_mut().enumerate() {
-            slave
-                .get_real(&self.outputs[i], &mut self.values[i])
-                .map_err(|e| (i, e))?;
-        }
-        Ok(())
-    }
-
-    /// One exchange under `scheme`.
-    pub fn exchange_with<S: Slave>(
-        &mut self,
-        scheme: Scheme,
-        slaves: &mut [S],
-    ) -> Result<(), (usize, S::Error)> {
-        match scheme {
-            Scheme::GaussSeidel => self.exchange(slaves),
-            Scheme::Jacobi => self.exchange_jacobi(slaves),
-            Scheme::JacobiReread => self.exchange_jacobi_reread(slaves),
-        }
+    /// The calls of one exchange under `scheme` with their value references, for a master
+    /// that makes them itself: the calls of [`Scheme::order`], a set without inputs left out.
+    pub fn calls(&self, scheme: Scheme) -> Vec<Call> {
+        self.orders[scheme as usize]
+            .iter()
+            .filter_map(|&phase| match phase {
+                Phase::Get { component } => Some(Call::Get {
+                    component,
+                    vrs: self.outputs[component].clone(),
+                }),
+                Phase::Set { component, late } => {
+                    let g = if late {
+                        &self.late[component]
+                    } else {
+                        &self.early[component]
+                    };
+                    (!g.vrs.is_empty()).then(|| Call::Set {
+                        component,
+                        vrs: g.vrs.clone(),
+                        sources: g.sources.clone(),
+                    })
+                }
+            })
+            .collect()
     }
 
     /// Every component steps from `t` by `h`, in order.
@@ -208,6 +263,30 @@ impl Wiring {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The orders by name, and `orders` indexed as `Scheme::ALL`.
+    #[test]
+    fn each_scheme_has_its_order() {
+        use Phase::*;
+        for (i, (_, scheme)) in Scheme::ALL.iter().enumerate() {
+            assert_eq!(*scheme as usize, i);
+        }
+        let (s0, s1) = (
+            |late| Set { component: 0, late },
+            |late| Set { component: 1, late },
+        );
+        let (g0, g1) = (Get { component: 0 }, Get { component: 1 });
+        assert_eq!(
+            Scheme::GaussSeidel.order(2),
+            [s0(false), g0, s1(false), g1, s0(true), s1(true)]
+        );
+        let jacobi = [g0, g1, s0(false), s0(true), s1(false), s1(true)];
+        assert_eq!(Scheme::Jacobi.order(2), jacobi);
+        assert_eq!(
+            Scheme::JacobiReread.order(2),
+            [&jacobi[..], &[g0, g1]].concat()
+        );
+    }
 
     /// Two toy slaves: a source whose output is its input + 1 after each step, and a gain
     /// with direct feedthrough; the exchange sets early inputs before reading.

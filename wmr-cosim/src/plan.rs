@@ -1,0 +1,99 @@
+//! `wmr-cosim --plan`: one run of a system resolved for a master that makes the FMI calls
+//! itself (the fmpy master, `src/wmrharness/master.py`), as JSON, so that the system file is
+//! read, checked and wired in one place. The plan holds the experiment and the communication
+//! points, per component its FMU and the outputs recorded at every point (names and value
+//! references), the bindings with value reference, type and value, the calls of the exchange in
+//! initialisation mode (Gauss-Seidel, as [`crate::Session::initialize`] makes them) and at every
+//! point (the scheme's), and the signal names of a recorded row.
+
+use serde_json::{Value as Json, json};
+use wmr_system::{Binding, Call, Scheme, System, Wiring};
+
+use crate::{Fmu, UsageError, Value, check_times, communication_points, resolve};
+
+fn call_json(call: &Call) -> Json {
+    match call {
+        Call::Get { component, vrs } => json!({"get": component, "vrs": vrs}),
+        Call::Set {
+            component,
+            vrs,
+            sources,
+        } => json!({"set": component, "vrs": vrs, "from": sources}),
+    }
+}
+
+fn binding_json(system: &System, fmus: &[Fmu], b: &Binding) -> Result<Json, UsageError> {
+    let (component, vr, value) = resolve(system, fmus, b)?;
+    let (ty, value) = match value {
+        Value::Real(x) => ("Real", json!(x)),
+        Value::Integer(i) => ("Integer", json!(i)),
+        Value::Boolean(v) => ("Boolean", json!(v)),
+    };
+    Ok(json!({"component": component, "name": b.name, "vr": vr, "type": ty, "value": value}))
+}
+
+/// The plan of a run of `system` from its start to `stop` with step `step` under `scheme`, with
+/// parameter set `set` and the `COMPONENT.NAME=VALUE` items `sets`; every check of [`crate::run`]
+/// is made, with its messages.
+pub fn plan(
+    system: &System,
+    fmus: &[Fmu],
+    stop: f64,
+    step: f64,
+    scheme: Scheme,
+    set: &str,
+    sets: &[String],
+) -> Result<Json, UsageError> {
+    check_times(system, stop, step)?;
+    let bindings = system.bindings(set, sets).map_err(UsageError)?;
+    let bindings = bindings
+        .iter()
+        .map(|b| binding_json(system, fmus, b))
+        .collect::<Result<Vec<_>, _>>()?;
+    let outputs: Vec<Vec<(String, u32)>> = fmus
+        .iter()
+        .map(|f| {
+            f.outputs()
+                .into_iter()
+                .map(|n| (n.clone(), f.vr(&n)))
+                .collect()
+        })
+        .collect();
+    let wiring =
+        Wiring::new(system, outputs.clone(), |i, name| fmus[i].try_vr(name)).map_err(UsageError)?;
+    let times = communication_points(system, stop, step);
+    let components: Vec<Json> = system
+        .components
+        .iter()
+        .zip(&outputs)
+        .map(|(c, outs)| {
+            json!({
+                "name": c.name,
+                "fmu": c.fmu,
+                "outputs": outs.iter().map(|(n, _)| n).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    let signals: Vec<String> = system
+        .components
+        .iter()
+        .zip(&outputs)
+        .flat_map(|(c, outs)| {
+            outs.iter()
+                .map(move |(o, _)| format!("{}{o}", c.signal_prefix))
+        })
+        .collect();
+    let calls = |s: Scheme| wiring.calls(s).iter().map(call_json).collect::<Vec<_>>();
+    Ok(json!({
+        "system": system.name,
+        "start": system.experiment.start,
+        "stop": times.last().copied(),
+        "step": step,
+        "times": times,
+        "components": components,
+        "signals": signals,
+        "bindings": bindings,
+        "initialization": calls(Scheme::GaussSeidel),
+        "exchange": calls(scheme),
+    }))
+}
