@@ -351,15 +351,9 @@ impl Session {
             }
             self.step(t, step)?;
         }
-        let names = system
-            .components
-            .iter()
-            .zip(&self.read)
-            .flat_map(|(c, outs)| outs.iter().map(move |o| format!("{}{o}", c.signal_prefix)))
-            .collect();
         Ok(Trace {
             t: times.to_vec(),
-            names,
+            names: signal_names(system, &self.read),
             rows,
         })
     }
@@ -370,6 +364,20 @@ impl Session {
             let _ = m.inst.terminate();
         }
     }
+}
+
+/// The recorded signals' names: "<signal_prefix><output>" for each component's outputs `read`,
+/// components in order.
+pub fn signal_names<S: AsRef<str>>(system: &System, read: &[Vec<S>]) -> Vec<String> {
+    system
+        .components
+        .iter()
+        .zip(read)
+        .flat_map(|(c, outs)| {
+            outs.iter()
+                .map(move |o| format!("{}{}", c.signal_prefix, o.as_ref()))
+        })
+        .collect()
 }
 
 /// Every signal of every component at every communication point: columns

@@ -9,7 +9,7 @@
 use serde_json::{Value as Json, json};
 use wmr_system::{Binding, Call, Scheme, System, Wiring};
 
-use crate::{Fmu, UsageError, Value, check_times, communication_points, resolve};
+use crate::{Fmu, UsageError, Value, check_times, communication_points, resolve, signal_names};
 
 fn call_json(call: &Call) -> Json {
     match call {
@@ -74,15 +74,11 @@ pub fn plan(
             })
         })
         .collect();
-    let signals: Vec<String> = system
-        .components
+    let names: Vec<Vec<&str>> = outputs
         .iter()
-        .zip(&outputs)
-        .flat_map(|(c, outs)| {
-            outs.iter()
-                .map(move |(o, _)| format!("{}{o}", c.signal_prefix))
-        })
+        .map(|outs| outs.iter().map(|(n, _)| n.as_str()).collect())
         .collect();
+    let signals = signal_names(system, &names);
     let calls = |s: Scheme| wiring.calls(s).iter().map(call_json).collect::<Vec<_>>();
     Ok(json!({
         "system": system.name,
