@@ -245,7 +245,12 @@ pub unsafe fn get_status<M: Model>(
             if out.is_null() {
                 return null_arg(inst, f, "value");
             }
-            inst.no_status(f, kind)
+            // This FMU never steps asynchronously, so none of these kinds is provided.
+            if let Err(s) = inst.require(f) {
+                return s;
+            }
+            let why = format!("status kind {kind} is not provided (doStep is synchronous)");
+            inst.fail(Status::Discard, inst.name(f), &why)
         })
     }
 }

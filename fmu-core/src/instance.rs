@@ -1,6 +1,6 @@
 //! One FMU instance: the Co-Simulation state machine over a [`Model`], in safe Rust, for the
 //! FMI version it was created through. The layers fmi2-cs and fmi3-cs turn C calls into calls of
-//! these methods; getters and setters are in [`crate::io`], the step and the status queries in
+//! these methods; getters and setters are in [`crate::io`], the step and its rollback in
 //! [`crate::step`].
 //!
 //! Policy for bad input (a value reference that does not exist, a NaN, a parameter outside its

@@ -1,5 +1,5 @@
-//! The communication step of an instance and the queries about its outcome: which steps may be
-//! tried, the step with its rollback, and the FMI 2.0 status functions.
+//! The communication step of an instance: which steps may be tried, the step with its
+//! rollback, and the refusal of a capability the FMU does not provide.
 
 use crate::instance::{Instance, time_tolerance};
 use crate::model::{Model, StepError};
@@ -120,19 +120,6 @@ impl<M: Model> Instance<M> {
                 self.fail(Status::Discard, self.name(F), &msg)
             }
         }
-    }
-
-    /// fmi2GetStatus, fmi2GetIntegerStatus, fmi2GetStringStatus: this FMU never steps
-    /// asynchronously, so none of their kinds is provided.
-    pub fn no_status(&mut self, f: Function, kind: i32) -> Status {
-        if let Err(s) = self.require(f) {
-            return s;
-        }
-        self.fail(
-            Status::Discard,
-            self.name(f),
-            &format!("status kind {kind} is not provided (doStep is synchronous)"),
-        )
     }
 
     /// A function whose capability is not provided: illegal call sequence in a state the
