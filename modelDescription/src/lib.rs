@@ -5,26 +5,17 @@
 //!
 //! [`ModelDescription::to_xml`] writes the document; [`ModelDescription::from_xml`] reads it back.
 //! [`ModelDescription::with_content_guid`] derives the GUID from the content, so any change of
-//! the interface changes the GUID.
+//! the interface changes the GUID. The FMI 3.0 document is [`fmi3`]; the elements both versions
+//! share are in `common`; [`xml_in_fmu`] reads the document out of an archive.
 
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
+mod archive;
+mod common;
 pub mod fmi3;
 
-/// The text of `modelDescription.xml` inside the `.fmu` archive at `fmu` (either FMI version),
-/// or the error naming the archive.
-pub fn xml_in_fmu(fmu: &std::path::Path) -> Result<String, String> {
-    use std::io::Read;
-    let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", fmu.display());
-    let file = std::fs::File::open(fmu).map_err(|e| fail(&e))?;
-    let mut zip = zip::ZipArchive::new(file).map_err(|e| fail(&e))?;
-    let mut xml = String::new();
-    zip.by_name("modelDescription.xml")
-        .map_err(|e| fail(&e))?
-        .read_to_string(&mut xml)
-        .map_err(|e| fail(&e))?;
-    Ok(xml)
-}
+pub use archive::xml_in_fmu;
+pub use common::{BaseUnit, Category, DefaultExperiment, LogCategories, Unit, UnitDefinitions};
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -112,77 +103,6 @@ pub struct CoSimulation {
     pub can_serialize_fmu_state: bool,
     #[serde(rename = "@providesDirectionalDerivative")]
     pub provides_directional_derivative: bool,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct UnitDefinitions {
-    #[serde(rename = "Unit", default)]
-    pub units: Vec<Unit>,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Unit {
-    #[serde(rename = "@name")]
-    pub name: String,
-    #[serde(rename = "BaseUnit")]
-    pub base_unit: BaseUnit,
-}
-
-/// SI base-unit exponents; zero exponents are omitted.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct BaseUnit {
-    #[serde(rename = "@kg", skip_serializing_if = "is_zero", default)]
-    pub kg: i32,
-    #[serde(rename = "@m", skip_serializing_if = "is_zero", default)]
-    pub m: i32,
-    #[serde(rename = "@s", skip_serializing_if = "is_zero", default)]
-    pub s: i32,
-    #[serde(rename = "@A", skip_serializing_if = "is_zero", default)]
-    pub a: i32,
-    #[serde(rename = "@rad", skip_serializing_if = "is_zero", default)]
-    pub rad: i32,
-}
-
-fn is_zero(v: &i32) -> bool {
-    *v == 0
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct LogCategories {
-    #[serde(rename = "Category", default)]
-    pub categories: Vec<Category>,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Category {
-    #[serde(rename = "@name")]
-    pub name: String,
-    #[serde(
-        rename = "@description",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
-    pub description: Option<String>,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct DefaultExperiment {
-    #[serde(
-        rename = "@startTime",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
-    pub start_time: Option<f64>,
-    #[serde(rename = "@stopTime", skip_serializing_if = "Option::is_none", default)]
-    pub stop_time: Option<f64>,
-    #[serde(
-        rename = "@tolerance",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
-    pub tolerance: Option<f64>,
-    #[serde(rename = "@stepSize", skip_serializing_if = "Option::is_none", default)]
-    pub step_size: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
