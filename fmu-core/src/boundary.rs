@@ -30,7 +30,7 @@ pub struct Handle<M: Model> {
 }
 
 /// The tag of `M`'s instances and states: a hash of its model identifier.
-pub fn tag_of<M: Model>(salt: u64) -> u64 {
+pub(crate) fn tag_of<M: Model>(salt: u64) -> u64 {
     M::info()
         .model_identifier
         .bytes()
@@ -39,7 +39,7 @@ pub fn tag_of<M: Model>(salt: u64) -> u64 {
         })
 }
 
-pub const FREED: u64 = 0xdead_dead_dead_dead;
+pub(crate) const FREED: u64 = 0xdead_dead_dead_dead;
 
 fn panic_message(p: &(dyn Any + Send)) -> String {
     p.downcast_ref::<&str>()

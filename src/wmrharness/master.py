@@ -28,7 +28,7 @@ from fmpy.fmi2 import (
 )
 
 from . import paths
-from .system import MasterError, System, show  # noqa: F401 (re-exported)
+from .system import MasterError, System  # noqa: F401 (re-exported)
 
 
 class Fmu:
@@ -57,10 +57,6 @@ class Fmu:
 
     def vr(self, names):
         return [self.vars[n].valueReference for n in names]
-
-    def outputs(self):
-        """The names of the Real outputs, in model-variable order."""
-        return [v.name for v in self.md.modelVariables if v.causality == "output" and v.type == "Real"]
 
     def set(self, name: str, value):
         var = self.vars[name]
@@ -139,8 +135,7 @@ def plan(system=None, parameter_set: str = "proposed", sets=(), stop: float = 20
     system = system.origin if isinstance(system, System) else system
     exe = paths.wmr_cosim()
     if not os.access(exe, os.X_OK):
-        raise MasterError(f"{exe}: no wmr-cosim here (build it with cargo build --release -p wmr-cosim, "
-                          "or set WMR_COSIM)")
+        raise MasterError(paths.NO_WMR_COSIM.format(exe))
     args = [exe, "--plan", "--fmu-dir", fmu_dir or paths.fmu_dir(), "--stop", repr(float(stop)),
             "--step", repr(float(step)), "--config", parameter_set, "--scheme", scheme,
             "--system", system or os.path.join(paths.systems_dir(), "wmr_closed_loop.toml")]

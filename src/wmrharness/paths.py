@@ -1,8 +1,9 @@
 """Where the harness finds the project's files: the built FMUs, the system files and the Rust
-master (which also resolves every run's plan for the fmpy master). Each is an environment variable if set, else the folder of that name in the working
-directory or the nearest parent that has one (a checkout, wherever in it the command runs),
-else that folder under the working directory (so the error names where it looked). The package
-never looks beside its own files: installed, it has none of the project's."""
+master (which also resolves every run's plan for the fmpy master). Each is an environment
+variable if set, else the folder of that name in the working directory or the nearest parent
+that has one (a checkout, wherever in it the command runs), else that folder under the working
+directory (so the error names where it looked). The package never looks beside its own files:
+installed, it has none of the project's."""
 from __future__ import annotations
 
 import os
@@ -34,10 +35,12 @@ def systems_dir() -> str:
     return _found("systems", "WMR_SYSTEMS_DIR")
 
 
+# The error when wmr_cosim() names no executable.
+NO_WMR_COSIM = "{}: no wmr-cosim here (build it with cargo build --release -p wmr-cosim, or set WMR_COSIM)"
+
+
 def wmr_cosim() -> str:
     """$WMR_COSIM, else target/release/wmr-cosim (cargo build --release -p wmr-cosim), else a
     wmr-cosim on the PATH (cargo install --path wmr-cosim)."""
     found = _found(os.path.join("target", "release", "wmr-cosim"), "WMR_COSIM")
-    if not os.path.exists(found) and shutil.which("wmr-cosim"):
-        return shutil.which("wmr-cosim")
-    return found
+    return found if os.path.exists(found) else shutil.which("wmr-cosim") or found

@@ -39,8 +39,7 @@ class Package:
         """The package of a system file, its FMUs and the engine (default: [`paths.wmr_cosim`])."""
         engine = engine or paths.wmr_cosim()
         if not os.access(engine, os.X_OK):
-            raise MasterError(f"{engine}: no wmr-cosim here (build it with cargo build --release "
-                              "-p wmr-cosim, or set WMR_COSIM)")
+            raise MasterError(paths.NO_WMR_COSIM.format(engine))
         files = {"system.toml": open(system_path, "rb").read(), ENGINE: open(engine, "rb").read()}
         for p in fmu_paths:
             files[os.path.basename(p)] = open(p, "rb").read()
