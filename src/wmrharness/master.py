@@ -9,10 +9,8 @@ then make the same calls in the same order and give the same signals, bit for bi
 from __future__ import annotations
 
 import ctypes
-import json
 import os
 import shutil
-import subprocess
 import sys
 from dataclasses import dataclass, field
 
@@ -27,7 +25,7 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 
-from . import paths
+from . import cosim, paths
 from .system import MasterError, System  # noqa: F401 (re-exported)
 
 
@@ -133,19 +131,12 @@ def plan(system=None, parameter_set: str = "proposed", sets=(), stop: float = 20
     if scheme not in SCHEMES:
         raise MasterError(f"unknown scheme {scheme!r} ({', '.join(SCHEMES)})")
     system = system.origin if isinstance(system, System) else system
-    exe = paths.wmr_cosim()
-    if not os.access(exe, os.X_OK):
-        raise MasterError(paths.NO_WMR_COSIM.format(exe))
-    args = [exe, "--plan", "--fmu-dir", fmu_dir or paths.fmu_dir(), "--stop", repr(float(stop)),
+    args = ["--plan", "--fmu-dir", fmu_dir or paths.fmu_dir(), "--stop", repr(float(stop)),
             "--step", repr(float(step)), "--config", parameter_set, "--scheme", scheme,
             "--system", system or os.path.join(paths.systems_dir(), "wmr_closed_loop.toml")]
     for item in sets:
         args += ["--set", item]
-    r = subprocess.run(args, capture_output=True, text=True)
-    if r.returncode != 0:
-        message = r.stderr.strip().splitlines()[-1] if r.stderr.strip() else f"exit status {r.returncode}"
-        raise MasterError(message.removeprefix("error: "))
-    return json.loads(r.stdout)
+    return cosim.call(args)
 
 
 class Session:

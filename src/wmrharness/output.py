@@ -1,35 +1,23 @@
-"""Writing a run: signals.csv (the text the Rust master writes too), metrics.json and the
-figures, into a folder that appears complete or not at all."""
+"""Writing a run: signals.csv and metrics.json (written by wmr-cosim from the run's signals, the
+same files the Rust master writes) and the figures, into a folder that appears complete or not
+at all."""
 from __future__ import annotations
 
-import csv
-import json
 import os
 import shutil
 import tempfile
 
-from . import metrics, plots
-from .system import MasterError
+from . import cosim, plots
+from .cosim import MasterError
 
 
-def write_csv(res, path):
-    names = list(res.signals)
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["time"] + names)
-        cols = [res.t] + [res.signals[n] for n in names]
-        for row in zip(*cols):
-            w.writerow([repr(float(v)) for v in row])
-
-
-def write_run(res, config, out_dir, with_figures=True):
-    write_csv(res, os.path.join(out_dir, "signals.csv"))
-    m = {**metrics.compute(res), "e_source": metrics.E_SOURCE}
-    with open(os.path.join(out_dir, "metrics.json"), "w") as f:
-        json.dump(m, f, indent=2)
+def write_run(res, config, out_dir, with_figures=True, against=None):
+    """The run `res` of configuration `config` into `out_dir`; `against` as metrics.compute's.
+    Returns the metrics."""
+    measured = cosim.measure(res, against, out_dir=out_dir, errors=with_figures)
     if with_figures:
-        plots.figures(res, config, out_dir)
-    return m
+        plots.figures(res, config, out_dir, measured["errors"])
+    return measured["metrics"]
 
 
 class Staged:

@@ -25,8 +25,9 @@ def _save(fig, path):
     plt.close(fig)
 
 
-def figures(res, config: str, out_dir: str) -> list[str]:
-    """Writes the figures of one run; returns their paths."""
+def figures(res, config: str, out_dir: str, errors: dict) -> list[str]:
+    """Writes the figures of one run, whose error signals are `errors` (metrics.errors);
+    returns their paths."""
     c = lambda n: res[f"controller.{n}"]
     t = res.t
     numbers = FIGURES.get(config, FIGURES["proposed"])
@@ -51,7 +52,7 @@ def figures(res, config: str, out_dir: str) -> list[str]:
         "v": ([("v", res["v"], "-"), ("v_hat", c("v_hat"), "--")], "v [m/s]", "v (-) and observer v_hat (- -)"),
         "omega": ([("omega", res["omega"], "-"), ("omega_hat", c("omega_hat"), "--")], "omega [rad/s]", "omega (-) and observer omega_hat (- -)"),
         "e_theta": ([("e_theta1", c("e_v"), "-"), ("e_theta2", c("e_omega"), "--")], "e_theta", "auxiliary velocity tracking errors"),
-        "e": (list(zip(["e1", "e2", "e3"], metrics.position_errors(res), ["-", "--", ":"])), "e", "tracking position errors e1 (-), e2 (- -), e3 (...)"),
+        "e": ([(n, errors[n], style) for n, style in zip(["e1", "e2", "e3"], ["-", "--", ":"])], "e", "tracking position errors e1 (-), e2 (- -), e3 (...)"),
     }
     for kind, (lines, ylabel, what) in series.items():
         if kind not in numbers:
@@ -75,8 +76,9 @@ def comparison(results: dict, path: str):
         e, eth = metrics.error_norms(res)
         axes[0].semilogy(res.t, e, lw=1, label=name)
         axes[1].semilogy(res.t, eth, lw=1, label=name)
-    axes[0].axhline(2.402e-2, color="k", ls=":", lw=1, label="paper bound 2.402e-2")
-    axes[1].axhline(5.909e-4, color="k", ls=":", lw=1, label="paper bound 5.909e-4")
+    e_bound, eth_bound = metrics.PAPER_E_BOUND, metrics.PAPER_E_THETA_BOUND
+    axes[0].axhline(e_bound, color="k", ls=":", lw=1, label=f"paper bound {e_bound:g}")
+    axes[1].axhline(eth_bound, color="k", ls=":", lw=1, label=f"paper bound {eth_bound:g}")
     axes[0].set(ylabel="max |e_i|", title="Section V configurations")
     axes[1].set(ylabel="max |e_theta_i|", xlabel="t [s]")
     for ax in axes:

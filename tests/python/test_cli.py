@@ -65,8 +65,11 @@ def test_the_console_script_runs_from_a_folder_outside_the_checkout(tmp_path):
     # Without them it says where it looked: the working folder, which has no build.
     r = cli("run", "--stop", "0.2", "--out", "run2", cwd=tmp_path)
     assert r.returncode == 2
-    assert r.stderr.strip() == f"error: {tmp_path}/systems/wmr_closed_loop.toml: [Errno 2] No such file or directory: " \
-        f"'{tmp_path}/systems/wmr_closed_loop.toml'", r.stderr
+    assert r.stderr.strip() == f"error: {tmp_path}/target/release/wmr-cosim: no wmr-cosim here (build it with " \
+        "cargo build --release -p wmr-cosim, or set WMR_COSIM)", r.stderr
+    r = cli("run", "--stop", "0.2", "--out", "run2", cwd=tmp_path, WMR_COSIM=os.path.join(ROOT, "target", "release", "wmr-cosim"))
+    assert r.returncode == 2
+    assert r.stderr.strip() == f"error: {tmp_path}/systems/wmr_closed_loop.toml: No such file or directory (os error 2)", r.stderr
     assert not (tmp_path / "run2").exists()
 
 

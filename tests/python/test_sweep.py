@@ -81,8 +81,6 @@ def test_draws_depend_on_the_seed_and_each_parameter_has_a_stream_of_its_own(tmp
     ("[sweep]\nstop = 1\n", "either a [grid] or a [monte_carlo]"),
     ('[sweep]\nsystem = "nope"\n[grid]\n"plant.m" = [1.0]\n', "nope.toml"),
     ('[sweep]\nstop = -1\n[grid]\n"plant.m" = [1.0]\n', "sweep.stop: must be positive"),
-    ('[sweep]\nparameter_set = "fast"\n[grid]\n"plant.m" = [1.0]\n', "unknown parameter set 'fast'"),
-    ('[sweep]\n[grid]\n"wheel.m" = [1.0]\n', "no component 'wheel'"),
     ('[sweep]\n[grid]\n"plant.m" = 1.0\n', "expected a non-empty list"),
     ('[sweep]\n[grid]\n"plant.m" = [1.0, "heavy"]\n', "grid.'plant.m'[1]: expected a finite number"),
     ('[sweep]\n[grid]\n"plant.m" = [nan]\n', "expected a finite number, got nan"),
@@ -99,10 +97,19 @@ def test_a_bad_spec_is_one_error_naming_what_is_wrong(tmp_path, text, needle):
     assert needle in str(e.value)
 
 
-def test_a_misspelt_parameter_is_refused_before_any_run(tmp_path):
-    s = specs.load(write(tmp_path, '[sweep]\n[grid]\n"plant.mass" = [30.0]\n'))
-    with pytest.raises(master.MasterError, match="plant has no parameter named 'mass'"):
+@pytest.mark.parametrize("text, needle", [
+    ('[sweep]\n[grid]\n"plant.mass" = [30.0]\n', 'plant has no parameter named "mass"'),
+    ('[sweep]\nparameter_set = "fast"\n[grid]\n"plant.m" = [1.0]\n', 'unknown parameter set "fast"'),
+    ('[sweep]\n[grid]\n"wheel.m" = [1.0]\n', 'no component "wheel"'),
+    ('[sweep]\nset = ["plant.m=heavy"]\n[grid]\n"plant.c_v" = [1.0]\n', '"heavy" is not a number'),
+    ('[sweep]\n[monte_carlo]\nruns = 2\n[monte_carlo.parameters]\n"controller.nope" = { dist = "uniform", low = 1.0, high = 2.0 }\n',
+     'controller has no parameter named "nope"'),
+])
+def test_a_misspelt_name_or_set_is_refused_before_any_run(tmp_path, text, needle):
+    s = specs.load(write(tmp_path, text))
+    with pytest.raises(master.MasterError) as e:
         specs.check_parameters(s, FMU_DIR)
+    assert needle in str(e.value) and str(e.value).startswith(s.path), e.value
 
 
 def test_the_sweep_command_reports_a_bad_spec_in_one_line_and_writes_nothing(tmp_path):

@@ -15,7 +15,7 @@ fn loop_of(scheme: Scheme, sets: &[String]) -> Trace {
 }
 
 fn max_e_last_5s(t: &Trace) -> f64 {
-    metrics(t)["max_e_last_5s"].as_f64().unwrap()
+    metrics(t).unwrap()["max_e_last_5s"].as_f64().unwrap()
 }
 
 /// The bits of every column whose name satisfies `keep`.

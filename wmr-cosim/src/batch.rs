@@ -147,7 +147,10 @@ impl<'a> Batch<'a> {
         match s.record(system, &times, r.step, r.scheme, None) {
             Ok(trace) => {
                 s.terminate();
-                answer("ok", None, Some(s.time), metrics(&trace))
+                match metrics(&trace) {
+                    Ok(m) => answer("ok", None, Some(s.time), m),
+                    Err(e) => answer("error", Some(e.0), Some(s.time), Json::Null),
+                }
             }
             Err(e) => {
                 let status = if s.discarded() { "discarded" } else { "error" };

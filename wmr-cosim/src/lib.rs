@@ -10,11 +10,13 @@
 use std::path::Path;
 
 pub mod batch;
+pub mod describe;
 mod fmu_log;
 mod output;
 pub mod pacing;
 pub mod plan;
 pub mod ssp;
+mod trace;
 
 use fmi::fmi2::Fmi2Error;
 use fmi::fmi2::import::Fmi2Import;
@@ -103,10 +105,7 @@ pub fn resolve(
     b: &Binding,
 ) -> Result<(usize, u32, Value), UsageError> {
     let comp = &system.components[b.component].name;
-    let text = match &b.value {
-        Literal::String(s) => s.clone(),
-        other => other.to_string(),
-    };
+    let text = b.value.item_text();
     let key = format!("{comp}.{}={text}", b.name);
     let bad = |m: String| UsageError(format!("--set {key:?}: {m}"));
     let md = &fmus[b.component].md;
@@ -380,31 +379,6 @@ pub fn signal_names<S: AsRef<str>>(system: &System, read: &[Vec<S>]) -> Vec<Stri
         .collect()
 }
 
-/// Every signal of every component at every communication point: columns
-/// "<signal_prefix><output>" per component in order, outputs in model-variable order.
-pub struct Trace {
-    pub t: Vec<f64>,
-    pub names: Vec<String>,
-    /// Row-major: one row of `names.len()` values per time.
-    pub rows: Vec<f64>,
-}
-
-impl Trace {
-    pub fn column(&self, name: &str) -> Vec<f64> {
-        let j = self
-            .names
-            .iter()
-            .position(|n| n == name)
-            .unwrap_or_else(|| panic!("no signal {name}"));
-        self.rows
-            .iter()
-            .skip(j)
-            .step_by(self.names.len())
-            .copied()
-            .collect()
-    }
-}
-
 /// Runs `system` from its start to `stop` with communication step `step`, the exchange of
 /// `scheme`, and the bindings of parameter set `set` followed by the `COMPONENT.NAME=VALUE`
 /// items `sets`. Initialisation always exchanges Gauss-Seidel (in initialisation mode the
@@ -472,4 +446,5 @@ pub fn communication_points(system: &System, stop: f64, step: f64) -> Vec<f64> {
     (0..=n).map(|k| t0 + k as f64 * step).collect()
 }
 
-pub use output::{metrics, py_repr, write_csv, write_run};
+pub use output::{Measured, claims, measure, metrics, py_repr, write_csv, write_run};
+pub use trace::Trace;

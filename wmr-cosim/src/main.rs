@@ -9,6 +9,9 @@
 //!                                            [--realtime [--speed X] [--progress]]
 //!     wmr-cosim --batch [--system FILE | --ssp FILE] [--fmu-dir DIR]
 //!     wmr-cosim --plan [the options of a run]
+//!     wmr-cosim --describe [--system FILE | --ssp FILE]
+//!     wmr-cosim --metrics [--errors] [--against CONFIG] [--out DIR] < signals
+//!     wmr-cosim --claims
 //!
 //! `--config` (or `--parameter-set`) names a parameter set of the system; with `--ssp` the
 //! system, its FMUs and its parameter sets (the SSV files) come from the SSP archive.
@@ -20,7 +23,12 @@
 //! `--batch` answers run requests (JSON lines on standard input) over one set of instances,
 //! reset between runs: the engine of `python -m wmrharness sweep` (see `batch.rs`). `--plan`
 //! prints the run the other options describe, resolved (see `plan.rs`): what the fmpy master
-//! makes its calls from.
+//! makes its calls from. `--describe` prints the system file as JSON (see `describe.rs`).
+//! `--metrics` measures the signals of a run made elsewhere (the fmpy master's), given on
+//! standard input in the form of `trace.rs`, and prints its metrics (with `--errors` also the
+//! error signals e1, e2, e3, max |e_i|, max |e_theta_i|); with `--out DIR` it writes DIR as a run
+//! does. `--against CONFIG` adds the run against what section V reports for configuration
+//! CONFIG, whose claims `--claims` prints.
 //!
 //! Writes DIR/signals.csv (the same text as the fmpy master's) and DIR/metrics.json, and prints
 //! the metrics and the wall time. Bad input: a one-line error, exit code 2, nothing written.
@@ -46,6 +54,12 @@ struct Args {
     progress: bool,
     batch: bool,
     plan: bool,
+    describe: bool,
+    metrics: bool,
+    errors: bool,
+    claims: bool,
+    against: Option<String>,
+    out_given: bool,
 }
 
 fn parse() -> Result<Args, UsageError> {
@@ -64,6 +78,12 @@ fn parse() -> Result<Args, UsageError> {
         progress: false,
         batch: false,
         plan: false,
+        describe: false,
+        metrics: false,
+        errors: false,
+        claims: false,
+        against: None,
+        out_given: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -72,6 +92,10 @@ fn parse() -> Result<Args, UsageError> {
             "--progress" => Some(&mut a.progress),
             "--batch" => Some(&mut a.batch),
             "--plan" => Some(&mut a.plan),
+            "--describe" => Some(&mut a.describe),
+            "--metrics" => Some(&mut a.metrics),
+            "--errors" => Some(&mut a.errors),
+            "--claims" => Some(&mut a.claims),
             _ => None,
         };
         if let Some(on) = switch {
@@ -80,7 +104,7 @@ fn parse() -> Result<Args, UsageError> {
         }
         if flag == "-h" || flag == "--help" {
             println!(
-                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi|jacobi-reread] [--realtime [--speed X] [--progress]]\n       wmr-cosim --batch [--system FILE.toml | --ssp FILE.ssp] [--fmu-dir DIR]   (run requests as JSON lines on stdin)\n       wmr-cosim --plan [the options of a run]   (the run resolved as JSON, for the fmpy master)"
+                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi|jacobi-reread] [--realtime [--speed X] [--progress]]\n       wmr-cosim --batch [--system FILE.toml | --ssp FILE.ssp] [--fmu-dir DIR]   (run requests as JSON lines on stdin)\n       wmr-cosim --plan [the options of a run]   (the run resolved as JSON, for the fmpy master)\n       wmr-cosim --describe [--system FILE.toml | --ssp FILE.ssp]   (the system as JSON)\n       wmr-cosim --metrics [--errors] [--against CONFIG] [--out DIR] < SIGNALS   (a run made elsewhere measured)\n       wmr-cosim --claims   (what section V reports, per configuration)"
             );
             std::process::exit(0);
         }
@@ -98,7 +122,11 @@ fn parse() -> Result<Args, UsageError> {
             "--config" | "--parameter-set" => a.config = value()?,
             "--ssp" => a.ssp = Some(value()?.into()),
             "--set" => a.sets.push(value()?),
-            "--out" => a.out = value()?.into(),
+            "--out" => {
+                a.out = value()?.into();
+                a.out_given = true;
+            }
+            "--against" => a.against = Some(value()?),
             "--fmu-dir" => a.fmu_dir = value()?.into(),
             "--system" => a.system = Some(value()?.into()),
             "--scheme" => a.scheme = value()?.parse().map_err(UsageError)?,
@@ -117,8 +145,36 @@ fn parse() -> Result<Args, UsageError> {
     Ok(a)
 }
 
+/// `--metrics`: the signals on standard input measured, and with `--out` written as a run.
+fn measure_stdin(a: &Args) -> Result<(), UsageError> {
+    let trace = wmr_cosim::Trace::read_from(std::io::stdin().lock())?;
+    let against = a.against.as_deref();
+    let measured = if a.out_given {
+        write_run(&trace, &a.out, against)?
+    } else {
+        wmr_cosim::measure(&trace, against)?
+    };
+    let mut answer = serde_json::json!({ "metrics": measured.metrics });
+    if a.errors {
+        let e = measured.errors;
+        answer["errors"] = serde_json::json!({
+            "e1": e.e[0], "e2": e.e[1], "e3": e.e[2],
+            "e_max": e.e_max, "e_theta_max": e.e_theta_max,
+        });
+    }
+    println!("{answer}");
+    Ok(())
+}
+
 fn main_() -> Result<(), UsageError> {
     let a = parse()?;
+    if a.claims {
+        println!("{}", wmr_cosim::claims());
+        return Ok(());
+    }
+    if a.metrics {
+        return measure_stdin(&a);
+    }
     let loaded;
     let from_ssp;
     let mut fmu_dir = a.fmu_dir.clone();
@@ -140,6 +196,10 @@ fn main_() -> Result<(), UsageError> {
             &loaded
         }
     };
+    if a.describe {
+        println!("{}", wmr_cosim::describe::describe(system));
+        return Ok(());
+    }
     let fmus = Fmu::open_all(system, &fmu_dir)?;
     if a.plan {
         let p = wmr_cosim::plan::plan(system, &fmus, a.stop, a.step, a.scheme, &a.config, &a.sets)?;
@@ -161,7 +221,7 @@ fn main_() -> Result<(), UsageError> {
         system, &fmus, a.stop, a.step, a.scheme, &a.config, &a.sets, pacer,
     )?;
     let wall = started.elapsed().as_secs_f64();
-    let m = write_run(&trace, &a.out)?;
+    let m = write_run(&trace, &a.out, a.against.as_deref())?.metrics;
     println!("{}", serde_json::to_string_pretty(&m).unwrap());
     let simulated = trace.t.last().copied().unwrap_or(0.0);
     if let Some(p) = &pacer {

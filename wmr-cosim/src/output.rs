@@ -1,9 +1,10 @@
-//! What a run writes: `signals.csv` as the same text the fmpy master writes (Python's float
-//! `repr`), and `metrics.json` with the keys of the fmpy harness, all or nothing.
+//! What a run writes, for both masters (the fmpy master hands its signals to
+//! `wmr-cosim --metrics --out DIR`): `signals.csv` (floats as Python's `repr` writes them, the text
+//! earlier releases wrote) and `metrics.json` ([`measure`]), all or nothing.
 
 use std::path::{Path, PathBuf};
 
-use wmr_model::closed_loop::{Columns, Metrics};
+use wmr_model::metrics::{Against, Columns, Errors, Metrics, SECTION_V, claim};
 
 use crate::{Trace, UsageError};
 
@@ -43,32 +44,70 @@ pub fn write_csv(trace: &Trace, path: &Path) -> std::io::Result<()> {
     std::fs::write(path, s)
 }
 
-/// What `metrics.json` says its e_i are (the text of the fmpy harness's `metrics.E_SOURCE`);
-/// written into the file only, not into each sweep run's metrics.
+/// What `metrics.json` says its e_i are; written into the file only, not into each sweep
+/// run's metrics.
 pub const E_SOURCE: &str = "plant pose (x, y, phi) against the reference (controller x_r, y_r, phi_r) at the same communication point, eq. (14)";
 
-/// The metrics of `wmr_model::closed_loop::Metrics`, under the keys of the fmpy harness's
-/// `metrics.json`.
-pub fn metrics(tr: &Trace) -> serde_json::Value {
-    let col = |n: &str| tr.column(n);
-    let c = |n: &str| col(&format!("controller.{n}"));
-    let (x, y, phi) = (col("x"), col("y"), col("phi"));
-    let (x_r, y_r, phi_r) = (c("x_r"), c("y_r"), c("phi_r"));
-    let (ev, ew, u1, u2) = (c("e_v"), c("e_omega"), c("u1"), c("u2"));
-    let (v, v_hat, omega, omega_hat) = (col("v"), c("v_hat"), col("omega"), c("omega_hat"));
-    let columns = Columns {
-        t: &tr.t,
-        pose: [&x, &y, &phi],
-        pose_r: [&x_r, &y_r, &phi_r],
-        e_theta: [&ev, &ew],
-        u: [&u1, &u2],
-        v: &v,
-        v_hat: &v_hat,
-        omega: &omega,
-        omega_hat: &omega_hat,
-    };
-    let m = Metrics::from_columns(&columns, tr.rows.iter().all(|x| x.is_finite()));
-    serde_json::json!({
+/// The signals of `tr` that the metrics read, by name.
+struct Signals {
+    t: Vec<f64>,
+    pose: [Vec<f64>; 3],
+    pose_r: [Vec<f64>; 3],
+    e_theta: [Vec<f64>; 2],
+    u: [Vec<f64>; 2],
+    v: [Vec<f64>; 2],
+    omega: [Vec<f64>; 2],
+    all_finite: bool,
+}
+
+impl Signals {
+    fn of(tr: &Trace) -> Result<Self, UsageError> {
+        let col = |n: &str| tr.column(n);
+        let c = |n: &str| col(&format!("controller.{n}"));
+        Ok(Self {
+            t: tr.t.clone(),
+            pose: [col("x")?, col("y")?, col("phi")?],
+            pose_r: [c("x_r")?, c("y_r")?, c("phi_r")?],
+            e_theta: [c("e_v")?, c("e_omega")?],
+            u: [c("u1")?, c("u2")?],
+            v: [col("v")?, c("v_hat")?],
+            omega: [col("omega")?, c("omega_hat")?],
+            all_finite: tr.rows.iter().all(|x| x.is_finite()),
+        })
+    }
+
+    fn columns(&self) -> Columns<'_> {
+        let [x, y, phi] = &self.pose;
+        let [x_r, y_r, phi_r] = &self.pose_r;
+        Columns {
+            t: &self.t,
+            pose: [x, y, phi],
+            pose_r: [x_r, y_r, phi_r],
+            e_theta: [&self.e_theta[0], &self.e_theta[1]],
+            u: [&self.u[0], &self.u[1]],
+            v: &self.v[0],
+            v_hat: &self.v[1],
+            omega: &self.omega[0],
+            omega_hat: &self.omega[1],
+        }
+    }
+}
+
+/// What is measured of a run: its metrics ([`Metrics`], under the keys of `metrics.json`), and
+/// with a claim of section V the run against it.
+pub struct Measured {
+    pub metrics: serde_json::Value,
+    pub errors: Errors,
+}
+
+/// The metrics of run `tr`, and with `against` (a configuration of section V, see
+/// `wmr_model::metrics::SECTION_V`) four more keys: the run against that configuration's claim.
+pub fn measure(tr: &Trace, against: Option<&str>) -> Result<Measured, UsageError> {
+    let signals = Signals::of(tr)?;
+    let columns = signals.columns();
+    let errors = columns.errors();
+    let m = Metrics::from_columns(&columns, &errors, signals.all_finite);
+    let mut json = serde_json::json!({
         "stop_time": m.stop_time,
         "samples": m.samples,
         "settle_e_paper_bound": m.settle_e_paper,
@@ -85,12 +124,54 @@ pub fn metrics(tr: &Trace) -> serde_json::Value {
         "bias_v_hat_minus_v_last_5s": m.bias_v,
         "bias_omega_hat_minus_omega_last_5s": m.bias_omega,
         "all_finite": m.all_finite,
+    });
+    if let Some(name) = against {
+        let known = || SECTION_V.map(|(n, _)| n).join(", ");
+        let claim = claim(name).ok_or_else(|| {
+            UsageError(format!(
+                "--against {name:?}: section V reports no such configuration (one of {})",
+                known()
+            ))
+        })?;
+        let a = Against::of(&signals.t, &errors, claim);
+        json["max_e_after_paper_time"] = a.max_e_after.into();
+        json["max_e_theta_after_paper_time"] = a.max_e_theta_after.into();
+        json["settle_e_into_paper_bound_of_this_config"] = a.settle_e.into();
+        json["settle_e_theta_into_paper_bound_of_this_config"] = a.settle_e_theta.into();
+    }
+    Ok(Measured {
+        metrics: json,
+        errors,
     })
+}
+
+/// The metrics of run `tr` ([`measure`] without a claim).
+pub fn metrics(tr: &Trace) -> Result<serde_json::Value, UsageError> {
+    measure(tr, None).map(|m| m.metrics)
+}
+
+/// The claims of section V as JSON: configuration -> e_bound, e_from, e_theta_bound,
+/// e_theta_from.
+pub fn claims() -> serde_json::Value {
+    SECTION_V
+        .iter()
+        .map(|(name, c)| {
+            let c = serde_json::json!({
+                "e_bound": c.e_bound, "e_from": c.e_from,
+                "e_theta_bound": c.e_theta_bound, "e_theta_from": c.e_theta_from,
+            });
+            (name.to_string(), c)
+        })
+        .collect::<serde_json::Map<_, _>>()
+        .into()
 }
 
 /// Writes `signals.csv` and `metrics.json` into `out`, all or nothing (a temporary folder beside
 /// it is renamed into place).
-pub fn write_run(trace: &Trace, out: &Path) -> Result<serde_json::Value, UsageError> {
+/// `against` as [`measure`]'s.
+pub fn write_run(trace: &Trace, out: &Path, against: Option<&str>) -> Result<Measured, UsageError> {
+    let mut measured = measure(trace, against)?;
+    let m = &mut measured.metrics;
     let io = |e: std::io::Error| UsageError(format!("{}: {e}", out.display()));
     let parent = out
         .parent()
@@ -101,12 +182,11 @@ pub fn write_run(trace: &Trace, out: &Path) -> Result<serde_json::Value, UsageEr
     let tmp = parent.join(format!(".partial-wmr-cosim-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
     std::fs::create_dir_all(&tmp).map_err(io)?;
-    let mut m = metrics(trace);
     m["e_source"] = E_SOURCE.into();
     let result = write_csv(trace, &tmp.join("signals.csv")).and_then(|_| {
         std::fs::write(
             tmp.join("metrics.json"),
-            serde_json::to_string_pretty(&m).unwrap(),
+            serde_json::to_string_pretty(m).unwrap(),
         )
     });
     if let Err(e) = result {
@@ -117,7 +197,7 @@ pub fn write_run(trace: &Trace, out: &Path) -> Result<serde_json::Value, UsageEr
         std::fs::remove_dir_all(out).map_err(io)?;
     }
     std::fs::rename(&tmp, out).map_err(io)?;
-    Ok(m)
+    Ok(measured)
 }
 
 #[cfg(test)]

@@ -1,6 +1,7 @@
 //! The closed loop of section V in pure Rust (no FMI): the three configurations, 20 s at
 //! h = 1 ms, and the metrics table. `cargo run --release -p wmr-model --example closed_loop [h]`
-use wmr_model::closed_loop::{Metrics, parameter_set, run};
+use wmr_model::closed_loop::{parameter_set, run};
+use wmr_model::metrics::Metrics;
 use wmr_system::System;
 
 fn fmt(t: Option<f64>) -> String {

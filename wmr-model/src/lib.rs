@@ -7,8 +7,8 @@
 //! * [`controller`]: the adaptive fuzzy observer (10), (18), (19), the reference robot (13), the
 //!   tracking errors (14), the kinematic controller (16), the filter (57) and the integral
 //!   terminal sliding mode controller (29)-(34) with the variants of section V and Remark 4.
-//! * [`closed_loop`]: the sampled-data loop of section V (zero-order hold both ways) and the
-//!   metrics the paper reports.
+//! * [`closed_loop`]: the sampled-data loop of section V (zero-order hold both ways).
+//! * [`metrics`]: the numbers a run is judged by, and the claims of section V.
 //!
 //! Equation numbers in doc comments refer to the paper.
 
@@ -17,6 +17,7 @@ pub mod controller;
 pub mod controller_params;
 pub mod controller_state;
 pub mod fuzzy;
+pub mod metrics;
 pub mod params;
 pub mod plant;
 pub mod prefilter;

@@ -1,6 +1,7 @@
 //! The simulation study of section V through the pure-Rust loop (zero-order hold both ways, as an
 //! FMI master wires the FMUs): what the experiment shows, asserted.
-use wmr_model::closed_loop::{Metrics, parameter_set, run};
+use wmr_model::closed_loop::{parameter_set, run};
+use wmr_model::metrics::Metrics;
 
 fn metrics(set: &str, h: f64) -> Metrics {
     let (plant, controller) = parameter_set(set).unwrap();

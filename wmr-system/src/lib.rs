@@ -1,6 +1,7 @@
 //! The co-simulated systems of the project, described once (`systems/*.toml`: components,
 //! connections, parameter sets, default experiment), and the exchange every Rust master runs
-//! over such a description. The fmpy harness reads the same files with `tomllib`.
+//! over such a description. The fmpy harness sees the same files through `wmr-cosim --describe`
+//! and `--plan`.
 //!
 //! Nothing here knows an FMI version or an importer: a master hands [`Wiring::new`] the value
 //! references of its components' variables, and [`Wiring::exchange`] drives any [`Slave`]
@@ -72,6 +73,18 @@ impl std::fmt::Display for Literal {
             Literal::Integer(i) => write!(f, "{i}"),
             Literal::Real(x) => write!(f, "{x:?}"),
             Literal::String(s) => write!(f, "{s:?}"),
+        }
+    }
+}
+
+impl Literal {
+    /// The value as a `--set COMPONENT.NAME=VALUE` item writes it: a text that
+    /// [`parse_literal`] reads back as this value (a string that reads as a number or a
+    /// boolean cannot be written so, and is written as it is).
+    pub fn item_text(&self) -> String {
+        match self {
+            Literal::String(s) => s.clone(),
+            other => other.to_string(),
         }
     }
 }
@@ -302,5 +315,25 @@ mod tests {
         assert_eq!(parse_literal("1.5"), Literal::Real(1.5));
         assert_eq!(parse_literal("true"), Literal::Boolean(true));
         assert_eq!(parse_literal("abc"), Literal::String("abc".into()));
+    }
+
+    #[test]
+    fn an_item_text_reads_back_as_its_value() {
+        let values = [
+            Literal::Boolean(false),
+            Literal::Integer(-3),
+            Literal::Real(40.0),
+            Literal::Real(1e-5),
+            Literal::Real(0.1 + 0.2),
+            Literal::String("tables/aisle.csv".into()),
+        ];
+        for v in values {
+            assert_eq!(parse_literal(&v.item_text()), v, "{}", v.item_text());
+        }
+        for p in &System::hil_loop().parameter_sets {
+            for v in p.values.values() {
+                assert_eq!(parse_literal(&v.item_text()), *v, "{}", p.name);
+            }
+        }
     }
 }

@@ -2,31 +2,20 @@
 and results/REPRODUCTION.md with the paper's numbers beside the measured ones."""
 from __future__ import annotations
 
-import json
 import os
 from string import Template
 
-from .. import master, metrics, plots
+from .. import cosim, master, plots
 from ..output import Staged, write_run
 
 TEMPLATE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "templates", "REPRODUCTION.md")
 
-# What the paper reports in section V (time from which the bound holds, and the bound).
-PAPER = {
-    "proposed": {"e_bound": 2.402e-2, "e_time": 3.124, "eth_bound": 5.909e-4, "eth_time": 4.96},
-    "ism": {"e_bound": 2.42e-2, "e_time": 5.654, "eth_bound": 1.889e-3, "eth_time": 8.105},
-    "hgo": {"e_bound": 0.1722, "e_time": 5.409, "eth_bound": 0.4221, "eth_time": 3.509},
-}
+# The configurations of section V, as the paper names them.
 LABEL = {
     "proposed": "proposed (ITSM + adaptive fuzzy observer)",
     "ism": "comparison 1: conventional ISM",
     "hgo": "comparison 2: high-gain observer",
 }
-
-
-def _after(res, series, t0):
-    """The largest value of `series` from t0 on."""
-    return float(series[res.t >= t0 - 1e-12].max())
 
 
 def _t(x):
@@ -36,19 +25,11 @@ def _t(x):
 def reproduce(fmu_dir, out="results", step=1e-3):
     results, rows = {}, []
     with Staged(out) as tmp:
-        for name in PAPER:
+        for name in LABEL:
             res = master.run(fmu_dir, stop=20.0, step=step, parameter_set=name, progress=True)
             d = os.path.join(tmp, name)
             os.makedirs(d)
-            m = write_run(res, name, d)
-            p = PAPER[name]
-            e, eth = metrics.error_norms(res)
-            m["max_e_after_paper_time"] = _after(res, e, p["e_time"])
-            m["max_e_theta_after_paper_time"] = _after(res, eth, p["eth_time"])
-            m["settle_e_into_paper_bound_of_this_config"] = metrics.settling_time(res.t, e, p["e_bound"])
-            m["settle_e_theta_into_paper_bound_of_this_config"] = metrics.settling_time(res.t, eth, p["eth_bound"])
-            with open(os.path.join(d, "metrics.json"), "w") as f:
-                json.dump(m, f, indent=2)
+            m = write_run(res, name, d, against=name)
             results[name] = res
             rows.append((name, m))
         plots.comparison(results, os.path.join(tmp, "comparison.png"))
@@ -77,11 +58,12 @@ def report(rows, step):
         "observer bias v_hat - v, omega_hat - omega (last 5 s)",
     ]
     cells = []
+    paper = cosim.claims()
     for name, m in rows:
-        p = PAPER[name]
+        p = paper[name]
         cells.append([
-            LABEL[name], f"{p['e_bound']:.4g}, {p['e_time']} s", _t(m['settle_e_into_paper_bound_of_this_config']),
-            f"{m['max_e_after_paper_time']:.3e}", f"{p['eth_bound']:.4g}, {p['eth_time']} s",
+            LABEL[name], f"{p['e_bound']:.4g}, {p['e_from']} s", _t(m['settle_e_into_paper_bound_of_this_config']),
+            f"{m['max_e_after_paper_time']:.3e}", f"{p['e_theta_bound']:.4g}, {p['e_theta_from']} s",
             _t(m['settle_e_theta_into_paper_bound_of_this_config']), f"{m['max_e_theta_after_paper_time']:.3e}",
             f"{m['u1_range'][0]:.2f} .. {m['u1_range'][1]:.2f}", f"{m['u2_range'][0]:.2f} .. {m['u2_range'][1]:.2f}",
             f"{m['max_u_jump_after_1s']:.2e}",
@@ -94,7 +76,7 @@ def report(rows, step):
         f"- Proposed: the position errors enter the paper's 2.402e-2 bound at "
         f"{_t(pr['settle_e_into_paper_bound_of_this_config'])} (paper 3.124 s), but |e_theta| stays at "
         f"{pr['max_e_theta_after_paper_time']:.2e} after 4.96 s, about "
-        f"{pr['max_e_theta_after_paper_time'] / 5.909e-4:.1f} times the paper's 5.909e-4, because the adaptation law (19) is driven by "
+        f"{pr['max_e_theta_after_paper_time'] / paper['proposed']['e_theta_bound']:.1f} times the paper's 5.909e-4, because the adaptation law (19) is driven by "
         f"v_hat rather than by an error and leaves a steady observer bias ({pr['bias_v_hat_minus_v_last_5s']:+.4f} m/s, "
         f"{pr['bias_omega_hat_minus_omega_last_5s']:+.4f} rad/s).")
     lines.append(

@@ -1,6 +1,6 @@
 """The closed loop's system files in other tools: libcosim (libcosimpy) on the SSP or the OSP
-system structure, and the Rust master wmr-cosim, measured the same way (max |e_i| over the last
-5 s, max |e_theta| after 4.96 s)."""
+system structure, and the Rust master wmr-cosim, measured by the same metrics (max |e_i| over
+the last 5 s, max |e_theta| after 4.96 s)."""
 from __future__ import annotations
 
 import json
@@ -16,14 +16,14 @@ from .. import paths
 def libcosim(fmu_dir: str, source: str = "ssp", output_timing: int | None = None, h: float = 1e-3, stop: float = 20.0):
     """Runs the loop in libcosim from `<fmu_dir>/wmr_closed_loop.ssp` (source "ssp") or
     `<fmu_dir>/osp/` ("osp", at its base step), with the controller's `output_timing` as shipped
-    or set to the value given; returns (max |e_i| over the last 5 s, e_i of the plant's pose
-    against the controller's reference (14), max |e_theta| after 4.96 s), asserting every value
-    finite."""
+    or set to the value given; returns (max |e_i| over the last 5 s, max |e_theta| after 4.96 s)
+    of the communication points after the start, asserting every value finite."""
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
 
-    from ..metrics import tracking_error
+    from .. import metrics
+    from ..master import Result
 
     log_output_level(CosimLogLevel.WARNING)
     if source == "ssp":
@@ -39,23 +39,22 @@ def libcosim(fmu_dir: str, source: str = "ssp", output_timing: int | None = None
         assert ex.integer_initial_value(ctrl, refs[ctrl]["output_timing"], output_timing)
     obs = CosimObserver.create_last_value()
     ex.add_observer(obs)
-    c_vrs = [refs[ctrl][n] for n in ["x_r", "y_r", "phi_r", "e_v", "e_omega", "u1", "u2"]]
-    p_vrs = [refs[plant][n] for n in ["x", "y", "phi"]]
-    e_last5 = e_theta = 0.0
-    for k in range(int(round(stop / h))):
+    c_names = ["x_r", "y_r", "phi_r", "e_v", "e_omega", "u1", "u2", "v_hat", "omega_hat"]
+    p_names = ["x", "y", "phi", "v", "omega"]
+    c_vrs = [refs[ctrl][n] for n in c_names]
+    p_vrs = [refs[plant][n] for n in p_names]
+    n = int(round(stop / h))
+    rows = np.empty((n, len(p_names) + len(c_names)))
+    for k in range(n):
         if not ex.step():
             raise RuntimeError(f"libcosim refused step {k}")
-        v = np.asarray(obs.last_real_values(ctrl, c_vrs))
-        q = np.asarray(obs.last_real_values(plant, p_vrs))
-        if not (np.all(np.isfinite(v)) and np.all(np.isfinite(q))):
-            raise RuntimeError(f"non-finite value at step {k}: {v}, {q}")
-        e = tracking_error(*q, *v[:3])
-        t = (k + 1) * h
-        if t >= stop - 5.0 - 1e-9:
-            e_last5 = max(e_last5, float(np.max(np.abs(e))))
-        if t >= 4.96 - 1e-9:
-            e_theta = max(e_theta, *map(abs, v[3:5]))
-    return e_last5, e_theta
+        rows[k] = obs.last_real_values(plant, p_vrs) + obs.last_real_values(ctrl, c_vrs)
+        if not np.all(np.isfinite(rows[k])):
+            raise RuntimeError(f"non-finite value at step {k}: {rows[k]}")
+    names = p_names + [f"controller.{c}" for c in c_names]
+    res = Result(t=h * np.arange(1, n + 1), signals={name: rows[:, j] for j, name in enumerate(names)})
+    m = metrics.compute(res)
+    return m["max_e_last_5s"], m["max_e_theta_after_4.96s"]
 
 
 def wmr_cosim(fmu_dir: str, scheme: str, output_timing: int, h: float):

@@ -169,14 +169,12 @@ def parse(data: dict, path: str = "<spec>") -> Spec:
     system_path = _system_path(f"{path}: sweep.system", s.get("system", "wmr_closed_loop"), os.path.dirname(path))
     system = System.load(system_path)
     pset = s.get("parameter_set", "proposed")
-    system.bindings(pset)  # an unknown set is an error now, not in every run
     scheme = s.get("scheme", "gauss-seidel")
     if scheme not in SCHEMES:
         raise SpecError(f"{path}: sweep.scheme {scheme!r}: one of {', '.join(SCHEMES)}")
     sets = s.get("set", [])
     if not isinstance(sets, list) or not all(isinstance(x, str) for x in sets):
         raise SpecError(f"{path}: sweep.set: expected a list of \"COMPONENT.NAME=VALUE\" strings")
-    system.bindings(pset, sets)
     spec = Spec(path=path, system_path=system_path, system=system, parameter_set=pset,
                 stop=float(_number(f"{path}: sweep.stop", s.get("stop", 20.0), positive=True)),
                 step=float(_number(f"{path}: sweep.step", s.get("step", 1e-3), positive=True)),
@@ -189,7 +187,6 @@ def parse(data: dict, path: str = "<spec>") -> Spec:
             raise SpecError(f"{path}: [grid] names no parameter")
         for name, values in data["grid"].items():
             where = f"{path}: grid.{name!r}"
-            _endpoint(system, where, name)
             if not isinstance(values, list) or not values:
                 raise SpecError(f"{where}: expected a non-empty list of values")
             spec.grid[name] = [_value(f"{where}[{i}]", v) for i, v in enumerate(values)]
@@ -211,16 +208,8 @@ def parse(data: dict, path: str = "<spec>") -> Spec:
         spec.runs_count, spec.seed = runs, seed
         for name, d in params.items():
             where = f"{path}: monte_carlo.parameters.{name!r}"
-            _endpoint(system, where, name)
             spec.draws[name] = _distribution(where, d)
     return spec
-
-
-def _endpoint(system, where, name):
-    try:
-        system.endpoint(name)
-    except MasterError as e:
-        raise SpecError(f"{where}: {e}") from None
 
 
 def load(path: str) -> Spec:
@@ -233,19 +222,14 @@ def load(path: str) -> Spec:
 
 
 def check_parameters(spec: Spec, fmu_dir: str):
-    """Every varied name is a parameter of its component's FMU (read from its description), so
-    a misspelt name is one error now, not a failed row per run."""
-    from fmpy import read_model_description
+    """The spec's first run resolved against the FMUs of `fmu_dir` as every run will be
+    (`master.plan`: the parameter set, the fixed items, and every varied name a parameter of its
+    component taking its value), so that a misspelt name or set is one error now, not a failed
+    row per run."""
+    from .. import master
 
-    descriptions = {}
-    for name in spec.varied:
-        i, var = spec.system.endpoint(name)
-        comp = spec.system.components[i]
-        path = os.path.join(fmu_dir, f"{comp.fmu}.fmu")
-        if path not in descriptions:
-            if not os.path.isfile(path):
-                raise SpecError(f"{path} does not exist: run scripts/build-fmus first")
-            md = read_model_description(path)
-            descriptions[path] = {v.name: v for v in md.modelVariables if v.causality == "parameter"}
-        if var not in descriptions[path]:
-            raise SpecError(f"{spec.path}: {name!r}: {comp.name} has no parameter named {var!r}")
+    first = spec.request(spec.runs()[0])
+    try:
+        master.plan(spec.system_path, spec.parameter_set, first["set"], spec.stop, spec.step, spec.scheme, fmu_dir)
+    except MasterError as e:
+        raise SpecError(f"{spec.path}: {e}") from None
