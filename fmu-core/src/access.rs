@@ -1,8 +1,9 @@
 //! The C value types of the getters and setters (f64 and i32 in both versions; each version's
 //! Boolean is its layer's own type): how each maps to a declared variable's value.
 
-use fmu_decl::{Kind, Value};
+use fmu_decl::{Declared, Kind, Value, Variable};
 
+use crate::model::Model;
 use crate::states::Function;
 
 /// A C value type with its own value-reference space: fmi2Real / fmi3Float64, fmi2Integer /
@@ -54,4 +55,23 @@ impl CValue for i32 {
 /// A value as a message shows it.
 pub fn shown(v: Value<'_>) -> String {
     v.to_owned().to_string()
+}
+
+/// The message for the first output of `vars` that is a non-finite Real, if any.
+pub(crate) fn non_finite_output<M: Model>(
+    table: &[Variable],
+    outputs: &[usize],
+    vars: &M::Vars,
+) -> Option<String> {
+    outputs.iter().find_map(|&i| {
+        let v = &table[i];
+        let bad = matches!(vars.get(i), Some(Value::Real(x)) if !x.is_finite());
+        bad.then(|| {
+            format!(
+                "output `{}` evaluated to {} for the present inputs; not handed on",
+                v.name,
+                shown(vars.get(i).unwrap())
+            )
+        })
+    })
 }

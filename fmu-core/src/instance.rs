@@ -432,7 +432,8 @@ impl<M: Model> Instance<M> {
         };
         self.saved_vars.clone_from(&self.vars);
         model.calculate(&mut self.vars);
-        if let Some(msg) = crate::io::non_finite_output::<M>(&self.table, &self.outputs, &self.vars)
+        if let Some(msg) =
+            crate::access::non_finite_output::<M>(&self.table, &self.outputs, &self.vars)
         {
             self.vars.clone_from(&self.saved_vars);
             if let Some(previous) = previous {

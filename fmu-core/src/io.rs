@@ -6,30 +6,11 @@ use std::ffi::CString;
 
 use fmu_decl::{Causality, Declared, Kind, Value, Variability, Variable};
 
-use crate::access::{CValue, shown};
+use crate::access::CValue;
 use crate::instance::Instance;
 use crate::model::Model;
 use crate::states::{FmiState, Function};
 use crate::status::Status;
-
-/// The message for the first output of `vars` that is a non-finite Real, if any.
-pub(crate) fn non_finite_output<M: Model>(
-    table: &[Variable],
-    outputs: &[usize],
-    vars: &M::Vars,
-) -> Option<String> {
-    outputs.iter().find_map(|&i| {
-        let v = &table[i];
-        let bad = matches!(vars.get(i), Some(Value::Real(x)) if !x.is_finite());
-        bad.then(|| {
-            format!(
-                "output `{}` evaluated to {} for the present inputs; not handed on",
-                v.name,
-                shown(vars.get(i).unwrap())
-            )
-        })
-    })
-}
 
 /// The row of value reference `vr` if it is a variable of type `kind`, else the message.
 fn row_of(vr: u32, kind: Kind, table: &[Variable]) -> Result<&Variable, String> {

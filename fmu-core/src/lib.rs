@@ -22,6 +22,7 @@ pub mod access;
 pub mod archive;
 pub mod boundary;
 pub mod declaration;
+pub mod error;
 pub mod fmu_state;
 pub mod idle;
 pub mod instance;

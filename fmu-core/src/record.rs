@@ -1,7 +1,7 @@
 //! The typed record a model saves its dynamic state in: little-endian values of their own
 //! types (an RNG's `u64` stays a `u64`), read back in the same order with every read checked.
 
-use crate::model::ModelError;
+use crate::error::ModelError;
 
 /// Appends typed values to a state buffer.
 pub struct StateWriter<'a> {
