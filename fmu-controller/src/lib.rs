@@ -20,7 +20,9 @@ use fmu_core::{
     StepError, StepReport,
 };
 use fmu_decl::{Declared, number};
-use wmr_model::controller::{Controller, ControllerParams, ControllerState, STATE_LEN};
+use wmr_model::controller::{
+    Controller, ControllerParams, ControllerState, ReferenceSample, STATE_LEN,
+};
 
 /// Every variable of the controller (names are the interface contract).
 #[derive(Debug, Clone, Copy, PartialEq, Declared)]
@@ -35,19 +37,19 @@ pub struct ControllerVars {
     #[var(input, unit = "rad")]
     pub phi: f64,
     /// Right wheel actuator voltage u1 = (U1 + U2)/2 (eq. 34)
-    #[var(output, unit = "V", depends = ["x", "y", "phi"])]
+    #[var(output, unit = "V", depends = ["x", "y", "phi", "x_ref", "y_ref", "phi_ref", "v_ref", "omega_ref"])]
     pub u1: f64,
     /// Left wheel actuator voltage u2 = (U1 - U2)/2 (eq. 34)
-    #[var(output, unit = "V", depends = ["x", "y", "phi"])]
+    #[var(output, unit = "V", depends = ["x", "y", "phi", "x_ref", "y_ref", "phi_ref", "v_ref", "omega_ref"])]
     pub u2: f64,
-    /// Reference robot x (eq. 13)
-    #[var(output, unit = "m")]
+    /// Reference robot x (eq. 13) in use: internal, or the input x_ref
+    #[var(output, unit = "m", depends = ["x_ref"])]
     pub x_r: f64,
-    /// Reference robot y (eq. 13)
-    #[var(output, unit = "m")]
+    /// Reference robot y (eq. 13) in use: internal, or the input y_ref
+    #[var(output, unit = "m", depends = ["y_ref"])]
     pub y_r: f64,
-    /// Reference robot heading (eq. 13)
-    #[var(output, unit = "rad")]
+    /// Reference robot heading (eq. 13) in use: internal, or the input phi_ref
+    #[var(output, unit = "rad", depends = ["phi_ref"])]
     pub phi_r: f64,
     /// Observer estimate of x (eq. 10; high-gain: p_x)
     #[var(output, unit = "m")]
@@ -65,31 +67,31 @@ pub struct ControllerVars {
     #[var(output, unit = "rad/s", depends = ["x", "y", "phi"])]
     pub omega_hat: f64,
     /// Tracking error e1 (eq. 14)
-    #[var(output, unit = "m", depends = ["x", "y", "phi"])]
+    #[var(output, unit = "m", depends = ["x", "y", "phi", "x_ref", "y_ref", "phi_ref", "v_ref", "omega_ref"])]
     pub e1: f64,
     /// Tracking error e2 (eq. 14)
-    #[var(output, unit = "m", depends = ["x", "y", "phi"])]
+    #[var(output, unit = "m", depends = ["x", "y", "phi", "x_ref", "y_ref", "phi_ref", "v_ref", "omega_ref"])]
     pub e2: f64,
     /// Tracking error e3 = phi_r - phi (eq. 14)
-    #[var(output, unit = "rad", depends = ["x", "y", "phi"])]
+    #[var(output, unit = "rad", depends = ["x", "y", "phi", "x_ref", "y_ref", "phi_ref", "v_ref", "omega_ref"])]
     pub e3: f64,
     /// Auxiliary velocity tracking error e_theta1 = v_c - v_hat
-    #[var(output, unit = "m/s", depends = ["x", "y", "phi"])]
+    #[var(output, unit = "m/s", depends = ["x", "y", "phi", "x_ref", "y_ref", "phi_ref", "v_ref", "omega_ref"])]
     pub e_v: f64,
     /// Auxiliary velocity tracking error e_theta2 = omega_c - omega_hat
-    #[var(output, unit = "rad/s", depends = ["x", "y", "phi"])]
+    #[var(output, unit = "rad/s", depends = ["x", "y", "phi", "x_ref", "y_ref", "phi_ref", "v_ref", "omega_ref"])]
     pub e_omega: f64,
     /// Sliding variable s1 (eq. 29)
-    #[var(output, depends = ["x", "y", "phi"])]
+    #[var(output, depends = ["x", "y", "phi", "x_ref", "y_ref", "phi_ref", "v_ref", "omega_ref"])]
     pub s1: f64,
     /// Sliding variable s2 (eq. 29)
-    #[var(output, depends = ["x", "y", "phi"])]
+    #[var(output, depends = ["x", "y", "phi", "x_ref", "y_ref", "phi_ref", "v_ref", "omega_ref"])]
     pub s2: f64,
     /// Auxiliary linear velocity command (eq. 16)
-    #[var(output, unit = "m/s", depends = ["x", "y", "phi"])]
+    #[var(output, unit = "m/s", depends = ["x", "y", "phi", "x_ref", "y_ref", "phi_ref", "v_ref", "omega_ref"])]
     pub v_c: f64,
     /// Auxiliary angular velocity command (eq. 16)
-    #[var(output, unit = "rad/s", depends = ["x", "y", "phi"])]
+    #[var(output, unit = "rad/s", depends = ["x", "y", "phi", "x_ref", "y_ref", "phi_ref", "v_ref", "omega_ref"])]
     pub omega_c: f64,
     /// Adapted robust gain d2hat_1 (eq. 33)
     #[var(output)]
@@ -97,9 +99,36 @@ pub struct ControllerVars {
     /// Adapted robust gain d2hat_2 (eq. 33)
     #[var(output)]
     pub d2_hat2: f64,
-    /// The parameters, `output_timing` last.
+    /// The parameters, `reference` last.
     #[var(flatten)]
     pub params: ControllerParams,
+    /// The reference robot's x (eq. 13), used with reference = 2 (declared after the
+    /// parameters, so the value references of earlier releases stay as they were)
+    #[var(input, unit = "m")]
+    pub x_ref: f64,
+    /// The reference robot's y (eq. 13), used with reference = 2
+    #[var(input, unit = "m")]
+    pub y_ref: f64,
+    /// The reference robot's heading (eq. 13), used with reference = 2
+    #[var(input, unit = "rad")]
+    pub phi_ref: f64,
+    /// The reference robot's linear velocity v_r (eq. 13), used with reference = 2
+    #[var(input, unit = "m/s", start = 0.5)]
+    pub v_ref: f64,
+    /// The reference robot's angular velocity omega_r (eq. 13), used with reference = 2
+    #[var(input, unit = "rad/s", start = 1.0)]
+    pub omega_ref: f64,
+}
+
+impl ControllerVars {
+    /// The reference robot of the inputs.
+    fn reference_input(&self) -> ReferenceSample {
+        ReferenceSample {
+            pose: [self.x_ref, self.y_ref, self.phi_ref],
+            v_r: self.v_ref,
+            omega_r: self.omega_ref,
+        }
+    }
 }
 
 static INFO: ModelInfo = ModelInfo {
@@ -130,7 +159,8 @@ pub struct WmrController {
 impl Model for WmrController {
     type Vars = ControllerVars;
     // 4: the held evaluation joined the controller state, the voltages last read left it.
-    const STATE_VERSION: u32 = 4;
+    // 5: the reference inputs joined the variables.
+    const STATE_VERSION: u32 = 5;
     // do_step undoes a step that diverges itself (Controller::advance), so the layer does not
     // copy the ~10 KB of fuzzy parameters before every step.
     const RESTORES_FAILED_STEPS: bool = true;
@@ -141,7 +171,8 @@ impl Model for WmrController {
 
     fn configure(vars: &ControllerVars, start_time: f64) -> Result<Self, ModelError> {
         let pose = [vars.x, vars.y, vars.phi];
-        let ctrl = Controller::new(vars.params, start_time, pose).map_err(ModelError::new)?;
+        let ctrl = Controller::following(vars.params, start_time, pose, vars.reference_input())
+            .map_err(ModelError::new)?;
         Ok(Self {
             ctrl,
             warned_long_step: false,
@@ -150,6 +181,7 @@ impl Model for WmrController {
 
     /// The outputs of `Controller::outputs`: a read changes nothing a later step or read sees.
     fn calculate(&mut self, v: &mut ControllerVars) {
+        self.ctrl.set_reference_input(v.reference_input());
         let (ev, d2_hat) = self.ctrl.outputs([v.x, v.y, v.phi]);
         [v.u1, v.u2] = ev.u;
         [v.x_r, v.y_r, v.phi_r] = ev.pose_r;
@@ -170,6 +202,7 @@ impl Model for WmrController {
                 number(limit)
             )));
         }
+        self.ctrl.set_reference_input(v.reference_input());
         self.ctrl
             .advance(t, [v.x, v.y, v.phi], h)
             .map_err(|why| StepError::Diverged(why.to_string()))?;

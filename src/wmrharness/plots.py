@@ -40,7 +40,10 @@ def figures(res, config: str, out_dir: str, errors: dict) -> list[str]:
 
     p, title = path("trajectory", "reference (-) and actual (- -) trajectory")
     fig, ax = plt.subplots(figsize=(5.5, 5))
-    ax.plot(c("x_r"), c("y_r"), "-", label="reference")
+    # The reference robot's own pose where the system has one (wmr_trajectory_loop), else the
+    # controller's reference (the same pose the metrics use).
+    ref = "reference" if "reference.x_r" in res.signals else "controller"
+    ax.plot(res[f"{ref}.x_r"], res[f"{ref}.y_r"], "-", label="reference")
     ax.plot(res["x"], res["y"], "--", label="robot")
     ax.set(xlabel="x [m]", ylabel="y [m]", title=title, aspect="equal")
     ax.legend()

@@ -46,7 +46,7 @@ pub fn write_csv(trace: &Trace, path: &Path) -> std::io::Result<()> {
 
 /// What `metrics.json` says its e_i are; written into the file only, not into each sweep
 /// run's metrics.
-pub const E_SOURCE: &str = "plant pose (x, y, phi) against the reference (controller x_r, y_r, phi_r) at the same communication point, eq. (14)";
+pub const E_SOURCE: &str = "plant pose (x, y, phi) against the reference (reference x_r, y_r, phi_r of a reference robot component if the system has one, else controller x_r, y_r, phi_r) at the same communication point, eq. (14)";
 
 /// The signals of `tr` that the metrics read, by name.
 struct Signals {
@@ -61,13 +61,23 @@ struct Signals {
 }
 
 impl Signals {
+    /// The reference pose is that of a component `reference` (a reference robot FMU) if the
+    /// run has one, else the controller's: the pose the reference robot has at the point, in
+    /// every master order (the controller's echo of its reference inputs shows, in a Jacobi
+    /// master, the inputs set at the point before).
     fn of(tr: &Trace) -> Result<Self, UsageError> {
         let col = |n: &str| tr.column(n);
         let c = |n: &str| col(&format!("controller.{n}"));
+        let source = if tr.names.iter().any(|n| n == "reference.x_r") {
+            "reference"
+        } else {
+            "controller"
+        };
+        let r = |n: &str| col(&format!("{source}.{n}"));
         Ok(Self {
             t: tr.t.clone(),
             pose: [col("x")?, col("y")?, col("phi")?],
-            pose_r: [c("x_r")?, c("y_r")?, c("phi_r")?],
+            pose_r: [r("x_r")?, r("y_r")?, r("phi_r")?],
             e_theta: [c("e_v")?, c("e_omega")?],
             u: [c("u1")?, c("u2")?],
             v: [col("v")?, c("v_hat")?],

@@ -22,8 +22,10 @@ use crate::prefilter;
 use crate::{sig_pow, sign};
 
 pub use crate::controller_params::{
-    Adaptation, ControllerParams, ObserverKind, OutputTiming, RobustTerm, SlidingSurface,
+    Adaptation, ControllerParams, ObserverKind, OutputTiming, ReferenceSource, RobustTerm,
+    SlidingSurface,
 };
+pub use crate::reference::ReferenceSample;
 
 pub use crate::controller_state::{ControllerState, Evaluation, STATE_LEN};
 
@@ -38,6 +40,8 @@ pub struct Controller {
     state: ControllerState,
     /// The fuzzy systems (12) and their parameters (19).
     rules: RuleBase,
+    /// The reference robot of the inputs, as last set ([`ReferenceSource::Inputs`]).
+    input: ReferenceSample,
     /// The last evaluation and the measurement and time it was made for.
     cache: Option<([f64; 3], f64, Evaluation, Sample)>,
 }
@@ -51,6 +55,7 @@ impl Clone for Controller {
             t0: self.t0,
             state: self.state,
             rules: self.rules,
+            input: self.input,
             cache: self.cache,
         }
     }
@@ -63,6 +68,7 @@ impl Clone for Controller {
         self.t0 = src.t0;
         self.state = src.state;
         self.rules = src.rules;
+        self.input = src.input;
         self.cache = src.cache;
     }
 }
@@ -100,6 +106,17 @@ impl Controller {
     /// omega_hat(0) = 0, i.e. z1(0) = -l2 x_tilde(0), z2(0) = -l2 phi_tilde(0) (docs/paper-notes.md,
     /// item 4); filter (57) v_f(0) = v_c(0); e_theta(0) taken at t0 so s(0) = 0 (29).
     pub fn new(p: ControllerParams, t0: f64, pose: [f64; 3]) -> Result<Self, ParamError> {
+        Self::following(p, t0, pose, p.reference.sample(0.0, p.robot.d))
+    }
+
+    /// [`Controller::new`] with the reference inputs `input` set at `t0` (used with
+    /// [`ReferenceSource::Inputs`]; the internal reference ignores them).
+    pub fn following(
+        p: ControllerParams,
+        t0: f64,
+        pose: [f64; 3],
+        input: ReferenceSample,
+    ) -> Result<Self, ParamError> {
         p.validate()?;
         check::finite("startTime", t0)?;
         for (n, v) in ["x", "y", "phi"].into_iter().zip(pose) {
@@ -120,6 +137,7 @@ impl Controller {
             t0,
             state,
             rules: RuleBase::new(p.theta0),
+            input,
             cache: None,
         };
         let trig = pose[2].sin_cos();
@@ -177,11 +195,32 @@ impl Controller {
         h
     }
 
+    /// The reference robot (13) at the present sample instant: the internal one, or the inputs
+    /// as last set.
+    pub fn reference(&self) -> ReferenceSample {
+        match self.p.reference_source {
+            ReferenceSource::Internal => self
+                .p
+                .reference
+                .sample(self.state.t - self.t0, self.p.robot.d),
+            ReferenceSource::Inputs => self.input,
+        }
+    }
+
     /// The reference pose q_r (13) at the present sample instant.
     pub fn reference_pose(&self) -> [f64; 3] {
-        self.p
-            .reference
-            .pose(self.state.t - self.t0, self.p.robot.d)
+        self.reference().pose
+    }
+
+    /// Sets the reference inputs (x_ref, y_ref, phi_ref, v_ref, omega_ref) of the present
+    /// instant; an evaluation made for other inputs is not reused.
+    pub fn set_reference_input(&mut self, input: ReferenceSample) {
+        if input != self.input {
+            self.input = input;
+            if self.p.reference_source == ReferenceSource::Inputs {
+                self.cache = None;
+            }
+        }
     }
 
     /// `trig` = (sin phi, cos phi) of the measured heading.
@@ -210,11 +249,11 @@ impl Controller {
 
     fn kinematic(&self, pose: [f64; 3], (sp, cp): (f64, f64)) -> Kinematic {
         let d = self.p.robot.d;
-        let r = &self.p.reference;
-        let pose_r = self.reference_pose();
+        let r = self.reference();
+        let pose_r = r.pose;
         let e = crate::reference::tracking_error_with(pose_r, pose, (sp, cp));
         let (s3, c3) = e[2].sin_cos();
-        // Eq. (16).
+        // Eq. (16), with v_r, omega_r of the present instant.
         let vel_c = [
             r.v_r * c3 + self.p.k1 * (e[0] + d - d * c3),
             r.omega_r + self.p.k3 * r.v_r * (e[1] - d * s3) + self.p.k2 * s3,

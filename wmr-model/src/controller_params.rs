@@ -71,6 +71,20 @@ pub enum OutputTiming {
     Delayed = 2,
 }
 
+/// Where the controller takes the reference robot (13) from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ReferenceSource {
+    /// Its own: constant v_r, omega_r from q_r0 in closed form (section V).
+    Internal = 1,
+    /// The inputs x_ref, y_ref, phi_ref, v_ref, omega_ref set at each communication point (a
+    /// reference robot driven by any velocity profile, e.g. `wmr_reference.fmu`).
+    Inputs = 2,
+}
+
+fmu_decl::integer_enum!(ReferenceSource {
+    Internal = 1,
+    Inputs = 2
+});
 fmu_decl::integer_enum!(OutputTiming {
     Feedthrough = 1,
     Delayed = 2
@@ -215,6 +229,8 @@ pub struct ControllerParams {
     pub adaptation: Adaptation,
     #[var(start = OutputTiming::Delayed, min = 1, max = 2, description = "2 (default) = voltages computed in the step from the pose at its start and held until the next step (one sample of computation delay; the same result in every master order); 1 = voltages at the communication point from the pose set there (direct feedthrough; exact only in masters that set the pose before reading the voltages)")]
     pub output_timing: OutputTiming,
+    #[var(name = "reference", start = ReferenceSource::Internal, min = 1, max = 2, description = "1 (default) = the internal reference robot (13) with constant v_r, omega_r from x_r0, y_r0, phi_r0 (section V); 2 = the reference robot of the inputs x_ref, y_ref, phi_ref, v_ref, omega_ref (any path; v_r, omega_r, x_r0, y_r0, phi_r0 are then unused)")]
+    pub reference_source: ReferenceSource,
 }
 
 impl ControllerParams {

@@ -9,6 +9,7 @@
 //!   terminal sliding mode controller (29)-(34) with the variants of section V and Remark 4.
 //! * [`closed_loop`]: the sampled-data loop of section V (zero-order hold both ways).
 //! * [`metrics`]: the numbers a run is judged by, and the claims of section V.
+//! * [`trajectory`]: reference robots (13) driven by time-varying velocity profiles.
 //!
 //! Equation numbers in doc comments refer to the paper.
 
@@ -23,6 +24,7 @@ pub mod plant;
 pub mod prefilter;
 pub mod reference;
 pub mod sensor;
+pub mod trajectory;
 
 pub use params::{Coefficients, ParamError, RobotParams};
 

@@ -1,5 +1,6 @@
 //! The reference robot of eq. (13) with constant v_r and omega_r, integrated in closed form (no
-//! integrator drift, exact at any time).
+//! integrator drift, exact at any time), and the sample of a reference robot the controller
+//! tracks (from this closed form, or from outside: `crate::trajectory`).
 
 use fmu_decl::Declared;
 
@@ -40,7 +41,26 @@ fn sinc(x: f64) -> f64 {
     }
 }
 
+/// The reference robot (13) at one instant: its pose q_r = [x_r, y_r, phi_r] and its
+/// velocities v_r, omega_r, all the kinematic controller (16) needs of it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ReferenceSample {
+    pub pose: [f64; 3],
+    pub v_r: f64,
+    pub omega_r: f64,
+}
+
 impl Reference {
+    /// The sample at `tau` seconds after the start ([`Reference::pose`] and the constant
+    /// velocities).
+    pub fn sample(&self, tau: f64, d: f64) -> ReferenceSample {
+        ReferenceSample {
+            pose: self.pose(tau, d),
+            v_r: self.v_r,
+            omega_r: self.omega_r,
+        }
+    }
+
     /// q_r(tau) = [x_r, y_r, phi_r] at `tau` seconds after the start, the exact solution of (13):
     /// phi_r = phi_r0 + omega_r tau, and with a = phi_r0 + omega_r tau / 2,
     /// x_r = x_r0 + v_r tau sinc(omega_r tau / 2) cos a + d (cos phi_r - cos phi_r0),

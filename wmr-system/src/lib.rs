@@ -116,7 +116,17 @@ static HIL_LOOP: LazyLock<System> = LazyLock::new(|| {
         .expect("systems/wmr_hil_loop.toml is valid (tested)")
 });
 
+static TRAJECTORY_LOOP: LazyLock<System> = LazyLock::new(|| {
+    System::from_toml(include_str!("../../systems/wmr_trajectory_loop.toml"))
+        .expect("systems/wmr_trajectory_loop.toml is valid (tested)")
+});
+
 impl System {
+    /// The loop on any path: reference robot, plant, controller (reference = 2).
+    pub fn trajectory_loop() -> &'static System {
+        &TRAJECTORY_LOOP
+    }
+
     /// The closed loop of section V: plant and controller.
     pub fn closed_loop() -> &'static System {
         &CLOSED_LOOP
@@ -272,6 +282,17 @@ mod tests {
         assert_eq!(b[0].name, "sliding_surface");
         assert_eq!(b[0].value, Literal::Integer(2));
         assert_eq!(b[1].value, Literal::Integer(40));
+    }
+
+    #[test]
+    fn the_trajectory_loop_file_is_valid() {
+        let s = System::trajectory_loop();
+        assert_eq!(s.components[0].fmu, "wmr_reference");
+        assert_eq!(s.connections.len(), 10);
+        for p in &s.parameter_sets {
+            let b = s.bindings(&p.name, &[]).unwrap();
+            assert!(b.iter().any(|b| b.name == "reference" && b.value == Literal::Integer(2)), "{}", p.name);
+        }
     }
 
     #[test]

@@ -1,7 +1,8 @@
 //! `pack-ssp [FMU_DIR]`: writes FMU_DIR/wmr_closed_loop.ssp and FMU_DIR/osp/ (the OSP system
 //! structure with copies of the FMUs) from `systems/wmr_closed_loop.toml`, and
-//! FMU_DIR/wmr_hil_loop.ssp from `systems/wmr_hil_loop.toml`, with the FMUs in FMU_DIR (default
-//! target/fmu). `scripts/build-fmus` runs it.
+//! FMU_DIR/wmr_hil_loop.ssp and FMU_DIR/wmr_trajectory_loop.ssp from `systems/wmr_hil_loop.toml`
+//! and `systems/wmr_trajectory_loop.toml`, with the FMUs in FMU_DIR (default target/fmu).
+//! `scripts/build-fmus` runs it.
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -15,7 +16,13 @@ fn main() -> ExitCode {
         .unwrap_or_else(|| PathBuf::from("target/fmu"));
     let osp = dir.join("osp");
     let written = write_system_files(System::closed_loop(), &dir, &dir, Some(&osp))
-        .and_then(|a| Ok([a, write_system_files(System::hil_loop(), &dir, &dir, None)?]));
+        .and_then(|a| {
+            Ok([
+                a,
+                write_system_files(System::hil_loop(), &dir, &dir, None)?,
+                write_system_files(System::trajectory_loop(), &dir, &dir, None)?,
+            ])
+        });
     match written {
         Ok(paths) => {
             for p in paths {

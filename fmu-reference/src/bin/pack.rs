@@ -1,0 +1,8 @@
+//! Packs target/<profile>/libwmr_reference.so into OUT_DIR/wmr_reference.fmu (default target/fmu), and as FMI 3.0 into OUT_DIR/fmi3.
+fn main() -> std::process::ExitCode {
+    type M = wmr_reference::WmrReference;
+    fmu_core::archive::pack_main::<M>(&[
+        fmi2_cs::pack::pack_into::<M>,
+        fmi3_cs::pack::pack_into::<M>,
+    ])
+}
