@@ -121,7 +121,10 @@ mod tests {
     fn declaration_is_consistent_and_its_defaults_are_section_v() {
         fmu_core::declaration::check::<WmrReference>().unwrap();
         let names: Vec<_> = ReferenceVars::table().iter().map(|v| v.name).collect();
-        assert_eq!(names[..6], ["x_r", "y_r", "phi_r", "v_r", "omega_r", "profile"]);
+        assert_eq!(
+            names[..6],
+            ["x_r", "y_r", "phi_r", "v_r", "omega_r", "profile"]
+        );
         let p = ReferenceVars::default().params;
         assert_eq!([p.v_0, p.omega_0, p.d], [0.5, 1.0, 0.3]);
     }

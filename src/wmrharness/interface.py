@@ -32,7 +32,7 @@ def table(path: str) -> str:
     return "\n".join(lines)
 
 
-def fmi3_table(fmu_dir: str, system: System) -> str:
+def fmi3_table(fmu_dir: str, fmus) -> str:
     """The FMI 3.0 builds (fmu_dir/fmi3/): per FMU its variables by type, the value reference of
     the independent variable `time`, and the capabilities that differ from FMI 2.0."""
     lines = [
@@ -44,23 +44,34 @@ def fmi3_table(fmu_dir: str, system: System) -> str:
         "| file | Float64 | Int32 | Boolean | `time` value reference | variable step | FMU state, serialised | event mode | early return |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    for c in system.components:
-        md = read_model_description(os.path.join(fmu_dir, "fmi3", f"{c.fmu}.fmu"))
+    for fmu in fmus:
+        md = read_model_description(os.path.join(fmu_dir, "fmi3", f"{fmu}.fmu"))
         count = lambda t: sum(1 for v in md.modelVariables if v.type == t and v.causality != "independent")
         time = next(v.valueReference for v in md.modelVariables if v.causality == "independent")
         cs = md.coSimulation
         yes = lambda b: "yes" if b else "no"
-        lines.append(f"| `fmi3/{c.fmu}.fmu` | {count('Float64')} | {count('Int32')} | {count('Boolean')} | {time} "
+        lines.append(f"| `fmi3/{fmu}.fmu` | {count('Float64')} | {count('Int32')} | {count('Boolean')} | {time} "
                      f"| {yes(cs.canHandleVariableCommunicationStepSize)} | {yes(cs.canGetAndSetFMUstate)}, "
                      f"{yes(cs.canSerializeFMUstate)} | {yes(cs.hasEventMode)} | {yes(cs.mightReturnEarlyFromDoStep)} |")
     return "\n".join(lines)
 
 
-def tables(fmu_dir: str, system: System | None = None) -> str:
-    """One table per FMU of the system (by default the bench loop, which has every FMU of the
-    project), in component order, then the table of their FMI 3.0 builds."""
+def project_fmus() -> list:
+    """Every FMU of the project's systems (systems/*.toml), in the order they first appear in
+    the bench loop and then the trajectory loop (together they hold every FMU)."""
     from .system import system_path
 
-    system = system or System.load(system_path("wmr_hil_loop"))
-    parts = [table(os.path.join(fmu_dir, f"{c.fmu}.fmu")) for c in system.components]
-    return "\n\n".join(parts + [fmi3_table(fmu_dir, system)]) + "\n"
+    fmus = []
+    for name in ("wmr_hil_loop", "wmr_trajectory_loop"):
+        for c in System.load(system_path(name)).components:
+            if c.fmu not in fmus:
+                fmus.append(c.fmu)
+    return fmus
+
+
+def tables(fmu_dir: str) -> str:
+    """One table per FMU of the project ([`project_fmus`]), then the table of their FMI 3.0
+    builds."""
+    fmus = project_fmus()
+    parts = [table(os.path.join(fmu_dir, f"{fmu}.fmu")) for fmu in fmus]
+    return "\n\n".join(parts + [fmi3_table(fmu_dir, fmus)]) + "\n"

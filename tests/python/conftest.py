@@ -8,10 +8,12 @@ ROOT = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", ".."))
 FMU_DIR = os.environ.get("WMR_FMU_DIR", os.path.join(ROOT, "target", "fmu"))
 PLANT = os.path.join(FMU_DIR, "wmr_plant.fmu")
 CONTROLLER = os.path.join(FMU_DIR, "wmr_controller.fmu")
+REFERENCE = os.path.join(FMU_DIR, "wmr_reference.fmu")
+TRAJECTORY = os.path.join(ROOT, "systems", "wmr_trajectory_loop.toml")
 
 
 def pytest_sessionstart(session):
-    for p in (PLANT, CONTROLLER):
+    for p in (PLANT, CONTROLLER, REFERENCE):
         if not os.path.isfile(p):
             raise pytest.UsageError(f"{p} is missing: run scripts/build-fmus (scripts/test does) first")
 

@@ -78,7 +78,7 @@ def edges(v):
 
 
 @pytest.mark.parametrize("version", VERSIONS)
-@pytest.mark.parametrize("name", ["wmr_plant", "wmr_controller", "wmr_sensor"])
+@pytest.mark.parametrize("name", ["wmr_plant", "wmr_controller", "wmr_sensor", "wmr_reference"])
 def test_declared_bounds_refuse_just_outside_and_take_the_bound(version, name):
     checked = 0
     for v in bounded(name):
@@ -88,7 +88,7 @@ def test_declared_bounds_refuse_just_outside_and_take_the_bound(version, name):
             where, why = attempt(version, name, {v.name: on})
             assert where != "set", (v.name, on, why)
             checked += 1
-    assert checked >= {"wmr_plant": 9, "wmr_controller": 40, "wmr_sensor": 7}[name], checked
+    assert checked >= {"wmr_plant": 9, "wmr_controller": 42, "wmr_sensor": 7, "wmr_reference": 5}[name], checked
 
 
 @pytest.mark.parametrize("version", VERSIONS)

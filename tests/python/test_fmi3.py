@@ -15,7 +15,7 @@ from units import Unit
 from wmrharness.system import System
 
 FMI3_DIR = os.path.join(FMU_DIR, "fmi3")
-NAMES = ("wmr_plant", "wmr_controller", "wmr_sensor")
+NAMES = ("wmr_plant", "wmr_controller", "wmr_sensor", "wmr_reference")
 
 
 def fmi3(name):

@@ -4,12 +4,13 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from conftest import CONTROLLER, PLANT
+from conftest import CONTROLLER, PLANT, REFERENCE
 
 
 def test_validate_fmu_reports_no_problem():
     assert validate_fmu(PLANT) == []
     assert validate_fmu(CONTROLLER) == []
+    assert validate_fmu(REFERENCE) == []
 
 
 def _deps(path):
@@ -22,13 +23,20 @@ def test_model_structure_declares_direct_feedthrough():
     assert set(plant) == {"x", "y", "phi", "v", "omega", "saturated"}
     assert all(d == [] for d in plant.values()), plant
     ctrl = _deps(CONTROLLER)
-    for name in ["u1", "u2", "v_hat", "omega_hat", "e1", "e2", "e3", "e_v", "e_omega", "s1", "s2", "v_c", "omega_c"]:
-        assert ctrl[name] == ["phi", "x", "y"], (name, ctrl[name])
-    assert ctrl["x_r"] == []
+    pose = ["phi", "x", "y"]
+    reference = ["omega_ref", "phi_ref", "v_ref", "x_ref", "y_ref"]
+    for name in ["u1", "u2", "e1", "e2", "e3", "e_v", "e_omega", "s1", "s2", "v_c", "omega_c"]:
+        assert ctrl[name] == sorted(pose + reference), (name, ctrl[name])
+    for name in ["v_hat", "omega_hat"]:
+        assert ctrl[name] == pose, (name, ctrl[name])
+    assert [ctrl["x_r"], ctrl["y_r"], ctrl["phi_r"]] == [["x_ref"], ["y_ref"], ["phi_ref"]]
+    assert ctrl["x_hat"] == []
+    # The reference robot has no inputs: its outputs depend on time only.
+    assert all(d == [] for d in _deps(REFERENCE).values())
 
 
 def test_every_variable_has_a_description_and_si_units():
-    for path in (PLANT, CONTROLLER):
+    for path in (PLANT, CONTROLLER, REFERENCE):
         md = read_model_description(path)
         units = {u.name for u in md.unitDefinitions}
         for v in md.modelVariables:

@@ -32,6 +32,10 @@ CONTEXT = {
     ("wmr_sensor", "quantum_xy"): ({"quantum_xy": 1e-3}, "0 = none"),
     ("wmr_sensor", "quantum_phi"): ({"quantum_phi": 1e-3}, "0 = none"),
     ("wmr_sensor", "seed"): ({"sigma_xy": 1e-3}, "noise"),
+    ("wmr_reference", "omega_a"): ({"profile": 2}, "profile 2"),
+    ("wmr_reference", "T_omega"): ({"profile": 2, "omega_a": 0.5}, "profile 2"),
+    ("wmr_reference", "v_a"): ({"profile": 3}, "profile 3"),
+    ("wmr_reference", "T_v"): ({"profile": 3, "v_a": 0.2}, "profile 3"),
 }
 
 # Parameters documented as having no effect on this FMU: the run at another value must then be
@@ -83,7 +87,7 @@ def run(version, name, params, tag):
 
 
 @pytest.mark.parametrize("version", VERSIONS)
-@pytest.mark.parametrize("name", ["wmr_plant", "wmr_controller", "wmr_sensor"])
+@pytest.mark.parametrize("name", ["wmr_plant", "wmr_controller", "wmr_sensor", "wmr_reference"])
 def test_every_parameter_changes_the_outputs(version, name):
     runs = {}
     ignored = []

@@ -14,6 +14,10 @@ CASES = [
     ("wmr_controller", {}),
     ("wmr_controller", {"output_timing": 1}),
     ("wmr_controller", {"output_timing": 1, "prefilter": 10.0}),
+    ("wmr_controller", {"reference": 2}),
+    ("wmr_controller", {"reference": 2, "output_timing": 1}),
+    ("wmr_reference", {"profile": 2, "omega_a": 0.8}),
+    ("wmr_reference", {"profile": 3, "v_a": 0.5}),
     ("wmr_sensor", {"sigma_xy": 1e-3, "sigma_phi": 1e-3, "dropout": 0.2, "delay": 2e-3}),
 ]
 

@@ -147,7 +147,7 @@ fn calls() -> Vec<(Function, Call)> {
 }
 
 fn real_input(id: &str) -> Vr {
-    vr(&description(id), if id == "wmr_plant" { "u1" } else { "x" })
+    wmr_fmu_tests::settable_real(id).0
 }
 
 fn state_name(st: St3) -> &'static str {
@@ -222,7 +222,7 @@ fn an_fmi3_error_leads_to_terminated_and_a_restored_state_or_a_reset_reruns_bit_
         let md = description(id);
         let api = Api3::of(id);
         let log = Log3::default();
-        let input = real_input(id);
+        let (input, is_input) = wmr_fmu_tests::settable_real(id);
         let outputs: Vec<Vr> = md
             .model_variables
             .variables
@@ -233,7 +233,9 @@ fn an_fmi3_error_leads_to_terminated_and_a_restored_state_or_a_reset_reruns_bit_
         let drive = |c: Inst, from: usize, to: usize| -> Vec<f64> {
             let mut seen = Vec::new();
             for k in from..to {
-                assert_eq!(api.set(c, &[input], &[0.3 + 0.01 * k as f64]), OK);
+                if is_input {
+                    assert_eq!(api.set(c, &[input], &[0.3 + 0.01 * k as f64]), OK);
+                }
                 assert_eq!(api.step(c, k as f64 * 1e-3, 1e-3).0, OK, "{id}: step {k}");
                 seen.extend(api.get(c, &outputs).1);
             }

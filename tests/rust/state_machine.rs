@@ -6,7 +6,7 @@ use std::ffi::{c_char, c_int};
 use fmu_core::{FmiState, Function};
 use wmr_fmu_tests::abi::Abi;
 use wmr_fmu_tests::raw::{Api, Comp, DISCARD, ERROR, Log, OK, St, Vr, instance_in};
-use wmr_fmu_tests::{IDS, description, vr};
+use wmr_fmu_tests::IDS;
 
 type Call = fn(&Api, Comp, Vr) -> c_int;
 
@@ -117,7 +117,7 @@ fn calls() -> Vec<(&'static str, Call)> {
 }
 
 fn real_input(id: &str) -> Vr {
-    vr(&description(id), if id == "wmr_plant" { "u1" } else { "x" })
+    wmr_fmu_tests::settable_real(id).0
 }
 
 /// Every function called in every state where the standard forbids it: fmi2Error, a log line

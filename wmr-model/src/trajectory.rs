@@ -263,7 +263,7 @@ mod tests {
         let p = ProfileParams::default();
         let mut r = ReferenceRobot::new(p).unwrap();
         let internal = Reference::default();
-        for tau in [0.0, 1e-3, 3.1415, 20.0] {
+        for tau in [0.0, 1e-3, 2.75, 20.0] {
             assert_eq!(r.sample(tau), internal.sample(tau, 0.3));
         }
     }
@@ -316,7 +316,11 @@ mod tests {
     /// (13) itself: the pose's derivative (central differences) against the velocities.
     #[test]
     fn every_profile_satisfies_13() {
-        for kind in [ProfileKind::Constant, ProfileKind::SineTurn, ProfileKind::SineSpeed] {
+        for kind in [
+            ProfileKind::Constant,
+            ProfileKind::SineTurn,
+            ProfileKind::SineSpeed,
+        ] {
             let p = params(kind);
             let mut r = ReferenceRobot::new(p).unwrap();
             let h = 1e-4;
@@ -331,7 +335,10 @@ mod tests {
                     m.omega_r,
                 ];
                 for i in 0..3 {
-                    assert!((dq[i] - want[i]).abs() < 1e-7, "{kind:?} at {tau}: {dq:?} {want:?}");
+                    assert!(
+                        (dq[i] - want[i]).abs() < 1e-7,
+                        "{kind:?} at {tau}: {dq:?} {want:?}"
+                    );
                 }
             }
         }

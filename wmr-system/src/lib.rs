@@ -291,7 +291,12 @@ mod tests {
         assert_eq!(s.connections.len(), 10);
         for p in &s.parameter_sets {
             let b = s.bindings(&p.name, &[]).unwrap();
-            assert!(b.iter().any(|b| b.name == "reference" && b.value == Literal::Integer(2)), "{}", p.name);
+            assert!(
+                b.iter()
+                    .any(|b| b.name == "reference" && b.value == Literal::Integer(2)),
+                "{}",
+                p.name
+            );
         }
     }
 

@@ -13,47 +13,72 @@ import numpy as np
 from .. import paths
 
 
-def libcosim(fmu_dir: str, source: str = "ssp", output_timing: int | None = None, h: float = 1e-3, stop: float = 20.0):
-    """Runs the loop in libcosim from `<fmu_dir>/wmr_closed_loop.ssp` (source "ssp") or
-    `<fmu_dir>/osp/` ("osp", at its base step), with the controller's `output_timing` as shipped
-    or set to the value given; returns (max |e_i| over the last 5 s, max |e_theta| after 4.96 s)
-    of the communication points after the start, asserting every value finite."""
+# libcosim's codes of a variable's type and causality (cosim_variable_type, cosim_variable_causality).
+_REAL, _INTEGER, _BOOLEAN = 0, 1, 3
+_OUTPUT = 2
+
+
+def libcosim_run(fmu_dir: str, system: str = "wmr_closed_loop", source: str = "ssp", parameter_set: str | None = None,
+                 values: dict | None = None, h: float = 1e-3, stop: float = 20.0):
+    """Runs `system` in libcosim from `<fmu_dir>/<system>.ssp` (source "ssp") or `<fmu_dir>/osp/`
+    ("osp": the closed loop, at its base step), with the values of its parameter set
+    `parameter_set` (as `wmr-cosim --describe` gives them) and then `values`
+    ({"component.NAME": value}) as initial values; returns a master.Result of every Real output
+    of every component at the communication points after the start, named as the masters name
+    them (the system's signal prefixes), asserting every value finite."""
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
 
-    from .. import metrics
     from ..master import Result
+    from ..system import System, system_path
 
+    described = System.load(system_path(system))
     log_output_level(CosimLogLevel.WARNING)
     if source == "ssp":
         # The step size must be given: without it libcosimpy 0.0.6 fails on an SSD without OSP
         # annotations.
-        ex = CosimExecution.from_ssp_file(os.path.join(fmu_dir, "wmr_closed_loop.ssp"), step_size=int(round(h * 1e9)))
+        ex = CosimExecution.from_ssp_file(os.path.join(fmu_dir, f"{system}.ssp"), step_size=int(round(h * 1e9)))
     else:
         ex = CosimExecution.from_osp_config_file(os.path.join(fmu_dir, "osp"))
     index = {s.name.decode(): s.index for s in ex.slave_infos()}
-    plant, ctrl = index["plant"], index["controller"]
-    refs = {i: {v.name.decode(): v.reference for v in ex.slave_variables(i)} for i in (plant, ctrl)}
-    if output_timing is not None:
-        assert ex.integer_initial_value(ctrl, refs[ctrl]["output_timing"], output_timing)
+    variables = {i: {v.name.decode(): v for v in ex.slave_variables(i)} for i in index.values()}
+    given = dict(described.parameter_sets[parameter_set]["values"]) if parameter_set else {}
+    given.update(values or {})
+    for key, value in given.items():
+        comp, name = key.split(".", 1)
+        i = index[comp]
+        v = variables[i][name]
+        set_initial = {_REAL: ex.real_initial_value, _INTEGER: ex.integer_initial_value,
+                       _BOOLEAN: ex.boolean_initial_value}[v.type]
+        assert set_initial(i, v.reference, value), key
     obs = CosimObserver.create_last_value()
     ex.add_observer(obs)
-    c_names = ["x_r", "y_r", "phi_r", "e_v", "e_omega", "u1", "u2", "v_hat", "omega_hat"]
-    p_names = ["x", "y", "phi", "v", "omega"]
-    c_vrs = [refs[ctrl][n] for n in c_names]
-    p_vrs = [refs[plant][n] for n in p_names]
+    recorded = []  # (slave, value references, signal names)
+    for c in described.components:
+        i = index[c.name]
+        outs = [v for v in variables[i].values() if v.causality == _OUTPUT and v.type == _REAL]
+        recorded.append((i, [v.reference for v in outs], [c.signal_prefix + v.name.decode() for v in outs]))
     n = int(round(stop / h))
-    rows = np.empty((n, len(p_names) + len(c_names)))
+    names = [name for _, _, ns in recorded for name in ns]
+    rows = np.empty((n, len(names)))
     for k in range(n):
         if not ex.step():
             raise RuntimeError(f"libcosim refused step {k}")
-        rows[k] = obs.last_real_values(plant, p_vrs) + obs.last_real_values(ctrl, c_vrs)
+        rows[k] = [x for i, vrs, _ in recorded for x in obs.last_real_values(i, vrs)]
         if not np.all(np.isfinite(rows[k])):
             raise RuntimeError(f"non-finite value at step {k}: {rows[k]}")
-    names = p_names + [f"controller.{c}" for c in c_names]
-    res = Result(t=h * np.arange(1, n + 1), signals={name: rows[:, j] for j, name in enumerate(names)})
-    m = metrics.compute(res)
+    return Result(t=h * np.arange(1, n + 1), signals={name: rows[:, j] for j, name in enumerate(names)})
+
+
+def libcosim(fmu_dir: str, source: str = "ssp", output_timing: int | None = None, h: float = 1e-3, stop: float = 20.0):
+    """The closed loop of section V in libcosim ([`libcosim_run`]), with the controller's
+    `output_timing` as shipped or set to the value given: (max |e_i| over the last 5 s,
+    max |e_theta| after 4.96 s)."""
+    from .. import metrics
+
+    values = {} if output_timing is None else {"controller.output_timing": output_timing}
+    m = metrics.compute(libcosim_run(fmu_dir, source=source, values=values, h=h, stop=stop))
     return m["max_e_last_5s"], m["max_e_theta_after_4.96s"]
 
 

@@ -31,7 +31,7 @@ pub mod abi;
 pub mod raw3;
 
 /// The model identifiers of the built FMUs.
-pub const IDS: [&str; 3] = ["wmr_plant", "wmr_controller", "wmr_sensor"];
+pub const IDS: [&str; 4] = ["wmr_plant", "wmr_controller", "wmr_sensor", "wmr_reference"];
 
 pub fn fmu_path(id: &str) -> PathBuf {
     let dir = std::env::var_os("WMR_FMU_DIR")
@@ -66,6 +66,24 @@ pub fn vr(md: &ModelDescription, name: &str) -> u32 {
         .unwrap_or_else(|| panic!("no variable {name}"))
         .1
         .value_reference
+}
+
+/// A Real variable of FMU `id` that a test sets: its first Real input, or for an FMU without
+/// inputs (the reference robot) its first Real parameter; and whether it is an input (settable
+/// in every state that sets inputs).
+pub fn settable_real(id: &str) -> (u32, bool) {
+    let md = description(id);
+    let reals = || {
+        md.model_variables
+            .variables
+            .iter()
+            .filter(|v| matches!(v.kind, model_description::VariableKind::Real(_)))
+    };
+    let input = reals().find(|v| v.causality == "input");
+    let v = input
+        .or_else(|| reals().find(|v| v.causality == "parameter"))
+        .unwrap_or_else(|| panic!("{id} has no Real input or parameter"));
+    (v.value_reference, input.is_some())
 }
 
 /// Extracts the shared library of a `.fmu` into a fresh folder and returns the folder and the

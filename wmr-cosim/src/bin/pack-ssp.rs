@@ -15,14 +15,13 @@ fn main() -> ExitCode {
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from("target/fmu"));
     let osp = dir.join("osp");
-    let written = write_system_files(System::closed_loop(), &dir, &dir, Some(&osp))
-        .and_then(|a| {
-            Ok([
-                a,
-                write_system_files(System::hil_loop(), &dir, &dir, None)?,
-                write_system_files(System::trajectory_loop(), &dir, &dir, None)?,
-            ])
-        });
+    let written = write_system_files(System::closed_loop(), &dir, &dir, Some(&osp)).and_then(|a| {
+        Ok([
+            a,
+            write_system_files(System::hil_loop(), &dir, &dir, None)?,
+            write_system_files(System::trajectory_loop(), &dir, &dir, None)?,
+        ])
+    });
     match written {
         Ok(paths) => {
             for p in paths {

@@ -1,0 +1,132 @@
+"""The controller on any path: wmr_reference.fmu feeding the controller's reference inputs
+(reference = 2) in systems/wmr_trajectory_loop.toml, through the fmpy master, the Rust master,
+libcosim and fmpy alone."""
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+
+from conftest import FMU_DIR, REFERENCE, ROOT, TRAJECTORY
+from wmrharness import master, metrics
+from wmrharness.studies.tools import libcosim_run
+from wmrharness.system import System
+
+BIN = os.path.join(ROOT, "target", "release", "wmr-cosim")
+SETS = list(System.load(TRAJECTORY).parameter_sets)
+
+
+def bits(a):
+    return np.asarray(a, dtype=float).view(np.uint64)
+
+
+def rust(tmp_path, *args):
+    out = tmp_path / "run"
+    r = subprocess.run([BIN, "--fmu-dir", FMU_DIR, "--system", TRAJECTORY, "--out", str(out), *args],
+                       capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    with open(out / "signals.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    cols = np.array([[float(x) for x in r] for r in rows[1:]]).T
+    return dict(zip(rows[0], cols)), (out / "signals.csv").read_bytes()
+
+
+def test_the_circle_through_the_reference_fmu_is_section_v_to_the_bit():
+    loop = master.run(FMU_DIR, stop=4.0, parameter_set="circle", system=TRAJECTORY)
+    paper = master.run(FMU_DIR, stop=4.0, parameter_set="proposed")
+    assert set(loop.signals) - set(paper.signals) == {f"reference.{n}" for n in ["x_r", "y_r", "phi_r", "v_r", "omega_r"]}
+    for name, values in paper.signals.items():
+        assert np.array_equal(bits(loop[name]), bits(values)), name
+    # The reference robot shows the controller's own reference.
+    assert np.array_equal(bits(loop["reference.x_r"]), bits(paper["controller.x_r"]))
+
+
+def test_both_masters_give_the_same_bits_on_a_snake(tmp_path):
+    _, text = rust(tmp_path, "--config", "snake", "--stop", "3")
+    py = tmp_path / "py"
+    r = subprocess.run([sys.executable, "-m", "wmrharness", "--fmu-dir", FMU_DIR, "run", "--system", TRAJECTORY, "--config", "snake",
+                        "--stop", "3", "--no-figures", "--out", str(py)], capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    assert (py / "signals.csv").read_bytes() == text
+
+
+def test_a_jacobi_master_changes_only_the_controllers_echo_of_its_reference(tmp_path):
+    gs, _ = rust(tmp_path, "--config", "figure_eight", "--stop", "6")
+    jac, _ = rust(tmp_path, "--config", "figure_eight", "--stop", "6", "--scheme", "jacobi")
+    differ = sorted(n for n in gs if not np.array_equal(bits(gs[n]), bits(jac[n])))
+    assert differ == ["controller.phi_r", "controller.x_r", "controller.y_r"], differ
+    # The echo shows, in Jacobi order, the reference inputs of the point before.
+    assert np.array_equal(bits(jac["controller.x_r"][1:]), bits(gs["reference.x_r"][:-1]))
+
+
+@pytest.mark.parametrize("profile, extra", [(2, {"omega_0": 0.2, "omega_a": 0.8, "T_omega": 12.0}),
+                                            (3, {"v_0": 0.25, "v_a": 0.3, "T_v": 8.0, "omega_0": 0.6})])
+def test_the_reference_robot_satisfies_13_whatever_the_step(profile, extra):
+    params = {"profile": profile, **extra}
+    runs = {h: simulate_fmu(REFERENCE, stop_time=6.3, step_size=h, output_interval=h, start_values=params,
+                            output=["x_r", "y_r", "phi_r", "v_r", "omega_r"]) for h in (1e-3, 7e-3)}
+    fine, coarse = runs[1e-3], runs[7e-3]
+    # The same bits at the common instants, whatever the communication step.
+    for name in ["x_r", "y_r", "phi_r"]:
+        assert np.array_equal(bits(fine[name][::7][: len(coarse)]), bits(coarse[name])), name
+    # (13): central differences of the pose against v_r, omega_r, to O(h^2).
+    t, h, d = fine["time"], 1e-3, 0.3
+    x, y, phi, v, w = (fine[n] for n in ["x_r", "y_r", "phi_r", "v_r", "omega_r"])
+    dx, dy, dphi = ((a[2:] - a[:-2]) / (2 * h) for a in (x, y, phi))
+    s, c = np.sin(phi[1:-1]), np.cos(phi[1:-1])
+    assert np.max(np.abs(dx - (v[1:-1] * c - w[1:-1] * d * s))) < 1e-6
+    assert np.max(np.abs(dy - (v[1:-1] * s + w[1:-1] * d * c))) < 1e-6
+    assert np.max(np.abs(dphi - w[1:-1])) < 1e-6
+    assert len(t) == 6301
+
+
+def test_the_paths_are_tracked_as_measured(tmp_path):
+    """20 s at 1 ms with the paper's gains (the table of docs/trajectories.md): every path but
+    the snake ends inside the paper's bound; the snake's turn rate changes too fast for it."""
+    results = {}
+    for name in SETS:
+        r = subprocess.run([BIN, "--fmu-dir", FMU_DIR, "--system", TRAJECTORY, "--config", name,
+                            "--out", str(tmp_path / name)], capture_output=True, text=True, cwd=ROOT)
+        assert r.returncode == 0, r.stderr
+        results[name] = json.loads((tmp_path / name / "metrics.json").read_text())
+    bound = metrics.PAPER_E_BOUND
+    for name, m in results.items():
+        assert m["all_finite"], name
+        assert (m["max_e_last_5s"] > bound) == (name == "snake"), (name, m["max_e_last_5s"])
+    assert abs(results["snake"]["max_e_last_5s"] / 0.0281 - 1) < 0.02
+    assert abs(results["figure_eight"]["max_e_last_5s"] / 0.0163 - 1) < 0.02
+    # Off the circle the voltages jump by most of a volt in one step (the sign terms of (32)).
+    assert all(results[n]["max_u_jump_after_1s"] > 0.5 for n in SETS if n != "circle")
+    assert results["circle"]["max_u_jump_after_1s"] < 1e-3
+
+
+def test_libcosim_runs_the_trajectory_ssp_as_the_masters_do():
+    res = libcosim_run(FMU_DIR, system="wmr_trajectory_loop", parameter_set="stop_and_go", stop=20.0)
+    m = metrics.compute(res)
+    want = metrics.compute(master.run(FMU_DIR, stop=20.0, parameter_set="stop_and_go", system=TRAJECTORY))
+    # libcosim steps every FMU, then exchanges (Jacobi): the same loop, measured from 1 ms on.
+    # Its clock counts integer nanoseconds: at 9 ms its time differs from 9 x 1e-3 in the last
+    # bit, the reference pose by 2e-19 m, and the switching terms of (32) grow that to 2e-3 m/s
+    # in v and 1e-5 (relative) in the metric.
+    assert abs(m["max_e_last_5s"] / want["max_e_last_5s"] - 1) < 1e-3, (m, want)
+    assert "reference.v_r" in res.signals and np.min(res["reference.v_r"]) < 1e-3
+
+
+def test_a_non_finite_reference_input_is_refused_and_changes_nothing():
+    from units import Unit
+
+    u = Unit(os.path.join(FMU_DIR, "wmr_controller.fmu"), "nan-reference")
+    u.set("reference", 2)
+    u.fmu.exitInitializationMode()
+    before = u.get(u.outputs())
+    for bad in (math.nan, math.inf):
+        with pytest.raises(Exception):
+            u.set("x_ref", bad)
+        assert np.array_equal(bits(u.get(u.outputs())), bits(before))
+        assert u.get(["x_ref"]) == [0.0]
+    u.close()
