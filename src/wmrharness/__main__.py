@@ -73,6 +73,13 @@ def cmd_robustness(args):
     print(open(os.path.join(args.out, "ROBUSTNESS.md")).read(), end="")
 
 
+def cmd_trajectories(args):
+    from .studies.trajectories import run_study
+
+    run_study(args.fmu_dir, args.out, stop=args.stop)
+    print(open(os.path.join(args.out, "TRAJECTORIES.md")).read(), end="")
+
+
 def cmd_sweep(args):
     from .sweep import sweep
 
@@ -101,7 +108,8 @@ def main(argv=None):
     r = sub.add_parser("run", help="run one system")
     r.add_argument("--stop", type=float, default=20.0, help="stop time [s]")
     r.add_argument("--step", type=float, default=1e-3, help="communication step [s]")
-    r.add_argument("--config", default="proposed", help="parameter set of the system (closed loop: proposed, ism, hgo of section V; output_error, long_step, pose_noise)")
+    r.add_argument("--config", default="proposed", help="parameter set of the system (closed loop: proposed, ism, hgo of section V; output_error, long_step, "
+                        "pose_noise; the trajectory loop: circle, snake, figure_eight, stop_and_go, varying_speed)")
     r.add_argument("--set", action="append", default=[], metavar="COMPONENT.NAME=VALUE", help="override a parameter")
     r.add_argument("--system", help="system description (TOML; default: systems/wmr_closed_loop.toml, or in "
                                     "$WMR_SYSTEMS_DIR)")
@@ -124,6 +132,9 @@ def main(argv=None):
     by.add_argument("--mc-runs", type=int, help="plants per Monte-Carlo sweep (default: the example's; 0: no sweeps)")
     by.add_argument("--mc-stop", type=float, help="stop time of the Monte-Carlo runs (default: the example's)")
     by.add_argument("--workers", type=int, help="workers of the local cluster (default: one per core)")
+    tr = sub.add_parser("trajectories", help="the controller on the paths of the trajectory loop, TRAJECTORIES.md")
+    tr.add_argument("--out", default="results/trajectories")
+    tr.add_argument("--stop", type=float, default=20.0)
     sw = sub.add_parser("sweep", help="a grid or Monte-Carlo study on Dask (examples/README.md)")
     sw.add_argument("--spec", required=True, help="sweep specification (TOML)")
     sw.add_argument("--out", required=True, help="output folder: runs.csv, summary.md, plots")
@@ -137,7 +148,8 @@ def main(argv=None):
             p.error(f"--{flag} must be at least 1")
     try:
         {"run": cmd_run, "reproduce": cmd_reproduce, "interface": cmd_interface, "schemes": cmd_schemes,
-         "robustness": cmd_robustness, "sweep": cmd_sweep, "beyond": cmd_beyond}[args.cmd](args)
+         "robustness": cmd_robustness, "sweep": cmd_sweep, "beyond": cmd_beyond,
+         "trajectories": cmd_trajectories}[args.cmd](args)
     except MasterError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

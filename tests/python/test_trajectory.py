@@ -105,6 +105,22 @@ def test_the_paths_are_tracked_as_measured(tmp_path):
     assert results["circle"]["max_u_jump_after_1s"] < 1e-3
 
 
+def test_the_voltages_jump_where_a_sliding_variable_crosses_zero(tmp_path):
+    """The bursts of the voltages off the circle are the sign term of (32): on the snake, while
+    omega_r passes through 0 (4.5 to 5.5 s), s2 flips sign again and again and s1 never does,
+    and the jumps over 0.1 V fall within a step of one where s2 flipped (422 jumps, all but one
+    here)."""
+    run, _ = rust(tmp_path, "--config", "snake", "--stop", "6")
+    t, s1, s2 = run["time"], run["controller.s1"], run["controller.s2"]
+    jump = np.maximum(np.abs(np.diff(run["controller.u1"])), np.abs(np.diff(run["controller.u2"])))
+    window = (t[1:] >= 4.5) & (t[1:] < 5.5)
+    flip1, flip2 = np.diff(np.sign(s1)) != 0, np.diff(np.sign(s2)) != 0
+    assert flip2[window].sum() > 100 and flip1[window].sum() == 0
+    big = window & (jump > 0.1)
+    near = flip2 | np.roll(flip2, 1) | np.roll(flip2, -1)
+    assert big.sum() > 100 and near[big].mean() > 0.99, (big.sum(), near[big].mean())
+
+
 def test_libcosim_runs_the_trajectory_ssp_as_the_masters_do():
     res = libcosim_run(FMU_DIR, system="wmr_trajectory_loop", parameter_set="stop_and_go", stop=20.0)
     m = metrics.compute(res)
@@ -130,3 +146,13 @@ def test_a_non_finite_reference_input_is_refused_and_changes_nothing():
         assert np.array_equal(bits(u.get(u.outputs())), bits(before))
         assert u.get(["x_ref"]) == [0.0]
     u.close()
+
+
+def test_the_trajectories_study_runs_in_its_quick_mode(tmp_path):
+    from wmrharness.studies import trajectories
+
+    measured = trajectories.run_study(FMU_DIR, str(tmp_path / "tr"), stop=3.0, sets=["circle", "snake"])
+    assert sorted(measured) == ["circle", "snake"]
+    text = (tmp_path / "tr" / "TRAJECTORIES.md").read_text()
+    assert text.count("\n| `") == 2 and "3 s at a communication step of 1 ms" in text
+    assert (tmp_path / "tr" / "snake.png").stat().st_size > 10_000
