@@ -22,6 +22,11 @@ def _t(x):
     return "never" if x is None else f"{x:.3f} s"
 
 
+def _g(x, fmt=".3g"):
+    """A metric, or why there is none (a run too short for its window)."""
+    return "not reached" if x is None else format(x, fmt)
+
+
 def figure(res, name, description, path):
     """The reference path and the robot's, and the voltages over time."""
     fig, (ax, au) = plt.subplots(1, 2, figsize=(11, 4.5), gridspec_kw={"width_ratios": [1, 1.4]})
@@ -67,8 +72,8 @@ def report(system, measured, stop, step, with_figures) -> str:
         e = m["max_e_last_5s"]
         rows.append([f"`{name}`", system.parameter_sets[name]["description"],
                      f"{e:.4f}" + ("" if e <= bound else " (outside)"), _t(m["settle_e_paper_bound"]),
-                     f"{m['max_e_theta_after_4.96s']:.3g}", f"{metrics.max_abs_u(m):.2f}",
-                     f"{m['max_u_jump_after_1s']:.3g}"])
+                     _g(m["max_e_theta_after_4.96s"]), f"{metrics.max_abs_u(m):.2f}",
+                     _g(m["max_u_jump_after_1s"])])
     lines = [
         "# The controller on other paths",
         "",
