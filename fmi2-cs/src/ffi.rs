@@ -30,6 +30,40 @@ pub fn get_types_platform() -> *const c_char {
     c"default".as_ptr()
 }
 
+/// The local folder of a `file:` URI (FMI 2.0 section 2.1.6: `file:///path`,
+/// `file://localhost/path` or `file:/path`, percent-encoded), or `None` for any other URI.
+pub fn local_folder(uri: &str) -> Option<std::path::PathBuf> {
+    let rest = uri.strip_prefix("file:")?;
+    let path = match rest.strip_prefix("//") {
+        Some(authority_and_path) => {
+            let slash = authority_and_path.find('/')?;
+            let (host, path) = authority_and_path.split_at(slash);
+            if !(host.is_empty() || host.eq_ignore_ascii_case("localhost")) {
+                return None;
+            }
+            path
+        }
+        None => rest,
+    };
+    if !path.starts_with('/') {
+        return None;
+    }
+    let bytes = path.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' {
+            let hex = std::str::from_utf8(bytes.get(i + 1..i + 3)?).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    Some(std::path::PathBuf::from(String::from_utf8(out).ok()?))
+}
+
 pub fn get_version() -> *const c_char {
     c"2.0".as_ptr()
 }
@@ -94,11 +128,27 @@ pub unsafe fn instantiate<M: Model>(
             None => return refuse("fmuGUID is NULL or not UTF-8".into()),
         }
         let mut inst = Instance::<M>::new(log, expected);
+        let has_resources = !M::info().resources.is_empty();
         match unsafe { cstr(resource_location) } {
-            Some(r) => inst.event(&format!(
+            Some(r) if !has_resources => inst.event(&format!(
                 "resource location {r} (this FMU has no resources)"
             )),
-            None => inst.event("no resource location given (this FMU needs none)"),
+            Some(r) => match local_folder(r) {
+                Some(folder) => {
+                    inst.event(&format!(
+                        "resource location {r}: resources in {}",
+                        folder.display()
+                    ));
+                    inst.set_resources(Some(folder));
+                }
+                None => inst.event(&format!(
+                    "resource location {r} is not a file: URI; files of resources/ are not found"
+                )),
+            },
+            None if !has_resources => {
+                inst.event("no resource location given (this FMU needs none)")
+            }
+            None => inst.event("no resource location given: files of resources/ are not found"),
         }
         into_component(inst)
     };

@@ -68,6 +68,7 @@ static INFO: ModelInfo = ModelInfo {
     capabilities: Capabilities::ALL,
     units: &[Unit::new("1/s", [0, 0, -1, 0, 0])],
     documentation: "",
+    resources: &[],
 };
 
 #[derive(Debug, Clone)]
@@ -296,7 +297,9 @@ fn booleans_and_strings_are_variables_like_the_others() {
     assert_eq!(y, [0.0]);
     // Snapshots keep both.
     let bytes = i.snapshot().unwrap().serialize("{guid}");
-    let back = Snapshot::<Toy>::deserialize(&bytes, "{guid}", ToyVars::table()).unwrap();
+    let back =
+        Snapshot::<Toy>::deserialize(&bytes, "{guid}", ToyVars::table(), &Default::default())
+            .unwrap();
     assert_eq!(back.vars, *i.vars());
     assert_eq!(back.vars.label, "bench");
     assert!(!back.vars.enabled);
@@ -376,19 +379,32 @@ fn snapshots_round_trip_and_refuse_foreign_buffers() {
     let snap = i.snapshot().unwrap();
     let bytes = snap.serialize("{guid}");
     assert_eq!(i.do_step(0.25, 0.25), Status::Ok);
-    let back = Snapshot::<Toy>::deserialize(&bytes, "{guid}", ToyVars::table()).unwrap();
+    let back =
+        Snapshot::<Toy>::deserialize(&bytes, "{guid}", ToyVars::table(), &Default::default())
+            .unwrap();
     assert_eq!(i.restore(&back), Status::Ok);
     let mut y = [0.0];
     assert_eq!(i.get(&[Y], &mut y), Status::Ok);
     assert_eq!((y[0], i.time()), (0.25, 0.25));
-    assert!(Snapshot::<Toy>::deserialize(&bytes, "{other}", ToyVars::table()).is_err());
     assert!(
-        Snapshot::<Toy>::deserialize(&bytes[..bytes.len() - 1], "{guid}", ToyVars::table())
+        Snapshot::<Toy>::deserialize(&bytes, "{other}", ToyVars::table(), &Default::default())
             .is_err()
+    );
+    assert!(
+        Snapshot::<Toy>::deserialize(
+            &bytes[..bytes.len() - 1],
+            "{guid}",
+            ToyVars::table(),
+            &Default::default()
+        )
+        .is_err()
     );
     let mut flipped = bytes.clone();
     flipped[40] ^= 1;
-    assert!(Snapshot::<Toy>::deserialize(&flipped, "{guid}", ToyVars::table()).is_err());
+    assert!(
+        Snapshot::<Toy>::deserialize(&flipped, "{guid}", ToyVars::table(), &Default::default())
+            .is_err()
+    );
 }
 
 #[test]
@@ -438,5 +454,27 @@ fn panic_in_do_step_becomes_fatal_through_the_c_entry_points() {
             )
             .is_null()
         );
+    }
+}
+
+#[test]
+fn a_file_uri_is_read_as_its_local_folder() {
+    use crate::ffi::local_folder;
+    use std::path::PathBuf;
+    let p = |s: &str| Some(PathBuf::from(s));
+    assert_eq!(
+        local_folder("file:///tmp/fmu/resources/"),
+        p("/tmp/fmu/resources/")
+    );
+    assert_eq!(local_folder("file://localhost/tmp/a%20b/"), p("/tmp/a b/"));
+    assert_eq!(local_folder("file:/tmp/x"), p("/tmp/x"));
+    for bad in [
+        "http://host/x",
+        "file://server/x",
+        "file:relative",
+        "file:///%zz",
+        "/tmp/x",
+    ] {
+        assert_eq!(local_folder(bad), None, "{bad}");
     }
 }

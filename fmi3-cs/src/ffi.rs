@@ -80,7 +80,7 @@ pub unsafe fn instantiate_other<M: Model>(
 pub unsafe fn instantiate_co_simulation<M: Model>(
     name: *const c_char,
     token: *const c_char,
-    _resource_path: *const c_char,
+    resource_path: *const c_char,
     _visible: bool,
     logging_on: bool,
     event_mode_used: bool,
@@ -134,7 +134,21 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
             }
             None => return refuse("instantiationToken is NULL or not UTF-8".into()),
         }
-        into_component(Instance::<M>::new_in(Version::Fmi3, log, expected))
+        let mut inst = Instance::<M>::new_in(Version::Fmi3, log, expected);
+        // FMI 3.0 section 2.3.1: resourcePath is the absolute file path of the resources
+        // folder, with a trailing separator; NULL if the importer has none.
+        if !M::info().resources.is_empty() {
+            match unsafe { cstr(resource_path) } {
+                Some(p) if !p.is_empty() => {
+                    inst.event(&format!("resource location {p}"));
+                    inst.set_resources(Some(std::path::PathBuf::from(p)));
+                }
+                _ => inst.event(
+                    "no resource location (resourcePath) given: files of resources/ are not found",
+                ),
+            }
+        }
+        into_component(inst)
     };
     catch_unwind(AssertUnwindSafe(body)).unwrap_or(std::ptr::null_mut())
 }

@@ -144,6 +144,7 @@ static INFO: ModelInfo = ModelInfo {
     capabilities: Capabilities::ALL,
     units: wmr_model::UNITS,
     documentation: include_str!("documentation.html"),
+    resources: &[],
 };
 
 /// Steps above this return fmi2Warning once per instance: the sampled loop chatters there.

@@ -47,8 +47,9 @@ pub fn documentation_html<M: Model>(interface: &str) -> String {
 }
 
 /// Writes `<out_dir>/<model_identifier>.fmu` with `xml` as modelDescription.xml, the shared
-/// library at `library` as `binaries/<platform>/<id>.so`, and `html` as the documentation
-/// (written beside and moved into place, so a reader never sees half an archive).
+/// library at `library` as `binaries/<platform>/<id>.so`, `html` as the documentation and the
+/// model's resources under `resources/` (written beside and moved into place, so a reader
+/// never sees half an archive).
 pub fn write_fmu<M: Model>(
     library: &Path,
     out_dir: &Path,
@@ -69,7 +70,7 @@ pub fn write_fmu<M: Model>(
     let opts = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .last_modified_time(zip::DateTime::default());
-    let entries: [(String, &[u8]); 3] = [
+    let mut entries: Vec<(String, &[u8])> = vec![
         ("modelDescription.xml".into(), xml.as_bytes()),
         (
             format!("binaries/{platform}/{}.so", info.model_identifier),
@@ -77,6 +78,11 @@ pub fn write_fmu<M: Model>(
         ),
         ("documentation/index.html".into(), html.as_bytes()),
     ];
+    entries.extend(
+        info.resources
+            .iter()
+            .map(|(name, data)| (format!("resources/{name}"), *data)),
+    );
     for (name, data) in entries {
         zip.start_file(name.as_str(), opts)
             .map_err(|e| format!("zip {name}: {e}"))?;

@@ -59,6 +59,8 @@ pub struct Instance<M: Model> {
     pub(crate) fixed_step: Option<f64>,
     /// The strings the last fmi2GetString handed out (valid until the next call).
     pub(crate) strings: Vec<CString>,
+    /// Where the importer unpacked the FMU's `resources/` folder, if it said.
+    pub(crate) resources: Option<std::path::PathBuf>,
 }
 
 impl<M: Model> Instance<M> {
@@ -95,6 +97,7 @@ impl<M: Model> Instance<M> {
             last_successful_time: 0.0,
             fixed_step: None,
             strings: Vec::new(),
+            resources: None,
         };
         i.event(&format!(
             "instantiated {} ({})",
@@ -325,11 +328,23 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
+    /// Sets where the FMU's `resources/` files are (from the instantiation's resource location).
+    pub fn set_resources(&mut self, folder: Option<std::path::PathBuf>) {
+        self.resources = folder;
+    }
+
+    /// The environment the model is configured in.
+    pub(crate) fn environment(&self) -> crate::model::Environment<'_> {
+        crate::model::Environment {
+            resources: self.resources.as_deref(),
+        }
+    }
+
     /// A model built from the present values, or the logged error naming the parameter. The
     /// rules are checked on leaving initialisation mode and whenever an output is read in it;
     /// a refusal in a getter says so.
     pub(crate) fn configured(&mut self, f: Function) -> Result<Box<M>, Status> {
-        match M::configure(&self.vars, self.start_time) {
+        match M::configure_in(&self.vars, self.start_time, &self.environment()) {
             Ok(m) => Ok(Box::new(m)),
             Err(e) if f == Function::ExitInitializationMode => {
                 Err(self.fail(Status::Error, self.name(f), &e.0))

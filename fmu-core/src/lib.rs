@@ -39,7 +39,8 @@ pub use fmu_decl;
 pub use instance::Instance;
 pub use logger::LogCategory;
 pub use model::{
-    Capabilities, DefaultExperiment, Model, ModelError, ModelInfo, StepError, StepReport,
+    Capabilities, DefaultExperiment, Environment, Model, ModelError, ModelInfo, StepError,
+    StepReport,
 };
 pub use record::{StateReader, StateWriter};
 pub use states::{FmiState, Function, Version};

@@ -67,6 +67,18 @@ pub struct ModelInfo {
     pub units: &'static [Unit],
     /// HTML fragment for documentation/index.html: the model's equations.
     pub documentation: &'static str,
+    /// The files of the archive's `resources/` folder: (name, contents). An instance finds them
+    /// where the importer unpacked them ([`Environment::resources`]).
+    pub resources: &'static [(&'static str, &'static [u8])],
+}
+
+/// What an instance knows of where it runs, from its instantiation.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Environment<'a> {
+    /// The folder holding the files of the FMU's `resources/`: FMI 2.0's fmuResourceLocation
+    /// as a path (a `file:` URI), FMI 3.0's resourcePath; `None` if the importer gave none
+    /// (or no local folder).
+    pub resources: Option<&'a std::path::Path>,
 }
 
 /// A simulation model behind an FMI Co-Simulation interface.
@@ -85,6 +97,17 @@ pub trait Model: Clone + Send + Sized + 'static {
     /// importer first needs outputs in initialisation mode and at fmi2ExitInitializationMode).
     /// An invalid parameter is an error naming it.
     fn configure(vars: &Self::Vars, start_time: f64) -> Result<Self, ModelError>;
+
+    /// [`Model::configure`] for an instance that runs in `env` (a model that reads files of its
+    /// `resources/` folder implements this one; the layer always calls it).
+    fn configure_in(
+        vars: &Self::Vars,
+        start_time: f64,
+        env: &Environment<'_>,
+    ) -> Result<Self, ModelError> {
+        let _ = env;
+        Self::configure(vars, start_time)
+    }
 
     /// Writes every output for the present inputs into `vars`. Must not allocate.
     fn calculate(&mut self, vars: &mut Self::Vars);

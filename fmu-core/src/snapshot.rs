@@ -105,7 +105,12 @@ impl<M: Model> Snapshot<M> {
     }
 
     /// Parses a buffer written by [`Snapshot::serialize`] for the model with `guid`.
-    pub fn deserialize(bytes: &[u8], guid: &str, table: &[Variable]) -> Result<Self, ModelError> {
+    pub fn deserialize(
+        bytes: &[u8],
+        guid: &str,
+        table: &[Variable],
+        env: &crate::model::Environment<'_>,
+    ) -> Result<Self, ModelError> {
         let err = |m: &str| ModelError::new(format!("serialized FMU state refused: {m}"));
         if bytes.len() < MAGIC.len() + 12 || &bytes[..8] != MAGIC {
             return Err(err(
@@ -123,10 +128,15 @@ impl<M: Model> Snapshot<M> {
         if u64::from_le_bytes(sum.try_into().unwrap()) != fnv1a(body) {
             return Err(err("checksum mismatch (truncated or altered buffer)"));
         }
-        Self::read_body(&mut r, guid, table).map_err(|e| err(&e.0))
+        Self::read_body(&mut r, guid, table, env).map_err(|e| err(&e.0))
     }
 
-    fn read_body(r: &mut StateReader, guid: &str, table: &[Variable]) -> Result<Self, ModelError> {
+    fn read_body(
+        r: &mut StateReader,
+        guid: &str,
+        table: &[Variable],
+        env: &crate::model::Environment<'_>,
+    ) -> Result<Self, ModelError> {
         let g = r.bytes("GUID")?;
         if g != guid.as_bytes() {
             return Err(ModelError::new(format!(
@@ -198,7 +208,7 @@ impl<M: Model> Snapshot<M> {
         let record = r.bytes("model state")?;
         r.finish()?;
         let model = if has_model {
-            let mut m = M::configure(&vars, start_time)?;
+            let mut m = M::configure_in(&vars, start_time, env)?;
             let mut mr = StateReader::new(record);
             m.load_state(&mut mr)?;
             mr.finish()?;
@@ -323,7 +333,7 @@ impl<M: Model> Instance<M> {
     pub fn deserialize(&mut self, bytes: &[u8]) -> Result<Snapshot<M>, Status> {
         const F: Function = Function::DeSerializeFMUstate;
         self.require_state_capability(F)?;
-        Snapshot::deserialize(bytes, &self.guid, &self.table)
+        Snapshot::deserialize(bytes, &self.guid, &self.table, &self.environment())
             .map_err(|e| self.fail(Status::Error, self.name(F), &e.0))
     }
 }

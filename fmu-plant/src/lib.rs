@@ -54,6 +54,7 @@ static INFO: ModelInfo = ModelInfo {
     capabilities: Capabilities::ALL,
     units: wmr_model::UNITS,
     documentation: "<h2>Equations</h2>\n<p>State Y = [x, y, phi, v, omega] (Peng &amp; Shi, eq. 4):</p>\n<pre>x'     = v cos(phi) - omega d sin(phi)\ny'     = v sin(phi) + omega d cos(phi)\nphi'   = omega\nv'     = f1 + a11 (u1 + u2) - a12 v\nomega' = f2 + a21 (u1 - u2) - a22 omega\n\na11 = N K_T / (R_a m r)           a12 = 2 N^2 K_T K_b / (R_a m r^2)\na21 = N K_T R / (R_a (I - m d^2) r)  a22 = 2 N^2 K_T K_b R^2 / (R_a (I - m d^2) r^2)\nf_i = c_v vel_i + c_c sign(vel_i) + A_d sin(w_d t),  vel = (v, omega),  sign(0) = 0</pre>\n<p>The voltages are held over a communication step (zero-order hold). A step of any length is integrated with classical RK4 in equal sub-steps no longer than <code>internal_step</code>. Outputs depend on no input (no direct feedthrough). Parameters are validated at fmi2ExitInitializationMode (m, I - m d^2, r, R, N, K_T, R_a &gt; 0; d, K_b &gt;= 0; all finite).</p>",
+    resources: &[],
 };
 
 /// The plant as an FMI model.

@@ -5,14 +5,14 @@
 //! time since the start, whatever the communication steps.
 
 use fmu_core::{
-    Capabilities, DefaultExperiment, Model, ModelError, ModelInfo, StateReader, StateWriter,
-    StepError, StepReport,
+    Capabilities, DefaultExperiment, Environment, Model, ModelError, ModelInfo, StateReader,
+    StateWriter, StepError, StepReport,
 };
 use fmu_decl::Declared;
-use wmr_model::trajectory::{ProfileParams, ReferenceRobot};
+use wmr_model::trajectory::{Profile, ProfileKind, ProfileParams, ReferenceRobot, Table};
 
 /// Every variable of the reference robot (names are the interface contract).
-#[derive(Debug, Clone, Copy, PartialEq, Declared)]
+#[derive(Debug, Clone, PartialEq, Declared)]
 pub struct ReferenceVars {
     /// Reference robot x of C (eq. 13)
     #[var(output, unit = "m")]
@@ -36,7 +36,7 @@ pub struct ReferenceVars {
 static INFO: ModelInfo = ModelInfo {
     model_name: "WmrReference",
     model_identifier: "wmr_reference",
-    description: "Reference robot of a wheeled mobile robot tracking problem (Peng & Shi, eq. 13) driven by a velocity profile: constant, sinusoidal turn rate or sinusoidal speed; its pose and velocities feed wmr_controller.fmu with reference = 2",
+    description: "Reference robot of a wheeled mobile robot tracking problem (Peng & Shi, eq. 13) driven by a velocity profile: constant, sinusoidal turn rate, sinusoidal speed or a table; its pose and velocities feed wmr_controller.fmu with reference = 2",
     version: env!("CARGO_PKG_VERSION"),
     default_experiment: DefaultExperiment {
         start: 0.0,
@@ -46,7 +46,35 @@ static INFO: ModelInfo = ModelInfo {
     capabilities: Capabilities::ALL,
     units: wmr_model::UNITS,
     documentation: include_str!("documentation.html"),
+    resources: &[(
+        "speed_table.csv",
+        include_bytes!("../resources/speed_table.csv"),
+    )],
 };
+
+/// The table of profile 4: the file `table` names, a relative path read from the FMU's
+/// resources folder. An error names the file and why it cannot be read.
+fn read_table(name: &str, env: &Environment<'_>) -> Result<Table, ModelError> {
+    let path = std::path::Path::new(name);
+    let path = if path.is_absolute() {
+        path.to_path_buf()
+    } else {
+        env.resources
+            .ok_or_else(|| {
+                ModelError::new(format!(
+                    "table = {name:?}: a relative path is a file of the FMU's resources/, and the importer gave no resource location"
+                ))
+            })?
+            .join(path)
+    };
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        ModelError::new(format!(
+            "table = {name:?}: cannot read {}: {e}",
+            path.display()
+        ))
+    })?;
+    Table::parse(&text, name).map_err(ModelError::new)
+}
 
 /// The reference robot as an FMI model: the robot and the time since the start.
 #[derive(Debug, Clone)]
@@ -65,7 +93,21 @@ impl Model for WmrReference {
     }
 
     fn configure(vars: &ReferenceVars, start_time: f64) -> Result<Self, ModelError> {
-        let robot = ReferenceRobot::new(vars.params).map_err(ModelError::new)?;
+        Self::configure_in(vars, start_time, &Environment::default())
+    }
+
+    fn configure_in(
+        vars: &ReferenceVars,
+        start_time: f64,
+        env: &Environment<'_>,
+    ) -> Result<Self, ModelError> {
+        let p = &vars.params;
+        let table = match p.kind {
+            ProfileKind::Table => Some(read_table(&p.table, env)?),
+            _ => None,
+        };
+        let profile = Profile::new(p.clone(), table).map_err(ModelError::new)?;
+        let robot = ReferenceRobot::new(profile);
         Ok(Self {
             robot,
             t0: start_time,

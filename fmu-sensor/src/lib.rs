@@ -47,6 +47,7 @@ static INFO: ModelInfo = ModelInfo {
     capabilities: Capabilities::ALL,
     units: wmr_model::UNITS,
     documentation: "<h2>Measurement</h2>\n<p>At each communication point k the sensor draws its noise n_k ~ N(0, diag(sigma_xy, sigma_xy, sigma_phi)^2) and its loss (probability <code>dropout</code>) once, from a SplitMix64 stream seeded by <code>seed</code>. The sample of point k is round((pose_k + n_k) / quantum) * quantum (no rounding for a zero quantum), or the previous sample if it is lost. The output at point t is the newest sample taken at or before t - <code>delay</code>: the delay is realised in whole communication steps; before the first such sample, the first sample. The outputs are direct feedthrough of x, y, phi when <code>delay</code> = 0. The RNG state and the delay line are part of the FMU state.</p>",
+    resources: &[],
 };
 
 /// The sensor as an FMI model.

@@ -31,10 +31,18 @@ def cmd_run(args):
     from .output import Staged, write_run
     from .system import System
 
+    sets = list(args.set)
+    if args.reference:
+        # A table of speeds through the trajectory loop's table profile.
+        from .system import system_path
+
+        args.system = args.system or system_path("wmr_trajectory_loop")
+        args.config = "speed_table" if args.config == "proposed" else args.config
+        sets.append(f"reference.table={os.path.abspath(args.reference)}")
     system = System.load(args.system)
     with Staged(args.out) as tmp:  # an --out that cannot be written fails before the run
         res = master.run(args.fmu_dir, stop=args.stop, step=args.step, parameter_set=args.config,
-                         sets=args.set, progress=True, system=system, scheme=args.scheme)
+                         sets=sets, progress=True, system=system, scheme=args.scheme)
         m = write_run(res, args.config, tmp, with_figures=not args.no_figures)
     print(json.dumps(m, indent=2))
 
@@ -115,6 +123,9 @@ def main(argv=None):
                                     "$WMR_SYSTEMS_DIR)")
     r.add_argument("--scheme", default="gauss-seidel", choices=SCHEMES,
                    help="exchange order: Gauss-Seidel, Jacobi, or Jacobi reading every output again after setting the inputs")
+    r.add_argument("--reference", metavar="FILE.csv",
+                   help="follow the reference robot of a table of t, v_r, omega_r rows: the trajectory loop "
+                        "(systems/wmr_trajectory_loop.toml) with parameter set speed_table and reference.table=FILE")
     r.add_argument("--out", default="results/run", help="output folder")
     r.add_argument("--no-figures", action="store_true")
     rp = sub.add_parser("reproduce", help="the three configurations of section V and results/REPRODUCTION.md")

@@ -203,7 +203,7 @@ class Session:
     def _initialize(self, stop):
         for i, f in enumerate(self.fmus):
             self._call(i, f.slave.setupExperiment, None, float(self.plan["start"]), float(stop))
-        setters = {"Real": "setReal", "Integer": "setInteger", "Boolean": "setBoolean"}
+        setters = {"Real": "setReal", "Integer": "setInteger", "Boolean": "setBoolean", "String": "setString"}
         for b in self.plan["bindings"]:
             i = b["component"]
             self._call(i, getattr(self.fmus[i].slave, setters[b["type"]]), [b["vr"]], [b["value"]])

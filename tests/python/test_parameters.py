@@ -5,6 +5,8 @@ description in the model description says so. This is the test that fails when a
 ignored (read nowhere, or hard-coded at its default) anywhere between the declaration and the
 model."""
 import math
+import os
+import tempfile
 
 import numpy as np
 import pytest
@@ -36,6 +38,19 @@ CONTEXT = {
     ("wmr_reference", "T_omega"): ({"profile": 2, "omega_a": 0.5}, "profile 2"),
     ("wmr_reference", "v_a"): ({"profile": 3}, "profile 3"),
     ("wmr_reference", "T_v"): ({"profile": 3, "v_a": 0.2}, "profile 3"),
+    ("wmr_reference", "table"): ({"profile": 4}, "profile 4"),
+}
+
+# A table of profile 4 other than the shipped one.
+OTHER_TABLE = os.path.join(tempfile.mkdtemp(prefix="wmr-table-"), "other.csv")
+with open(OTHER_TABLE, "w") as f:
+    f.write("t, v_r, omega_r\n0, 0.1, 0.2\n1, 0.3, -0.1\n")
+
+# Limits that act by refusing a profile beyond them: set below the baseline's peak, the
+# initialisation fails naming them.
+LIMITS = {
+    ("wmr_reference", "v_max"): 0.1,
+    ("wmr_reference", "omega_max"): 0.5,
 }
 
 # Parameters documented as having no effect on this FMU: the run at another value must then be
@@ -48,6 +63,7 @@ INERT = {
 VALUE = {
     # 1.25 x 0.25 ms still splits a 1 ms step into 4 sub-steps; 0.2 ms makes 5.
     ("wmr_plant", "internal_step"): 2e-4,
+    ("wmr_reference", "table"): OTHER_TABLE,
 }
 
 
@@ -71,6 +87,8 @@ def other(v, baseline):
 def start(v):
     if v.type == "Boolean":
         return v.start == "true"
+    if v.type == "String":
+        return v.start
     return int(v.start) if v.type == "Integer" else float(v.start)
 
 
@@ -92,11 +110,15 @@ def test_every_parameter_changes_the_outputs(version, name):
     runs = {}
     ignored = []
     for v in parameters(name):
+        if (name, v.name) in LIMITS:
+            with pytest.raises(Exception):
+                run(version, name, {v.name: LIMITS[name, v.name]}, v.name)
+            continue
         settings, words = CONTEXT.get((name, v.name), ({}, None))
         if words is not None:
             assert words in v.description, f"{v.name}: its description does not say it needs {settings}"
         base = {v.name: start(v), **settings}
-        value = VALUE.get((name, v.name), other(v, base[v.name]))
+        value = VALUE[name, v.name] if (name, v.name) in VALUE else other(v, base[v.name])
         key = tuple(sorted(settings.items()))
         if key not in runs:
             runs[key] = run(version, name, settings, f"base-{len(runs)}")
@@ -114,5 +136,5 @@ def test_every_context_names_a_declared_parameter():
     for (name, p), (settings, _) in CONTEXT.items():
         declared = {v.name for v in parameters(name)}
         assert p in declared and set(settings) <= declared, (name, p)
-    for (name, p) in [*VALUE, *INERT]:
+    for (name, p) in [*VALUE, *INERT, *LIMITS]:
         assert p in {v.name for v in parameters(name)}, (name, p)

@@ -156,3 +156,36 @@ def test_the_trajectories_study_runs_in_its_quick_mode(tmp_path):
     text = (tmp_path / "tr" / "TRAJECTORIES.md").read_text()
     assert text.count("\n| `") == 2 and "3 s at a communication step of 1 ms" in text
     assert (tmp_path / "tr" / "snake.png").stat().st_size > 10_000
+
+
+def test_a_table_from_the_fmus_resources_runs_in_both_masters_and_both_versions(tmp_path):
+    _, text = rust(tmp_path, "--config", "speed_table", "--stop", "8")
+    shipped = os.path.join(ROOT, "fmu-reference", "resources", "speed_table.csv")
+    py = tmp_path / "py"
+    r = subprocess.run([sys.executable, "-m", "wmrharness", "--fmu-dir", FMU_DIR, "run", "--reference", shipped,
+                        "--stop", "8", "--no-figures", "--out", str(py)], capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    assert (py / "signals.csv").read_bytes() == text
+    # FMI 3.0 finds the table through resourcePath as FMI 2.0 does through the file: URI.
+    outs = ["x_r", "y_r", "phi_r", "v_r", "omega_r"]
+    runs = [simulate_fmu(p, stop_time=8.0, step_size=1e-3, output_interval=1e-3, start_values={"profile": 4},
+                         output=outs) for p in (REFERENCE, os.path.join(FMU_DIR, "fmi3", "wmr_reference.fmu"))]
+    for n in outs:
+        assert np.array_equal(bits(runs[0][n]), bits(runs[1][n])), n
+    assert np.max(runs[0]["v_r"]) == 0.4 and np.max(runs[0]["omega_r"]) == 0.8
+
+
+@pytest.mark.parametrize("text, words", [
+    (None, "cannot read"),
+    ("t, v_r, omega_r\n0, 0, 0\n", "1 rows, a table needs at least two"),
+    ("0, 0, 0\n1, nan, 0\n", "line 2: NaN is not a finite number"),
+    ("0, 0, 0\n2, 0.1, 0\n1, 0.2, 0\n", "line 3: t = 1 does not increase"),
+    ("0, 0, 0\n1, 0.1, 9\n", "line 2: |omega_r| = 9 rad/s exceeds omega_max = 5 rad/s"),
+])
+def test_a_bad_table_is_refused_at_initialisation_naming_file_line_and_rule(tmp_path, text, words):
+    path = tmp_path / "bad.csv"
+    if text is not None:
+        path.write_text(text)
+    with pytest.raises(master.MasterError) as e:
+        master.run(FMU_DIR, stop=0.1, parameter_set="speed_table", system=TRAJECTORY, sets=[f"reference.table={path}"])
+    assert "reference:" in str(e.value) and words in str(e.value) and str(path) in str(e.value), e.value

@@ -76,6 +76,8 @@ class Unit:
             (self.fmu.setFloat64 if self.v3 else self.fmu.setReal)(vr, [float(value)])
         elif ty == "Boolean":
             self.fmu.setBoolean(vr, [bool(value)])
+        elif ty == "String":
+            self.fmu.setString(vr, [str(value)])
         else:
             (self.fmu.setInt32 if self.v3 else self.fmu.setInteger)(vr, [int(value)])
 

@@ -127,6 +127,8 @@ enum Kind {
     Real,
     Integer,
     Boolean,
+    /// Not called by the sequences: a getter or setter of another type refuses it.
+    String,
 }
 
 #[derive(Debug, Clone)]
@@ -151,7 +153,7 @@ fn variables(id: &str) -> Vec<Var> {
                 K::Real(r) => (Kind::Real, r.min, r.max),
                 K::Integer(i) => (Kind::Integer, i.min.map(f64::from), i.max.map(f64::from)),
                 K::Boolean(_) => (Kind::Boolean, None, None),
-                K::String(_) => panic!("{}: no String variables in these models", v.name),
+                K::String(_) => (Kind::String, None, None),
             };
             let var = Var {
                 kind,
@@ -978,6 +980,7 @@ fn resealed_state_buffers_are_refused_for_what_is_wrong_in_them() {
                 Kind::Real => 9,
                 Kind::Integer => 5,
                 Kind::Boolean => 2,
+                Kind::String => unreachable!("the plant has no String variable"),
             })
             .sum::<usize>();
     let edit = |f: &dyn Fn(&mut Vec<u8>)| {

@@ -4,9 +4,9 @@
 use std::ffi::{c_char, c_int};
 
 use fmu_core::{FmiState, Function};
+use wmr_fmu_tests::IDS;
 use wmr_fmu_tests::abi::Abi;
 use wmr_fmu_tests::raw::{Api, Comp, DISCARD, ERROR, Log, OK, St, Vr, instance_in};
-use wmr_fmu_tests::IDS;
 
 type Call = fn(&Api, Comp, Vr) -> c_int;
 

@@ -18,9 +18,9 @@ pub mod plan;
 pub mod ssp;
 mod trace;
 
-use fmi::fmi2::Fmi2Error;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::fmi2::{Fmi2Error, Fmi2Res};
 use model_description::{ModelDescription, VariableKind};
 use wmr_system::{Binding, Literal, Scheme, Slave, System, Wiring};
 
@@ -38,11 +38,12 @@ impl std::fmt::Display for UsageError {
 }
 
 /// A value to set before initialisation, of the variable's declared type.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Value {
     Real(f64),
     Integer(i32),
     Boolean(bool),
+    String(std::ffi::CString),
 }
 
 /// One FMU: its description (read with this project's reader) and its import.
@@ -126,9 +127,10 @@ pub fn resolve(
         (VariableKind::Real(_), _) => return Err(bad(format!("{text:?} is not a number"))),
         (VariableKind::Boolean(_), Literal::Boolean(v)) => Value::Boolean(*v),
         (VariableKind::Boolean(_), _) => return Err(bad(format!("{text:?} is not true or false"))),
-        (VariableKind::String(_), _) => {
-            return Err(bad("String parameters are not set by this master".into()));
-        }
+        (VariableKind::String(_), _) => Value::String(
+            std::ffi::CString::new(text.as_str())
+                .map_err(|_| bad("a String value cannot hold a NUL character".into()))?,
+        ),
     };
     Ok((b.component, var.value_reference, value))
 }
@@ -276,6 +278,7 @@ impl Session {
                 Value::Real(v) => m.inst.set_real(&[vr], &[v]),
                 Value::Integer(v) => m.inst.set_integer(&[vr], &[v]),
                 Value::Boolean(v) => m.inst.set_boolean(&[vr], &[v as i32]),
+                Value::String(v) => m.inst.set_string(&[vr], &[v]).map(|()| Fmi2Res::OK),
             };
             m.check("fmi2Set", r)?;
         }

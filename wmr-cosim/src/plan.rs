@@ -28,6 +28,7 @@ fn binding_json(system: &System, fmus: &[Fmu], b: &Binding) -> Result<Json, Usag
         Value::Real(x) => ("Real", json!(x)),
         Value::Integer(i) => ("Integer", json!(i)),
         Value::Boolean(v) => ("Boolean", json!(v)),
+        Value::String(v) => ("String", json!(v.to_string_lossy())),
     };
     Ok(json!({"component": component, "name": b.name, "vr": vr, "type": ty, "value": value}))
 }

@@ -1,0 +1,557 @@
+//! Reference robots (13) driven by a velocity profile v_r(t), omega_r(t): the paths a user asks
+//! the controller to follow beyond section V's circle (`wmr_reference.fmu`).
+//!
+//! (13) moves the point C at distance d ahead of the axle midpoint P of the reference robot:
+//! with P = C - d (cos phi_r, sin phi_r), (13) is P' = v_r (cos phi_r, sin phi_r),
+//! phi_r' = omega_r. The constant profile is integrated in closed form
+//! ([`Reference::pose`], the controller's own reference, so both agree to the bit). For the
+//! others the heading phi_r is the closed-form integral of omega_r, and P the integral of
+//! v_r (cos phi_r, sin phi_r): a quadrature, by Simpson's rule (the classical Runge-Kutta method
+//! for a rate that does not depend on the state) on a fixed grid of [`GRID`] seconds from the
+//! start, and from the last grid point to the instant asked for by one more Simpson step of the
+//! remaining length. The pose at an instant therefore depends on the instant only, never on the
+//! communication steps that led there.
+
+use fmu_decl::Declared;
+
+use crate::params::{POSITIVE, ParamError, check};
+use crate::reference::{Reference, ReferenceSample};
+
+mod table;
+
+pub use table::Table;
+
+/// The internal step of the quadrature [s]. For the profiles here its truncation error is below
+/// the rounding of 20 000 steps: the pose after 20 s is within 1e-10 m of the closed form (where
+/// one exists) and of a grid 16 times finer (tested).
+pub const GRID: f64 = 1e-3;
+
+/// Which velocity profile drives the reference robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ProfileKind {
+    /// v_r = v_0, omega_r = omega_0 (section V: 0.5 m/s, 1 rad/s: a circle).
+    Constant = 1,
+    /// v_r = v_0, omega_r = omega_0 + omega_a sin(2 pi t / T_omega) (snakes, figure eights).
+    SineTurn = 2,
+    /// v_r = v_0 + v_a sin(2 pi t / T_v), omega_r = omega_0 (speeding up, stopping, reversing).
+    SineSpeed = 3,
+    /// v_r, omega_r from the rows of a table ([`Table`]).
+    Table = 4,
+}
+
+fmu_decl::integer_enum!(ProfileKind {
+    Constant = 1,
+    SineTurn = 2,
+    SineSpeed = 3,
+    Table = 4
+});
+
+/// The parameters of a reference robot and its profile, declared once; t is the time since the
+/// experiment's start.
+#[derive(Debug, Clone, PartialEq, Declared)]
+pub struct ProfileParams {
+    #[var(name = "profile", start = ProfileKind::Constant, min = 1, max = 4, description = "1 = constant v_0, omega_0 (section V's circle); 2 = omega_r = omega_0 + omega_a sin(2 pi t / T_omega) at v_r = v_0; 3 = v_r = v_0 + v_a sin(2 pi t / T_v) at omega_r = omega_0; 4 = v_r, omega_r from the rows of the CSV file `table`")]
+    pub kind: ProfileKind,
+    /// Linear velocity v_0 of the profile (section V: 0.5)
+    #[var(unit = "m/s", start = 0.5)]
+    pub v_0: f64,
+    /// Angular velocity omega_0 of the profile (section V: 1)
+    #[var(unit = "rad/s", start = 1.0)]
+    pub omega_0: f64,
+    /// Amplitude omega_a of the turn rate's sine (profile 2)
+    #[var(unit = "rad/s", start = 0.0)]
+    pub omega_a: f64,
+    /// Period T_omega of the turn rate's sine (profile 2)
+    #[var(name = "T_omega", unit = "s", start = 10.0, min = POSITIVE)]
+    pub t_omega: f64,
+    /// Amplitude v_a of the speed's sine (profile 3)
+    #[var(unit = "m/s", start = 0.0)]
+    pub v_a: f64,
+    /// Period T_v of the speed's sine (profile 3)
+    #[var(name = "T_v", unit = "s", start = 10.0, min = POSITIVE)]
+    pub t_v: f64,
+    /// Distance d from the reference robot's axle midpoint P to its point C, the point (13)
+    /// moves (the robot's d)
+    #[var(unit = "m", start = 0.3, min = 0.0)]
+    pub d: f64,
+    #[var(
+        name = "x_r0",
+        unit = "m",
+        description = "Reference robot x at the start time"
+    )]
+    #[var(
+        name = "y_r0",
+        unit = "m",
+        description = "Reference robot y at the start time"
+    )]
+    #[var(
+        name = "phi_r0",
+        unit = "rad",
+        description = "Reference robot heading at the start time"
+    )]
+    pub pose0: [f64; 3],
+    /// The CSV of profile 4: rows t [s], v_r [m/s], omega_r [rad/s], linear between rows and held beyond the ends; a relative path is a file of the FMU's resources/ (speed_table.csv is shipped)
+    #[var(start = "speed_table.csv")]
+    pub table: String,
+    /// The largest |v_r| the reference robot may ask for (the robot's limit): a profile beyond it is refused
+    #[var(unit = "m/s", start = 2.0, min = POSITIVE)]
+    pub v_max: f64,
+    /// The largest |omega_r| the reference robot may ask for (the robot's limit): a profile beyond it is refused
+    #[var(unit = "rad/s", start = 5.0, min = POSITIVE)]
+    pub omega_max: f64,
+}
+
+impl ProfileParams {
+    /// Every value finite, periods positive, d not negative; a failure names the variable.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        use check::*;
+        let n = Self::NAMES;
+        finite(n.v_0, self.v_0)?;
+        finite(n.omega_0, self.omega_0)?;
+        finite(n.omega_a, self.omega_a)?;
+        positive(n.t_omega, self.t_omega)?;
+        finite(n.v_a, self.v_a)?;
+        positive(n.t_v, self.t_v)?;
+        non_negative(n.d, self.d)?;
+        for (name, v) in n.pose0.into_iter().zip(self.pose0) {
+            finite(name, v)?;
+        }
+        positive(n.v_max, self.v_max)?;
+        positive(n.omega_max, self.omega_max)?;
+        Ok(())
+    }
+}
+
+/// A velocity profile ready to drive the robot: the parameters, and the table of profile 4.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Profile {
+    p: ProfileParams,
+    table: Option<Table>,
+}
+
+impl Profile {
+    /// The profile of `p`; `table` is the table profile 4 reads (given with it only). The
+    /// parameters' rules, and the limits v_max and omega_max on the whole profile, are checked:
+    /// an error names the parameter, or the table's file and line.
+    pub fn new(p: ProfileParams, table: Option<Table>) -> Result<Self, String> {
+        p.validate().map_err(|e| e.to_string())?;
+        let n = ProfileParams::NAMES;
+        let (v_peak, omega_peak) = match p.kind {
+            ProfileKind::Constant => (p.v_0.abs(), p.omega_0.abs()),
+            ProfileKind::SineTurn => (p.v_0.abs(), p.omega_0.abs() + p.omega_a.abs()),
+            ProfileKind::SineSpeed => (p.v_0.abs() + p.v_a.abs(), p.omega_0.abs()),
+            ProfileKind::Table => {
+                let tab = table
+                    .as_ref()
+                    .ok_or_else(|| format!("profile = 4 needs the table `{}`", p.table))?;
+                for (line, _, v, omega) in tab.rows() {
+                    let at = format!("{} line {line}", tab.origin());
+                    if v.abs() > p.v_max {
+                        return Err(format!(
+                            "{at}: |v_r| = {} m/s exceeds v_max = {} m/s",
+                            fmu_decl::number(v.abs()),
+                            fmu_decl::number(p.v_max)
+                        ));
+                    }
+                    if omega.abs() > p.omega_max {
+                        return Err(format!(
+                            "{at}: |omega_r| = {} rad/s exceeds omega_max = {} rad/s",
+                            fmu_decl::number(omega.abs()),
+                            fmu_decl::number(p.omega_max)
+                        ));
+                    }
+                }
+                (0.0, 0.0)
+            }
+        };
+        if v_peak > p.v_max {
+            return Err(format!(
+                "profile {}: |v_r| reaches {} m/s, beyond `{}` = {} m/s",
+                p.kind.code(),
+                fmu_decl::number(v_peak),
+                n.v_max,
+                fmu_decl::number(p.v_max)
+            ));
+        }
+        if omega_peak > p.omega_max {
+            return Err(format!(
+                "profile {}: |omega_r| reaches {} rad/s, beyond `{}` = {} rad/s",
+                p.kind.code(),
+                fmu_decl::number(omega_peak),
+                n.omega_max,
+                fmu_decl::number(p.omega_max)
+            ));
+        }
+        Ok(Self { p, table })
+    }
+
+    pub fn params(&self) -> &ProfileParams {
+        &self.p
+    }
+
+    /// The times after the start where the velocities' slopes change (a table's rows).
+    fn knots(&self) -> &[f64] {
+        self.table.as_ref().map_or(&[], |t| t.knots())
+    }
+
+    /// v_r, omega_r at `tau` seconds after the start.
+    pub fn velocities(&self, tau: f64) -> (f64, f64) {
+        use std::f64::consts::TAU;
+        let p = &self.p;
+        match p.kind {
+            ProfileKind::Constant => (p.v_0, p.omega_0),
+            ProfileKind::SineTurn => (p.v_0, p.omega_0 + p.omega_a * (TAU * tau / p.t_omega).sin()),
+            ProfileKind::SineSpeed => (p.v_0 + p.v_a * (TAU * tau / p.t_v).sin(), p.omega_0),
+            ProfileKind::Table => self.table().velocities(tau),
+        }
+    }
+
+    fn table(&self) -> &Table {
+        self.table
+            .as_ref()
+            .expect("Profile::new checks profile 4 has its table")
+    }
+
+    /// phi_r at `tau`: phi_r0 plus the integral of omega_r from the start.
+    pub fn heading(&self, tau: f64) -> f64 {
+        use std::f64::consts::TAU;
+        let p = &self.p;
+        let turned = match p.kind {
+            ProfileKind::Constant | ProfileKind::SineSpeed => p.omega_0 * tau,
+            ProfileKind::SineTurn => {
+                let w = TAU / p.t_omega;
+                p.omega_0 * tau + p.omega_a / w * (1.0 - (w * tau).cos())
+            }
+            ProfileKind::Table => self.table().turned(tau),
+        };
+        p.pose0[2] + turned
+    }
+
+    /// The constant profile as the controller's internal reference.
+    fn constant(&self) -> Reference {
+        Reference {
+            v_r: self.p.v_0,
+            omega_r: self.p.omega_0,
+            pose0: self.p.pose0,
+        }
+    }
+}
+
+/// A reference robot driven by its profile: the grid point reached and its state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceRobot {
+    p: Profile,
+    /// The grid point reached, k (its time is k GRID after the start).
+    k: u64,
+    /// P at grid point k.
+    state: [f64; 2],
+    grid: f64,
+}
+
+impl ReferenceRobot {
+    pub fn new(p: Profile) -> Self {
+        Self::with_grid(p, GRID)
+    }
+
+    /// A robot integrated on a grid of `grid` seconds (tests compare grids).
+    pub fn with_grid(p: Profile, grid: f64) -> Self {
+        let mut r = Self {
+            p,
+            k: 0,
+            state: [0.0; 2],
+            grid,
+        };
+        r.restart();
+        r
+    }
+
+    pub fn profile(&self) -> &Profile {
+        &self.p
+    }
+
+    fn restart(&mut self) {
+        let p = &self.p.p;
+        let [x0, y0, phi0] = p.pose0;
+        let (s, c) = phi0.sin_cos();
+        self.k = 0;
+        self.state = [x0 - p.d * c, y0 - p.d * s];
+    }
+
+    /// P' of (13) at `tau`: v_r (cos phi_r, sin phi_r).
+    fn rate(&self, tau: f64) -> [f64; 2] {
+        let (v, _) = self.p.velocities(tau);
+        let (s, c) = self.p.heading(tau).sin_cos();
+        [v * c, v * s]
+    }
+
+    /// P after one Simpson step of length `h` from `tau`, where it is `y`; split at the
+    /// profile's knots inside the step, so each piece has smooth velocities.
+    fn simpson(&self, tau: f64, y: [f64; 2], h: f64) -> [f64; 2] {
+        let end = tau + h;
+        let mut from = tau;
+        let mut y = y;
+        let inside = self.p.knots().iter().filter(|&&k| k > tau && k < end);
+        for &to in inside.chain(std::iter::once(&end)) {
+            let h = to - from;
+            let (a, m, b) = (self.rate(from), self.rate(from + 0.5 * h), self.rate(to));
+            y = [0, 1].map(|i| y[i] + h / 6.0 * (a[i] + 4.0 * m[i] + b[i]));
+            from = to;
+        }
+        y
+    }
+
+    /// The reference robot at `tau` seconds after the start. Later instants advance the grid;
+    /// an instant before the grid point reached (a master that went back without restoring
+    /// a state) integrates again from the start.
+    pub fn sample(&mut self, tau: f64) -> ReferenceSample {
+        let d = self.p.p.d;
+        if self.p.p.kind == ProfileKind::Constant {
+            return self.p.constant().sample(tau, d);
+        }
+        let g = self.grid;
+        let grid_time = |k: u64| k as f64 * g;
+        if tau < grid_time(self.k) - 1e-9 * g {
+            self.restart();
+        }
+        // A grid point within 1e-9 of a grid step above tau counts as reached: the instant is
+        // that point, up to the rounding of the master's t0 + k h.
+        while grid_time(self.k + 1) <= tau + 1e-9 * g {
+            self.state = self.simpson(grid_time(self.k), self.state, g);
+            self.k += 1;
+        }
+        let rest = tau - grid_time(self.k);
+        let [px, py] = if rest == 0.0 {
+            self.state
+        } else {
+            self.simpson(grid_time(self.k), self.state, rest)
+        };
+        let phi = self.p.heading(tau);
+        let (v_r, omega_r) = self.p.velocities(tau);
+        let (s, c) = phi.sin_cos();
+        ReferenceSample {
+            pose: [px + d * c, py + d * s, phi],
+            v_r,
+            omega_r,
+        }
+    }
+
+    /// The integration state, for an FMU state: the grid point and P there.
+    pub fn save(&self) -> (u64, [f64; 2]) {
+        (self.k, self.state)
+    }
+
+    /// Restores what [`ReferenceRobot::save`] gave.
+    pub fn load(&mut self, k: u64, state: [f64; 2]) {
+        self.k = k;
+        self.state = state;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn robot(p: ProfileParams) -> ReferenceRobot {
+        ReferenceRobot::new(Profile::new(p, None).unwrap())
+    }
+
+    fn params(kind: ProfileKind) -> ProfileParams {
+        ProfileParams {
+            kind,
+            omega_a: 0.8,
+            t_omega: 12.0,
+            v_a: 0.5,
+            t_v: 8.0,
+            v_0: 0.3,
+            pose0: [0.2, -0.1, 0.4],
+            ..ProfileParams::default()
+        }
+    }
+
+    #[test]
+    fn the_constant_profile_is_the_controllers_own_reference() {
+        let p = ProfileParams::default();
+        let mut r = robot(p);
+        let internal = Reference::default();
+        for tau in [0.0, 1e-3, 2.75, 20.0] {
+            assert_eq!(r.sample(tau), internal.sample(tau, 0.3));
+        }
+    }
+
+    #[test]
+    fn the_grid_integrator_meets_the_closed_form_and_a_finer_grid() {
+        // A SineSpeed profile without speed variation is a circle: the closed form holds.
+        let circle = ProfileParams {
+            kind: ProfileKind::SineSpeed,
+            v_a: 0.0,
+            ..params(ProfileKind::Constant)
+        };
+        let mut r = robot(circle.clone());
+        let exact = Profile::new(circle.clone(), None).unwrap().constant();
+        for k in 0..=200 {
+            let tau = k as f64 * 0.1;
+            let (a, b) = (r.sample(tau).pose, exact.pose(tau, circle.d));
+            for i in 0..3 {
+                assert!((a[i] - b[i]).abs() < 1e-10, "tau = {tau}: {a:?} {b:?}");
+            }
+        }
+        for kind in [ProfileKind::SineTurn, ProfileKind::SineSpeed] {
+            let mut coarse = robot(params(kind));
+            let mut fine =
+                ReferenceRobot::with_grid(Profile::new(params(kind), None).unwrap(), GRID / 16.0);
+            let (a, b) = (coarse.sample(20.0).pose, fine.sample(20.0).pose);
+            for i in 0..3 {
+                assert!((a[i] - b[i]).abs() < 1e-10, "{kind:?}: {a:?} {b:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn an_instant_gives_the_same_bits_whatever_steps_led_there() {
+        let p = params(ProfileKind::SineTurn);
+        let mut one = robot(p.clone());
+        let mut other = robot(p.clone());
+        for k in 0..=700 {
+            one.sample(k as f64 * 1e-3);
+        }
+        for k in 0..=140 {
+            other.sample(k as f64 * 5e-3);
+        }
+        assert_eq!(one.sample(0.7), other.sample(0.7));
+        // Off the grid, and back to an earlier instant.
+        let late = other.sample(0.70037);
+        assert_eq!(one.sample(0.70037), late);
+        assert_eq!(one.sample(0.1), robot(p).sample(0.1));
+    }
+
+    /// (13) itself: the pose's derivative (central differences) against the velocities.
+    #[test]
+    fn every_profile_satisfies_13() {
+        for kind in [
+            ProfileKind::Constant,
+            ProfileKind::SineTurn,
+            ProfileKind::SineSpeed,
+        ] {
+            let p = params(kind);
+            let mut r = robot(p.clone());
+            let h = 1e-4;
+            for k in 1..100 {
+                let tau = k as f64 * 0.173;
+                let (a, m, b) = (r.sample(tau - h), r.sample(tau), r.sample(tau + h));
+                let dq = [0, 1, 2].map(|i| (b.pose[i] - a.pose[i]) / (2.0 * h));
+                let (s, c) = m.pose[2].sin_cos();
+                let want = [
+                    m.v_r * c - m.omega_r * p.d * s,
+                    m.v_r * s + m.omega_r * p.d * c,
+                    m.omega_r,
+                ];
+                for i in 0..3 {
+                    assert!(
+                        (dq[i] - want[i]).abs() < 1e-7,
+                        "{kind:?} at {tau}: {dq:?} {want:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    fn table_profile() -> Profile {
+        let text =
+            "t, v_r, omega_r\n0, 0, 0\n2, 0.4, 0\n3.0005, 0.4, 0.8\n6, 0.4, 0.8\n7, 0.3, -0.5\n";
+        let p = ProfileParams {
+            kind: ProfileKind::Table,
+            ..ProfileParams::default()
+        };
+        Profile::new(p, Some(Table::parse(text, "t.csv").unwrap())).unwrap()
+    }
+
+    /// The table profile: (13) by central differences (away from the rows, where omega_r has
+    /// a kink), the same bits whatever the steps, and a finer grid agreeing (the quadrature is
+    /// split at the rows, so a row inside a grid step costs no accuracy).
+    #[test]
+    fn the_table_profile_satisfies_13_across_its_rows() {
+        let mut r = ReferenceRobot::new(table_profile());
+        let d = 0.3;
+        let h = 1e-4;
+        for k in 1..90 {
+            let tau = k as f64 * 0.0917;
+            if table_profile()
+                .knots()
+                .iter()
+                .any(|x| (x - tau).abs() < 2.0 * h)
+            {
+                continue;
+            }
+            let (a, m, b) = (r.sample(tau - h), r.sample(tau), r.sample(tau + h));
+            let dq = [0, 1, 2].map(|i| (b.pose[i] - a.pose[i]) / (2.0 * h));
+            let (s, c) = m.pose[2].sin_cos();
+            let want = [
+                m.v_r * c - m.omega_r * d * s,
+                m.v_r * s + m.omega_r * d * c,
+                m.omega_r,
+            ];
+            for i in 0..3 {
+                assert!((dq[i] - want[i]).abs() < 1e-7, "at {tau}: {dq:?} {want:?}");
+            }
+        }
+        let mut fine = ReferenceRobot::with_grid(table_profile(), GRID / 16.0);
+        let (a, b) = (r.sample(9.0).pose, fine.sample(9.0).pose);
+        for i in 0..3 {
+            assert!((a[i] - b[i]).abs() < 1e-10, "{a:?} {b:?}");
+        }
+        let mut coarse = ReferenceRobot::new(table_profile());
+        for k in 0..=1800 {
+            coarse.sample(k as f64 * 5e-3);
+        }
+        assert_eq!(
+            coarse.sample(9.0),
+            ReferenceRobot::new(table_profile()).sample(9.0)
+        );
+    }
+
+    #[test]
+    fn a_profile_beyond_the_robots_limits_is_refused() {
+        let fast = ProfileParams {
+            kind: ProfileKind::SineSpeed,
+            v_0: 1.5,
+            v_a: 0.6,
+            ..ProfileParams::default()
+        };
+        let e = Profile::new(fast, None).unwrap_err();
+        assert_eq!(
+            e,
+            "profile 3: |v_r| reaches 2.1 m/s, beyond `v_max` = 2 m/s"
+        );
+        let p = ProfileParams {
+            kind: ProfileKind::Table,
+            omega_max: 0.5,
+            ..ProfileParams::default()
+        };
+        let tab = Table::parse("0, 0, 0\n1, 0.2, 0.7\n", "turns.csv").unwrap();
+        let e = Profile::new(p.clone(), Some(tab)).unwrap_err();
+        assert_eq!(
+            e,
+            "turns.csv line 2: |omega_r| = 0.7 rad/s exceeds omega_max = 0.5 rad/s"
+        );
+        assert_eq!(
+            Profile::new(p, None).unwrap_err(),
+            "profile = 4 needs the table `speed_table.csv`"
+        );
+    }
+
+    #[test]
+    fn bad_parameters_are_named() {
+        let bad = ProfileParams {
+            t_omega: 0.0,
+            ..ProfileParams::default()
+        };
+        let e = Profile::new(bad, None).unwrap_err();
+        assert!(e.starts_with("parameter `T_omega` = 0"), "{e}");
+        let bad = ProfileParams {
+            v_a: f64::NAN,
+            ..ProfileParams::default()
+        };
+        let e = Profile::new(bad, None).unwrap_err();
+        assert!(e.starts_with("parameter `v_a` = NaN"), "{e}");
+    }
+}
