@@ -9,7 +9,9 @@ use fmu_core::{
     StateWriter, StepError, StepReport,
 };
 use fmu_decl::Declared;
-use wmr_model::trajectory::{Profile, ProfileKind, ProfileParams, ReferenceRobot, Table};
+use wmr_model::trajectory::{
+    Files, Profile, ProfileKind, ProfileParams, ReferenceRobot, Table, Waypoints,
+};
 
 /// Every variable of the reference robot (names are the interface contract).
 #[derive(Debug, Clone, PartialEq, Declared)]
@@ -44,17 +46,23 @@ static INFO: ModelInfo = ModelInfo {
         step: 1e-3,
     },
     capabilities: Capabilities::ALL,
-    units: wmr_model::UNITS,
+    units: wmr_model::trajectory::UNITS,
     documentation: include_str!("documentation.html"),
-    resources: &[(
-        "speed_table.csv",
-        include_bytes!("../resources/speed_table.csv"),
-    )],
+    resources: &[
+        (
+            "speed_table.csv",
+            include_bytes!("../resources/speed_table.csv"),
+        ),
+        (
+            "aisle_lap.csv",
+            include_bytes!("../resources/aisle_lap.csv"),
+        ),
+    ],
 };
 
-/// The table of profile 4: the file `table` names, a relative path read from the FMU's
-/// resources folder. An error names the file and why it cannot be read.
-fn read_table(name: &str, env: &Environment<'_>) -> Result<Table, ModelError> {
+/// The text of the file a String parameter (`what`) names: a relative path is read from the
+/// FMU's resources folder. An error names the parameter, the file and why it cannot be read.
+fn read_file(what: &str, name: &str, env: &Environment<'_>) -> Result<String, ModelError> {
     let path = std::path::Path::new(name);
     let path = if path.is_absolute() {
         path.to_path_buf()
@@ -62,18 +70,17 @@ fn read_table(name: &str, env: &Environment<'_>) -> Result<Table, ModelError> {
         env.resources
             .ok_or_else(|| {
                 ModelError::new(format!(
-                    "table = {name:?}: a relative path is a file of the FMU's resources/, and the importer gave no resource location"
+                    "{what} = {name:?}: a relative path is a file of the FMU's resources/, and the importer gave no resource location"
                 ))
             })?
             .join(path)
     };
-    let text = std::fs::read_to_string(&path).map_err(|e| {
+    std::fs::read_to_string(&path).map_err(|e| {
         ModelError::new(format!(
-            "table = {name:?}: cannot read {}: {e}",
+            "{what} = {name:?}: cannot read {}: {e}",
             path.display()
         ))
-    })?;
-    Table::parse(&text, name).map_err(ModelError::new)
+    })
 }
 
 /// The reference robot as an FMI model: the robot and the time since the start.
@@ -102,11 +109,20 @@ impl Model for WmrReference {
         env: &Environment<'_>,
     ) -> Result<Self, ModelError> {
         let p = &vars.params;
-        let table = match p.kind {
-            ProfileKind::Table => Some(read_table(&p.table, env)?),
-            _ => None,
-        };
-        let profile = Profile::new(p.clone(), table).map_err(ModelError::new)?;
+        let mut files = Files::default();
+        match p.kind {
+            ProfileKind::Table => {
+                let text = read_file("table", &p.table, env)?;
+                files.table = Some(Table::parse(&text, &p.table).map_err(ModelError::new)?);
+            }
+            ProfileKind::Waypoints => {
+                let text = read_file("waypoints", &p.waypoints, env)?;
+                let w = Waypoints::parse(&text, &p.waypoints, p.v_cruise, p.a_max);
+                files.waypoints = Some(w.map_err(ModelError::new)?);
+            }
+            _ => {}
+        }
+        let profile = Profile::new(p.clone(), files).map_err(ModelError::new)?;
         let robot = ReferenceRobot::new(profile);
         Ok(Self {
             robot,

@@ -26,6 +26,32 @@ import sys
 
 
 
+def reference_file(path):
+    """The trajectory loop's parameter set and parameter for the CSV at `path`: rows of two
+    numbers are waypoints (profile 5), of three a table of t, v_r, omega_r (profile 4). Only
+    the first row is looked at here; the FMU reads the file and names what is wrong in it."""
+    from .system import MasterError
+
+    try:
+        with open(path) as f:
+            for line in f:
+                fields = line.strip().split(",")
+                if not line.strip() or line.lstrip().startswith("#"):
+                    continue
+                try:
+                    [float(x) for x in fields]
+                except ValueError:
+                    continue  # a header
+                if len(fields) == 2:
+                    return "waypoints_example", "reference.waypoints"
+                if len(fields) == 3:
+                    return "speed_table", "reference.table"
+                break
+    except OSError as e:
+        raise MasterError(f"--reference {path}: {e.strerror}") from None
+    raise MasterError(f"--reference {path}: no row of two numbers (waypoints x, y) or three (a table t, v_r, omega_r)")
+
+
 def cmd_run(args):
     from . import master
     from .output import Staged, write_run
@@ -33,12 +59,12 @@ def cmd_run(args):
 
     sets = list(args.set)
     if args.reference:
-        # A table of speeds through the trajectory loop's table profile.
         from .system import system_path
 
+        config, item = reference_file(args.reference)
         args.system = args.system or system_path("wmr_trajectory_loop")
-        args.config = "speed_table" if args.config == "proposed" else args.config
-        sets.append(f"reference.table={os.path.abspath(args.reference)}")
+        args.config = config if args.config == "proposed" else args.config
+        sets.append(f"{item}={os.path.abspath(args.reference)}")
     system = System.load(args.system)
     with Staged(args.out) as tmp:  # an --out that cannot be written fails before the run
         res = master.run(args.fmu_dir, stop=args.stop, step=args.step, parameter_set=args.config,
@@ -124,8 +150,9 @@ def main(argv=None):
     r.add_argument("--scheme", default="gauss-seidel", choices=SCHEMES,
                    help="exchange order: Gauss-Seidel, Jacobi, or Jacobi reading every output again after setting the inputs")
     r.add_argument("--reference", metavar="FILE.csv",
-                   help="follow the reference robot of a table of t, v_r, omega_r rows: the trajectory loop "
-                        "(systems/wmr_trajectory_loop.toml) with parameter set speed_table and reference.table=FILE")
+                   help="follow the path of a CSV file in the trajectory loop (systems/wmr_trajectory_loop.toml): "
+                        "rows x, y are waypoints (parameter set waypoints_example), rows t, v_r, omega_r a table "
+                        "(speed_table)")
     r.add_argument("--out", default="results/run", help="output folder")
     r.add_argument("--no-figures", action="store_true")
     rp = sub.add_parser("reproduce", help="the three configurations of section V and results/REPRODUCTION.md")

@@ -39,12 +39,19 @@ CONTEXT = {
     ("wmr_reference", "v_a"): ({"profile": 3}, "profile 3"),
     ("wmr_reference", "T_v"): ({"profile": 3, "v_a": 0.2}, "profile 3"),
     ("wmr_reference", "table"): ({"profile": 4}, "profile 4"),
+    ("wmr_reference", "waypoints"): ({"profile": 5}, "profile 5"),
+    ("wmr_reference", "v_cruise"): ({"profile": 5}, "profile 5"),
+    ("wmr_reference", "a_max"): ({"profile": 5}, "profile 5"),
 }
 
 # A table of profile 4 other than the shipped one.
 OTHER_TABLE = os.path.join(tempfile.mkdtemp(prefix="wmr-table-"), "other.csv")
 with open(OTHER_TABLE, "w") as f:
     f.write("t, v_r, omega_r\n0, 0.1, 0.2\n1, 0.3, -0.1\n")
+# Waypoints of profile 5 other than the shipped lap.
+OTHER_WAYPOINTS = os.path.join(os.path.dirname(OTHER_TABLE), "other-waypoints.csv")
+with open(OTHER_WAYPOINTS, "w") as f:
+    f.write("x, y\n0, 0\n1, 0.3\n2, 0\n")
 
 # Limits that act by refusing a profile beyond them: set below the baseline's peak, the
 # initialisation fails naming them.
@@ -64,6 +71,10 @@ VALUE = {
     # 1.25 x 0.25 ms still splits a 1 ms step into 4 sub-steps; 0.2 ms makes 5.
     ("wmr_plant", "internal_step"): 2e-4,
     ("wmr_reference", "table"): OTHER_TABLE,
+    ("wmr_reference", "waypoints"): OTHER_WAYPOINTS,
+    # The lap accelerates at a_max = 0.2 m/s2: within the run a cruise speed is reached only
+    # below 0.06 m/s.
+    ("wmr_reference", "v_cruise"): 0.03,
 }
 
 

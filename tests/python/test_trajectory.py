@@ -189,3 +189,55 @@ def test_a_bad_table_is_refused_at_initialisation_naming_file_line_and_rule(tmp_
     with pytest.raises(master.MasterError) as e:
         master.run(FMU_DIR, stop=0.1, parameter_set="speed_table", system=TRAJECTORY, sets=[f"reference.table={path}"])
     assert "reference:" in str(e.value) and words in str(e.value) and str(path) in str(e.value), e.value
+
+
+def test_the_waypoint_lap_passes_every_waypoint_with_a_continuous_turn_rate():
+    res = master.run(FMU_DIR, stop=20.0, parameter_set="waypoints_example", system=TRAJECTORY)
+    d = 0.3
+    phi = res["reference.phi_r"]
+    px = res["reference.x_r"] - d * np.cos(phi)
+    py = res["reference.y_r"] - d * np.sin(phi)
+    with open(os.path.join(ROOT, "fmu-reference", "resources", "aisle_lap.csv")) as f:
+        points = [tuple(map(float, r)) for r in csv.reader(line for line in f if line[0] not in "#x")]
+    for x, y in points:
+        assert np.min(np.hypot(px - x, py - y)) < 1e-3, (x, y)
+    # From rest to rest within the 20 s, once around (2 pi of heading), omega_r without jumps.
+    v, w = res["reference.v_r"], res["reference.omega_r"]
+    assert v[0] == 0.0 and v[-1] == 0.0 and np.max(v) == 0.5
+    assert abs(phi[-1] - phi[0] - 2 * math.pi) < 1e-9
+    assert np.max(np.abs(np.diff(w))) < 2e-3
+    m = metrics.compute(res)
+    assert m["max_e_last_5s"] < metrics.PAPER_E_BOUND, m
+
+
+@pytest.mark.parametrize("text, words", [
+    (None, "cannot read"),
+    ("x, y\n0, 0\n", "1 waypoints, a path needs at least two"),
+    ("0, 0\n0, 0.0005\n", "line 2: the waypoint is 0.0005 m from the one before, less than 1 mm"),
+    ("0, 0\n1, nan\n", "line 2: NaN is not a finite number"),
+    ("0, 0\n1, 0\n1.05, 0.05\n1.05, 1\n", "beyond omega_max = 1 rad/s (spread the waypoints or lower v_cruise)"),
+])
+def test_bad_waypoints_are_refused_at_initialisation_naming_file_line_and_rule(tmp_path, text, words):
+    path = tmp_path / "bad.csv"
+    if text is not None:
+        path.write_text(text)
+    with pytest.raises(master.MasterError) as e:
+        master.run(FMU_DIR, stop=0.1, parameter_set="waypoints_example", system=TRAJECTORY,
+                   sets=[f"reference.waypoints={path}", "reference.v_cruise=2.0", "reference.a_max=5.0",
+                         "reference.omega_max=1.0"])
+    assert "reference:" in str(e.value) and words in str(e.value) and str(path) in str(e.value), e.value
+
+
+def test_the_reference_option_runs_waypoints_and_tables_and_names_a_file_of_neither(tmp_path):
+    def cli(reference, out):
+        return subprocess.run([sys.executable, "-m", "wmrharness", "--fmu-dir", FMU_DIR, "run", "--reference", reference,
+                               "--stop", "2", "--no-figures", "--out", str(tmp_path / out)],
+                              capture_output=True, text=True, cwd=ROOT)
+    lap = os.path.join(ROOT, "fmu-reference", "resources", "aisle_lap.csv")
+    assert cli(lap, "lap").returncode == 0
+    _, text = rust(tmp_path, "--config", "waypoints_example", "--stop", "2")
+    assert (tmp_path / "lap" / "signals.csv").read_bytes() == text
+    odd = tmp_path / "odd.csv"
+    odd.write_text("a, b, c, d\n1, 2, 3, 4\n")
+    r = cli(str(odd), "odd")
+    assert r.returncode == 2 and "no row of two numbers (waypoints x, y) or three" in r.stderr, r.stderr

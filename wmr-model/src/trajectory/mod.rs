@@ -18,8 +18,20 @@ use crate::params::{POSITIVE, ParamError, check};
 use crate::reference::{Reference, ReferenceSample};
 
 mod table;
+mod waypoints;
 
 pub use table::Table;
+pub use waypoints::Waypoints;
+
+/// The units of a reference robot's variables, with their exponents of kg, m, s, A, rad.
+pub const UNITS: &[fmu_decl::Unit] = &[
+    fmu_decl::Unit::new("m", [0, 1, 0, 0, 0]),
+    fmu_decl::Unit::new("rad", [0, 0, 0, 0, 1]),
+    fmu_decl::Unit::new("s", [0, 0, 1, 0, 0]),
+    fmu_decl::Unit::new("m/s", [0, 1, -1, 0, 0]),
+    fmu_decl::Unit::new("rad/s", [0, 0, -1, 0, 1]),
+    fmu_decl::Unit::new("m/s2", [0, 1, -2, 0, 0]),
+];
 
 /// The internal step of the quadrature [s]. For the profiles here its truncation error is below
 /// the rounding of 20 000 steps: the pose after 20 s is within 1e-10 m of the closed form (where
@@ -37,20 +49,23 @@ pub enum ProfileKind {
     SineSpeed = 3,
     /// v_r, omega_r from the rows of a table ([`Table`]).
     Table = 4,
+    /// Along a smooth path through waypoints ([`Waypoints`]).
+    Waypoints = 5,
 }
 
 fmu_decl::integer_enum!(ProfileKind {
     Constant = 1,
     SineTurn = 2,
     SineSpeed = 3,
-    Table = 4
+    Table = 4,
+    Waypoints = 5
 });
 
 /// The parameters of a reference robot and its profile, declared once; t is the time since the
 /// experiment's start.
 #[derive(Debug, Clone, PartialEq, Declared)]
 pub struct ProfileParams {
-    #[var(name = "profile", start = ProfileKind::Constant, min = 1, max = 4, description = "1 = constant v_0, omega_0 (section V's circle); 2 = omega_r = omega_0 + omega_a sin(2 pi t / T_omega) at v_r = v_0; 3 = v_r = v_0 + v_a sin(2 pi t / T_v) at omega_r = omega_0; 4 = v_r, omega_r from the rows of the CSV file `table`")]
+    #[var(name = "profile", start = ProfileKind::Constant, min = 1, max = 5, description = "1 = constant v_0, omega_0 (section V's circle); 2 = omega_r = omega_0 + omega_a sin(2 pi t / T_omega) at v_r = v_0; 3 = v_r = v_0 + v_a sin(2 pi t / T_v) at omega_r = omega_0; 4 = v_r, omega_r from the rows of the CSV file `table`; 5 = along the cubic spline through the waypoints of the CSV file `waypoints`, at v_cruise with acceleration a_max, from rest to rest")]
     pub kind: ProfileKind,
     /// Linear velocity v_0 of the profile (section V: 0.5)
     #[var(unit = "m/s", start = 0.5)]
@@ -93,6 +108,15 @@ pub struct ProfileParams {
     /// The CSV of profile 4: rows t [s], v_r [m/s], omega_r [rad/s], linear between rows and held beyond the ends; a relative path is a file of the FMU's resources/ (speed_table.csv is shipped)
     #[var(start = "speed_table.csv")]
     pub table: String,
+    /// The CSV of profile 5: waypoints x [m], y [m] of the path of the reference robot's axle midpoint P (closed when the last equals the first); a relative path is a file of the FMU's resources/ (aisle_lap.csv is shipped)
+    #[var(start = "aisle_lap.csv")]
+    pub waypoints: String,
+    /// The cruise speed along the waypoints (profile 5)
+    #[var(unit = "m/s", start = 0.4, min = POSITIVE)]
+    pub v_cruise: f64,
+    /// The acceleration from rest to v_cruise and back along the waypoints (profile 5)
+    #[var(unit = "m/s2", start = 0.2, min = POSITIVE)]
+    pub a_max: f64,
     /// The largest |v_r| the reference robot may ask for (the robot's limit): a profile beyond it is refused
     #[var(unit = "m/s", start = 2.0, min = POSITIVE)]
     pub v_max: f64,
@@ -116,24 +140,36 @@ impl ProfileParams {
         for (name, v) in n.pose0.into_iter().zip(self.pose0) {
             finite(name, v)?;
         }
+        positive(n.v_cruise, self.v_cruise)?;
+        positive(n.a_max, self.a_max)?;
         positive(n.v_max, self.v_max)?;
         positive(n.omega_max, self.omega_max)?;
         Ok(())
     }
 }
 
-/// A velocity profile ready to drive the robot: the parameters, and the table of profile 4.
+/// A velocity profile ready to drive the robot: the parameters, and the table of profile 4 or
+/// the waypoints of profile 5.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Profile {
     p: ProfileParams,
     table: Option<Table>,
+    waypoints: Option<Waypoints>,
+}
+
+/// What a profile reads from files: the table of profile 4, the waypoints of profile 5.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Files {
+    pub table: Option<Table>,
+    pub waypoints: Option<Waypoints>,
 }
 
 impl Profile {
-    /// The profile of `p`; `table` is the table profile 4 reads (given with it only). The
-    /// parameters' rules, and the limits v_max and omega_max on the whole profile, are checked:
-    /// an error names the parameter, or the table's file and line.
-    pub fn new(p: ProfileParams, table: Option<Table>) -> Result<Self, String> {
+    /// The profile of `p` with the `files` it reads (the table of profile 4, the waypoints of
+    /// profile 5). The parameters' rules, and the limits v_max and omega_max on the whole
+    /// profile, are checked: an error names the parameter, or the file and its line.
+    pub fn new(p: ProfileParams, files: Files) -> Result<Self, String> {
+        let Files { table, waypoints } = files;
         p.validate().map_err(|e| e.to_string())?;
         let n = ProfileParams::NAMES;
         let (v_peak, omega_peak) = match p.kind {
@@ -163,6 +199,25 @@ impl Profile {
                 }
                 (0.0, 0.0)
             }
+            ProfileKind::Waypoints => {
+                let w = waypoints
+                    .as_ref()
+                    .ok_or_else(|| format!("profile = 5 needs the waypoints `{}`", p.waypoints))?;
+                for (from, to, kappa) in w.curvatures() {
+                    let omega = w.peak_speed() * kappa;
+                    if omega > p.omega_max {
+                        return Err(format!(
+                            "{} lines {from}-{to}: the path's radius of {} m needs |omega_r| = {} rad/s at {} m/s, beyond omega_max = {} rad/s (spread the waypoints or lower v_cruise)",
+                            w.origin(),
+                            fmu_decl::number(1.0 / kappa),
+                            fmu_decl::number(omega),
+                            fmu_decl::number(w.peak_speed()),
+                            fmu_decl::number(p.omega_max)
+                        ));
+                    }
+                }
+                (w.peak_speed(), 0.0)
+            }
         };
         if v_peak > p.v_max {
             return Err(format!(
@@ -182,7 +237,11 @@ impl Profile {
                 fmu_decl::number(p.omega_max)
             ));
         }
-        Ok(Self { p, table })
+        Ok(Self {
+            p,
+            table,
+            waypoints,
+        })
     }
 
     pub fn params(&self) -> &ProfileParams {
@@ -203,7 +262,17 @@ impl Profile {
             ProfileKind::SineTurn => (p.v_0, p.omega_0 + p.omega_a * (TAU * tau / p.t_omega).sin()),
             ProfileKind::SineSpeed => (p.v_0 + p.v_a * (TAU * tau / p.t_v).sin(), p.omega_0),
             ProfileKind::Table => self.table().velocities(tau),
+            ProfileKind::Waypoints => {
+                let (_, _, v, omega) = self.waypoints().state(tau);
+                (v, omega)
+            }
         }
+    }
+
+    fn waypoints(&self) -> &Waypoints {
+        self.waypoints
+            .as_ref()
+            .expect("Profile::new checks profile 5 has its waypoints")
     }
 
     fn table(&self) -> &Table {
@@ -223,6 +292,7 @@ impl Profile {
                 p.omega_0 * tau + p.omega_a / w * (1.0 - (w * tau).cos())
             }
             ProfileKind::Table => self.table().turned(tau),
+            ProfileKind::Waypoints => return self.waypoints().state(tau).1,
         };
         p.pose0[2] + turned
     }
@@ -305,8 +375,18 @@ impl ReferenceRobot {
     /// a state) integrates again from the start.
     pub fn sample(&mut self, tau: f64) -> ReferenceSample {
         let d = self.p.p.d;
-        if self.p.p.kind == ProfileKind::Constant {
-            return self.p.constant().sample(tau, d);
+        match self.p.p.kind {
+            ProfileKind::Constant => return self.p.constant().sample(tau, d),
+            ProfileKind::Waypoints => {
+                let ([px, py], phi, v_r, omega_r) = self.p.waypoints().state(tau);
+                let (s, c) = phi.sin_cos();
+                return ReferenceSample {
+                    pose: [px + d * c, py + d * s, phi],
+                    v_r,
+                    omega_r,
+                };
+            }
+            _ => {}
         }
         let g = self.grid;
         let grid_time = |k: u64| k as f64 * g;
@@ -352,7 +432,7 @@ mod tests {
     use super::*;
 
     fn robot(p: ProfileParams) -> ReferenceRobot {
-        ReferenceRobot::new(Profile::new(p, None).unwrap())
+        ReferenceRobot::new(Profile::new(p, Files::default()).unwrap())
     }
 
     fn params(kind: ProfileKind) -> ProfileParams {
@@ -387,7 +467,9 @@ mod tests {
             ..params(ProfileKind::Constant)
         };
         let mut r = robot(circle.clone());
-        let exact = Profile::new(circle.clone(), None).unwrap().constant();
+        let exact = Profile::new(circle.clone(), Files::default())
+            .unwrap()
+            .constant();
         for k in 0..=200 {
             let tau = k as f64 * 0.1;
             let (a, b) = (r.sample(tau).pose, exact.pose(tau, circle.d));
@@ -397,8 +479,10 @@ mod tests {
         }
         for kind in [ProfileKind::SineTurn, ProfileKind::SineSpeed] {
             let mut coarse = robot(params(kind));
-            let mut fine =
-                ReferenceRobot::with_grid(Profile::new(params(kind), None).unwrap(), GRID / 16.0);
+            let mut fine = ReferenceRobot::with_grid(
+                Profile::new(params(kind), Files::default()).unwrap(),
+                GRID / 16.0,
+            );
             let (a, b) = (coarse.sample(20.0).pose, fine.sample(20.0).pose);
             for i in 0..3 {
                 assert!((a[i] - b[i]).abs() < 1e-10, "{kind:?}: {a:?} {b:?}");
@@ -462,7 +546,14 @@ mod tests {
             kind: ProfileKind::Table,
             ..ProfileParams::default()
         };
-        Profile::new(p, Some(Table::parse(text, "t.csv").unwrap())).unwrap()
+        Profile::new(
+            p,
+            Files {
+                table: Some(Table::parse(text, "t.csv").unwrap()),
+                waypoints: None,
+            },
+        )
+        .unwrap()
     }
 
     /// The table profile: (13) by central differences (away from the rows, where omega_r has
@@ -509,6 +600,52 @@ mod tests {
         );
     }
 
+    fn waypoint_profile(text: &str, omega_max: f64) -> Result<Profile, String> {
+        let p = ProfileParams {
+            kind: ProfileKind::Waypoints,
+            omega_max,
+            ..ProfileParams::default()
+        };
+        let w = Waypoints::parse(text, "w.csv", p.v_cruise, p.a_max)?;
+        Profile::new(
+            p,
+            Files {
+                table: None,
+                waypoints: Some(w),
+            },
+        )
+    }
+
+    /// Profile 5 in closed form: (13) by central differences along a lap, and a path whose
+    /// curvature needs more turn rate than the robot has refused, naming the waypoints.
+    #[test]
+    fn the_waypoint_profile_satisfies_13_and_respects_the_turn_rate_limit() {
+        let lap = "0, 0\n2, 0\n3, 1\n2, 2\n0, 2\n-1, 1\n0, 0\n";
+        let mut r = ReferenceRobot::new(waypoint_profile(lap, 5.0).unwrap());
+        let (d, h) = (0.3, 1e-5);
+        for k in 1..200 {
+            let tau = k as f64 * 0.137;
+            let (a, m, b) = (r.sample(tau - h), r.sample(tau), r.sample(tau + h));
+            let dq = [0, 1, 2].map(|i| (b.pose[i] - a.pose[i]) / (2.0 * h));
+            let (s, c) = m.pose[2].sin_cos();
+            let want = [
+                m.v_r * c - m.omega_r * d * s,
+                m.v_r * s + m.omega_r * d * c,
+                m.omega_r,
+            ];
+            for i in 0..3 {
+                assert!((dq[i] - want[i]).abs() < 1e-6, "at {tau}: {dq:?} {want:?}");
+            }
+        }
+        let tight = "0, 0\n1, 0\n1.05, 0.05\n1.05, 1\n";
+        let e = waypoint_profile(tight, 0.5).unwrap_err();
+        assert!(
+            e.starts_with("w.csv lines 1-2: the path's radius of 0.47"),
+            "{e}"
+        );
+        assert!(e.contains("beyond omega_max = 0.5 rad/s"), "{e}");
+    }
+
     #[test]
     fn a_profile_beyond_the_robots_limits_is_refused() {
         let fast = ProfileParams {
@@ -517,7 +654,7 @@ mod tests {
             v_a: 0.6,
             ..ProfileParams::default()
         };
-        let e = Profile::new(fast, None).unwrap_err();
+        let e = Profile::new(fast, Files::default()).unwrap_err();
         assert_eq!(
             e,
             "profile 3: |v_r| reaches 2.1 m/s, beyond `v_max` = 2 m/s"
@@ -528,13 +665,20 @@ mod tests {
             ..ProfileParams::default()
         };
         let tab = Table::parse("0, 0, 0\n1, 0.2, 0.7\n", "turns.csv").unwrap();
-        let e = Profile::new(p.clone(), Some(tab)).unwrap_err();
+        let e = Profile::new(
+            p.clone(),
+            Files {
+                table: Some(tab),
+                waypoints: None,
+            },
+        )
+        .unwrap_err();
         assert_eq!(
             e,
             "turns.csv line 2: |omega_r| = 0.7 rad/s exceeds omega_max = 0.5 rad/s"
         );
         assert_eq!(
-            Profile::new(p, None).unwrap_err(),
+            Profile::new(p, Files::default()).unwrap_err(),
             "profile = 4 needs the table `speed_table.csv`"
         );
     }
@@ -545,13 +689,13 @@ mod tests {
             t_omega: 0.0,
             ..ProfileParams::default()
         };
-        let e = Profile::new(bad, None).unwrap_err();
+        let e = Profile::new(bad, Files::default()).unwrap_err();
         assert!(e.starts_with("parameter `T_omega` = 0"), "{e}");
         let bad = ProfileParams {
             v_a: f64::NAN,
             ..ProfileParams::default()
         };
-        let e = Profile::new(bad, None).unwrap_err();
+        let e = Profile::new(bad, Files::default()).unwrap_err();
         assert!(e.starts_with("parameter `v_a` = NaN"), "{e}");
     }
 }
