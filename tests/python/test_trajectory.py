@@ -241,3 +241,19 @@ def test_the_reference_option_runs_waypoints_and_tables_and_names_a_file_of_neit
     odd.write_text("a, b, c, d\n1, 2, 3, 4\n")
     r = cli(str(odd), "odd")
     assert r.returncode == 2 and "no row of two numbers (waypoints x, y) or three" in r.stderr, r.stderr
+
+
+def test_the_trajectory_system_files_are_valid_and_libcosim_runs_the_osp_structure():
+    import zipfile
+
+    import fmpy.ssp
+    from lxml import etree
+
+    z = zipfile.ZipFile(os.path.join(FMU_DIR, "wmr_trajectory_loop.ssp"))
+    schema = etree.XMLSchema(file=os.path.join(os.path.dirname(fmpy.ssp.__file__), "schema", "SystemStructureDescription.xsd"))
+    assert schema.validate(etree.fromstring(z.read("SystemStructure.ssd"))), schema.error_log
+    names = z.namelist()
+    assert "resources/wmr_reference.fmu" in names and "resources/waypoints_example.ssv" in names
+    # The OSP structure carries the first set (circle): section V through the reference FMU.
+    m = metrics.compute(libcosim_run(FMU_DIR, system="wmr_trajectory_loop", source="osp", stop=20.0))
+    assert abs(m["max_e_last_5s"] / 0.0194 - 1) < 0.02, m

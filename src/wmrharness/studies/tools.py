@@ -13,6 +13,9 @@ import numpy as np
 from .. import paths
 
 
+# The OSP system structure of a system, as pack-ssp writes it.
+OSP_DIRS = {"wmr_closed_loop": "osp", "wmr_trajectory_loop": "osp_trajectory"}
+
 # libcosim's codes of a variable's type and causality (cosim_variable_type, cosim_variable_causality).
 _REAL, _INTEGER, _BOOLEAN = 0, 1, 3
 _OUTPUT = 2
@@ -20,8 +23,9 @@ _OUTPUT = 2
 
 def libcosim_run(fmu_dir: str, system: str = "wmr_closed_loop", source: str = "ssp", parameter_set: str | None = None,
                  values: dict | None = None, h: float = 1e-3, stop: float = 20.0):
-    """Runs `system` in libcosim from `<fmu_dir>/<system>.ssp` (source "ssp") or `<fmu_dir>/osp/`
-    ("osp": the closed loop, at its base step), with the values of its parameter set
+    """Runs `system` in libcosim from `<fmu_dir>/<system>.ssp` (source "ssp") or its OSP system
+    structure (source "osp": `<fmu_dir>/osp/` of the closed loop, `osp_trajectory/` of the
+    trajectory loop, at its base step, with its first parameter set), with the values of its parameter set
     `parameter_set` (as `wmr-cosim --describe` gives them) and then `values`
     ({"component.NAME": value}) as initial values; returns a master.Result of every Real output
     of every component at the communication points after the start, named as the masters name
@@ -40,7 +44,7 @@ def libcosim_run(fmu_dir: str, system: str = "wmr_closed_loop", source: str = "s
         # annotations.
         ex = CosimExecution.from_ssp_file(os.path.join(fmu_dir, f"{system}.ssp"), step_size=int(round(h * 1e9)))
     else:
-        ex = CosimExecution.from_osp_config_file(os.path.join(fmu_dir, "osp"))
+        ex = CosimExecution.from_osp_config_file(os.path.join(fmu_dir, OSP_DIRS[system]))
     index = {s.name.decode(): s.index for s in ex.slave_infos()}
     variables = {i: {v.name.decode(): v for v in ex.slave_variables(i)} for i in index.values()}
     given = dict(described.parameter_sets[parameter_set]["values"]) if parameter_set else {}
