@@ -19,6 +19,7 @@ from wmrharness.system import System
 
 BIN = os.path.join(ROOT, "target", "release", "wmr-cosim")
 SETS = list(System.load(TRAJECTORY).parameter_sets)
+PATHS = [n for n in SETS if n != "calm"]  # the paths; `calm` is the option, on the circle
 
 
 def bits(a):
@@ -89,7 +90,7 @@ def test_the_paths_are_tracked_as_measured(tmp_path):
     """20 s at 1 ms with the paper's gains (the table of docs/trajectories.md): every path but
     the snake ends inside the paper's bound; the snake's turn rate changes too fast for it."""
     results = {}
-    for name in SETS:
+    for name in PATHS:
         r = subprocess.run([BIN, "--fmu-dir", FMU_DIR, "--system", TRAJECTORY, "--config", name,
                             "--out", str(tmp_path / name)], capture_output=True, text=True, cwd=ROOT)
         assert r.returncode == 0, r.stderr
@@ -101,8 +102,27 @@ def test_the_paths_are_tracked_as_measured(tmp_path):
     assert abs(results["snake"]["max_e_last_5s"] / 0.0281 - 1) < 0.02
     assert abs(results["figure_eight"]["max_e_last_5s"] / 0.0163 - 1) < 0.02
     # Off the circle the voltages jump by most of a volt in one step (the sign terms of (32)).
-    assert all(results[n]["max_u_jump_after_1s"] > 0.5 for n in SETS if n != "circle")
+    assert all(results[n]["max_u_jump_after_1s"] > 0.5 for n in PATHS if n != "circle")
     assert results["circle"]["max_u_jump_after_1s"] < 1e-3
+
+
+def test_the_calm_option_tracks_every_path_and_calms_the_voltages_but_at_the_spline_kinks(tmp_path):
+    """docs/paper-notes.md, 'Calm voltages on any path': with the items of the set `calm`, every
+    path ends inside the paper's bound with no voltage jump over 0.05 V per step after 1 s, but
+    the waypoint lap (0.056 V at its curvature kinks)."""
+    calm = System.load(TRAJECTORY).items("calm")
+    for name in PATHS:
+        r = subprocess.run([BIN, "--fmu-dir", FMU_DIR, "--system", TRAJECTORY, "--config", name,
+                            *[a for item in calm for a in ("--set", item)], "--out", str(tmp_path / name)],
+                           capture_output=True, text=True, cwd=ROOT)
+        assert r.returncode == 0, r.stderr
+        m = json.loads((tmp_path / name / "metrics.json").read_text())
+        assert m["max_e_last_5s"] < 0.01, (name, m["max_e_last_5s"])
+        jump = m["max_u_jump_after_1s"]
+        if name == "waypoints_example":
+            assert 0.05 < jump < 0.06, jump
+        else:
+            assert jump <= 0.05, (name, jump)
 
 
 def test_the_voltages_jump_where_a_sliding_variable_crosses_zero(tmp_path):
@@ -152,10 +172,10 @@ def test_the_trajectories_study_runs_in_its_quick_mode(tmp_path):
     from wmrharness.studies import trajectories
 
     measured = trajectories.run_study(FMU_DIR, str(tmp_path / "tr"), stop=3.0, sets=["circle", "snake"])
-    assert sorted(measured) == ["circle", "snake"]
+    assert sorted(measured) == [("circle", "calm"), ("circle", "paper"), ("snake", "calm"), ("snake", "paper")]
     text = (tmp_path / "tr" / "TRAJECTORIES.md").read_text()
-    assert text.count("\n| `") == 2 and "3 s at a communication step of 1 ms" in text
-    assert (tmp_path / "tr" / "snake.png").stat().st_size > 10_000
+    assert text.count("\n| `") == 4 and "3 s at a communication step of 1 ms" in text
+    assert (tmp_path / "tr" / "snake-calm.png").stat().st_size > 10_000
 
 
 def test_a_table_from_the_fmus_resources_runs_in_both_masters_and_both_versions(tmp_path):

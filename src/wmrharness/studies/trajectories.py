@@ -1,6 +1,7 @@
 """The controller on the paths of systems/wmr_trajectory_loop.toml: each parameter set (a
-velocity profile of the reference robot) run for 20 s at 1 ms through the fmpy master, measured,
-drawn, and tabulated in results/trajectories/TRAJECTORIES.md."""
+velocity profile of the reference robot) run for 20 s at 1 ms through the fmpy master with the
+paper's controller and with the options of the set `calm` applied on top, measured, drawn, and
+tabulated in results/trajectories/TRAJECTORIES.md against the target of the calm option."""
 from __future__ import annotations
 
 import os
@@ -16,6 +17,9 @@ from ..system import System, system_path  # noqa: E402
 from .reproduce import table  # noqa: E402
 
 SYSTEM = "wmr_trajectory_loop"
+CALM = "calm"  # the parameter set of the option, applied on every path by its items
+# What the calm option is for, on every path at 1 ms (docs/paper-notes.md).
+TARGET_JUMP = 0.05  # V per step after 1 s
 
 
 def _t(x):
@@ -45,35 +49,48 @@ def figure(res, name, description, path):
 
 
 def run_study(fmu_dir, out="results/trajectories", stop=20.0, step=1e-3, sets=None, with_figures=True):
-    """Runs each parameter set of the trajectory loop (or those named in `sets`); writes
-    TRAJECTORIES.md and one figure per path into `out` (in full or not at all). Returns
-    {set: metrics}."""
+    """Runs each path (parameter set) of the trajectory loop but `calm` (or those named in
+    `sets`) with the paper's controller and with the calm option; writes TRAJECTORIES.md and
+    one figure per path and controller into `out` (in full or not at all). Returns
+    {(set, "paper" or "calm"): metrics}."""
     path = system_path(SYSTEM)
     system = System.load(path)
-    names = list(sets or system.parameter_sets)
+    names = list(sets or (n for n in system.parameter_sets if n != CALM))
+    calm = system.items(CALM)
     measured = {}
     with Staged(out) as tmp:
         for name in names:
-            res = master.run(fmu_dir, stop=stop, step=step, parameter_set=name, system=path, progress=True)
-            measured[name] = metrics.compute(res)
-            if with_figures:
-                figure(res, name, system.parameter_sets[name]["description"], os.path.join(tmp, f"{name}.png"))
+            for law, items in (("paper", []), ("calm", calm)):
+                res = master.run(fmu_dir, stop=stop, step=step, parameter_set=name, system=path, sets=items,
+                                 progress=True)
+                measured[name, law] = metrics.compute(res)
+                if with_figures:
+                    title = system.parameter_sets[name]["description"]
+                    figure(res, f"{name} ({law})", title, os.path.join(tmp, f"{name}-{law}.png"))
         with open(os.path.join(tmp, "TRAJECTORIES.md"), "w") as f:
             f.write(report(system, measured, stop, step, with_figures))
     return measured
 
 
+def meets_target(m) -> bool:
+    """The calm option's target: max |e_i| over the last 5 s within the paper's bound and no
+    voltage jump over TARGET_JUMP per step after 1 s."""
+    return m["max_e_last_5s"] <= metrics.PAPER_E_BOUND and m["max_u_jump_after_1s"] <= TARGET_JUMP
+
+
 def report(system, measured, stop, step, with_figures) -> str:
     bound = metrics.PAPER_E_BOUND
-    header = ["path", "reference robot", "max |e_i| last 5 s", f"into the paper's bound {bound:g} from",
-              "max |e_theta| after 4.96 s", "max |u| [V]", "largest u jump after 1 s [V]"]
+    header = ["path", "controller", "max |e_i| last 5 s", f"into the paper's bound {bound:g} from",
+              "max |e_theta| after 4.96 s", "max |u| [V]", "largest u jump after 1 s [V]", "target met"]
     rows = []
-    for name, m in measured.items():
+    for (name, law), m in measured.items():
         e = m["max_e_last_5s"]
-        rows.append([f"`{name}`", system.parameter_sets[name]["description"],
+        rows.append([f"`{name}`", "the paper's" if law == "paper" else "calm option",
                      f"{e:.4f}" + ("" if e <= bound else " (outside)"), _t(m["settle_e_paper_bound"]),
                      _g(m["max_e_theta_after_4.96s"]), f"{metrics.max_abs_u(m):.2f}",
-                     _g(m["max_u_jump_after_1s"])])
+                     _g(m["max_u_jump_after_1s"]), "yes" if meets_target(m) else "no"])
+    paths = list(dict.fromkeys(name for name, _ in measured))
+    described = [f"- `{n}`: {system.parameter_sets[n]['description']}" for n in paths]
     lines = [
         "# The controller on other paths",
         "",
@@ -81,11 +98,17 @@ def report(system, measured, stop, step, with_figures) -> str:
         f"`wmr_reference.fmu` feeding the controller's reference inputs (`reference` = 2), the paper's gains, "
         f"{stop:g} s at a communication step of {step * 1e3:g} ms through the fmpy master. e_i are the robot's "
         "pose against the reference robot's at the same point (14); times are the first instant after which "
-        "the bound holds to the end.",
+        "the bound holds to the end. The calm option is the parameter set `calm` "
+        f"({system.parameter_sets[CALM]['description']}); its target: max |e_i| over the last 5 s within {bound:g} "
+        f"and no voltage jump over {TARGET_JUMP:g} V per step after 1 s.",
         "",
         table(header, rows),
         "",
+        "The paths:",
+        "",
+        *described,
+        "",
     ]
     if with_figures:
-        lines += ["Figures: " + ", ".join(f"`{n}.png`" for n in measured) + " (the paths, and the voltages over time).", ""]
+        lines += ["Figures: `<path>-paper.png` and `<path>-calm.png` (the paths, and the voltages over time).", ""]
     return "\n".join(lines)
