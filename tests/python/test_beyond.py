@@ -53,8 +53,9 @@ def test_the_study_writes_its_report_figures_and_sweeps(quick):
             assert len(rows) == 3 and all(r["status"] == "ok" for r in rows), rows
     with open(out / "beyond.csv") as f:
         rows = list(csv.DictReader(f))
-    # Two runs per problem, six on the bench loop (three seeds).
-    assert [r["problem"] for r in rows].count("noise") == 6 and len(rows) == 12
+    # Two runs per problem, six on the bench loop (three seeds); the path problem has no sweep.
+    assert [r["problem"] for r in rows].count("noise") == 6 and len(rows) == 14
+    assert not (out / "monte-carlo" / "path-paper").exists()
 
 
 def test_the_report_shows_the_worst_measured_value_and_its_verdict(quick):

@@ -1,11 +1,12 @@
-"""Beyond the paper: each of three shortcomings of the paper's design against the option that
+"""Beyond the paper: each of four shortcomings of the paper's design against the option that
 fixes it, measured in the same run (`python -m wmrharness beyond`, `./scripts/demo`). Writes
 BEYOND.md, beyond.csv, three figures, and Monte-Carlo sweeps of each pair over the plant's mass,
-inertia and friction (`monte-carlo/<problem>-<law>/`, the sweep's own outputs).
+inertia and friction (`monte-carlo/<problem>-<law>/`, the sweep's own outputs; not for the
+path problem, whose paths are the trajectories study's).
 
 A problem is a loop (system, parameter set of it, step, fixed settings), the paper's controller
-and the option: a parameter set of systems/wmr_closed_loop.toml whose controller values are
-applied on that loop. Targets are checked on the worst run (over the sensor seeds where the
+and the option: a parameter set of systems/wmr_closed_loop.toml (or of the problem's own
+system) whose controller values are applied on that loop. Targets are checked on the worst run (over the sensor seeds where the
 loop has a noisy sensor)."""
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ from ..output import Staged
 from ..system import System, system_path
 
 HIL = "wmr_hil_loop"
+TRAJECTORY = "wmr_trajectory_loop"
 
 
 def monte_carlo_spec() -> str:
@@ -55,7 +57,7 @@ class Target:
 class Problem:
     key: str
     title: str
-    option: str  # parameter set of the closed loop
+    option: str  # parameter set of `option_system`
     step: float
     targets: tuple
     shown: tuple = ()  # further metrics reported without a target
@@ -63,6 +65,8 @@ class Problem:
     parameter_set: str = "proposed"  # of `system`, for the paper's controller and the option
     sets: tuple = ()
     seeds: tuple = (None,)  # sensor seeds (None: no sensor)
+    option_system: str | None = None  # the system whose set `option` is (None: the closed loop)
+    monte_carlo: bool = True  # also a Monte-Carlo sweep over the plant
 
 
 JUMP = "max_u_jump_after_1s"
@@ -90,6 +94,9 @@ PROBLEMS = (
     Problem("noise", "Pose noise 1 mm / 1 mrad at 1 ms (bench loop, sensor seeds 1 to 3)", "pose_noise", 1e-3,
             (Target(JUMP, "<=", 0.5), Target(TAIL, "<=", 0.03)),
             shown=(SETTLE,), system=HIL, parameter_set="bench_ideal", sets=tuple(NOISE), seeds=(1, 2, 3)),
+    Problem("path", "Any path: on a snake the sign terms chatter where s_i hovers at 0 and the bias of (19) leaves the "
+            "bound (trajectory loop)", "calm", 1e-3, (Target(JUMP, "<=", 0.05), Target(TAIL, "<=", metrics.PAPER_E_BOUND)),
+            shown=(SETTLE,), system=TRAJECTORY, parameter_set="snake", option_system=TRAJECTORY, monte_carlo=False),
 )
 LAWS = ("paper", "option")
 
@@ -108,8 +115,14 @@ class Measured:
         return max(vals, key=abs)
 
 
+def _option_items(problem: Problem) -> list:
+    """The option's parameter set as --set items."""
+    system = System.load(system_path(problem.option_system)) if problem.option_system else System.load()
+    return system.items(problem.option)
+
+
 def _law_items(problem: Problem, law: str) -> list:
-    return list(problem.sets) + (System.load().items(problem.option) if law == "option" else [])
+    return list(problem.sets) + (_option_items(problem) if law == "option" else [])
 
 
 def measure(problem: Problem, fmu_dir, stop=20.0) -> Measured:
@@ -215,7 +228,7 @@ def monte_carlo_specs(runs=None, stop=None) -> list:
         base = tomllib.load(f)
     out = []
     for p in PROBLEMS:
-        if p.key == "long_step_5ms":
+        if p.key == "long_step_5ms" or not p.monte_carlo:
             continue  # 10 ms is the harder of the two long steps
         for law in LAWS:
             data = {"sweep": dict(base["sweep"]), "monte_carlo": {**base["monte_carlo"]}}
@@ -282,6 +295,12 @@ def _paragraph(m: Measured) -> str:
                 f"unbounded at s = 0, makes the sampled loop jump by {w('paper', JUMP)} V per step; its chord inside "
                 f"|s_i| < s0 jumps by {w('option', JUMP)} V, with max |e_i| over the last 5 s {w('paper', TAIL)} "
                 f"(paper) and {w('option', TAIL)} (`{m.problem.option}`).")
+    elif key == "path":
+        text = (f"Off the circle s_i come back to 0 and hover there, and the sign term of (32) switches at every "
+                f"step: the paper's controller jumps by {w('paper', JUMP)} V per step on the snake, and the bias of "
+                f"(19) leaves max |e_i| over the last 5 s at {w('paper', TAIL)}. The boundary layer of Remark 4, the "
+                f"chord of the power term, the output-error law and a 50 ms filter (57) give {w('option', JUMP)} V "
+                f"and {w('option', TAIL)} (`{m.problem.option}`; every path in `results/trajectories/`).")
     else:
         text = (f"The voltages are a direct function of the measured pose through large gains (l2 = 50 in v_hat, "
                 f"1 / alpha_i = 100 in the filter derivative), so 1 mm of noise makes the paper's controller jump by "
@@ -294,18 +313,23 @@ def _paragraph(m: Measured) -> str:
 
 def report(measured: dict, done: dict, stop: float) -> str:
     lines = [
-        "# Beyond the paper: three shortcomings and the options that fix them", "",
+        "# Beyond the paper: four shortcomings and the options that fix them", "",
         f"Written by `python -m wmrharness beyond` (`./scripts/demo`): each pair run in the same study, {stop:g} s, "
         "through the real FMUs with the fmpy master. The options are parameter sets of `systems/wmr_closed_loop.toml` "
-        "(also in `wmr_closed_loop.ssp` and `--config`); the paper's controller stays the default. Targets are checked "
+        "(also in `wmr_closed_loop.ssp` and `--config`) or, for the path, of `systems/wmr_trajectory_loop.toml`; the "
+        "paper's controller stays the default. Targets are checked "
         "on the option's worst run; the derivations are in `docs/paper-notes.md`.", "",
     ]
     for key, m in measured.items():
         p = m.problem
-        where = "The bench loop `systems/wmr_hil_loop.toml` with " + ", ".join(f"`{s}`" for s in p.sets) \
-            if p.system else "The closed loop of section V"
+        if p.system == HIL:
+            where = "The bench loop `systems/wmr_hil_loop.toml` with " + ", ".join(f"`{s}`" for s in p.sets)
+        elif p.system:
+            where = f"`systems/{p.system}.toml`, parameter set `{p.parameter_set}`"
+        else:
+            where = "The closed loop of section V"
         lines += [f"## {p.title}", "", f"{where}, {p.step * 1e3:g} ms; option `{p.option}`: "
-                  + ", ".join(f"`{i}`" for i in System.load().items(p.option)) + ".", "", *table(m), "", _paragraph(m), ""]
+                  + ", ".join(f"`{i}`" for i in _option_items(p)) + ".", "", *table(m), "", _paragraph(m), ""]
     lines += ["Figures: `beyond_bias.png` (the observer's bias over time), `beyond_voltages_10ms.png` (the voltages "
               "at 10 ms), `beyond_voltages_noise.png` (the voltages under 1 mm / 1 mrad of noise).", ""]
     if done:
