@@ -195,22 +195,6 @@ def test_a_table_from_the_fmus_resources_runs_in_both_masters_and_both_versions(
     assert np.max(runs[0]["v_r"]) == 0.4 and np.max(runs[0]["omega_r"]) == 0.8
 
 
-@pytest.mark.parametrize("text, words", [
-    (None, "cannot read"),
-    ("t, v_r, omega_r\n0, 0, 0\n", "1 rows, a table needs at least two"),
-    ("0, 0, 0\n1, nan, 0\n", "line 2: NaN is not a finite number"),
-    ("0, 0, 0\n2, 0.1, 0\n1, 0.2, 0\n", "line 3: t = 1 does not increase"),
-    ("0, 0, 0\n1, 0.1, 9\n", "line 2: |omega_r| = 9 rad/s exceeds omega_max = 5 rad/s"),
-])
-def test_a_bad_table_is_refused_at_initialisation_naming_file_line_and_rule(tmp_path, text, words):
-    path = tmp_path / "bad.csv"
-    if text is not None:
-        path.write_text(text)
-    with pytest.raises(master.MasterError) as e:
-        master.run(FMU_DIR, stop=0.1, parameter_set="speed_table", system=TRAJECTORY, sets=[f"reference.table={path}"])
-    assert "reference:" in str(e.value) and words in str(e.value) and str(path) in str(e.value), e.value
-
-
 def test_the_waypoint_lap_passes_every_waypoint_with_a_continuous_turn_rate():
     res = master.run(FMU_DIR, stop=20.0, parameter_set="waypoints_example", system=TRAJECTORY)
     d = 0.3
@@ -230,21 +214,34 @@ def test_the_waypoint_lap_passes_every_waypoint_with_a_continuous_turn_rate():
     assert m["max_e_last_5s"] < metrics.PAPER_E_BOUND, m
 
 
-@pytest.mark.parametrize("text, words", [
-    (None, "cannot read"),
-    ("x, y\n0, 0\n", "1 waypoints, a path needs at least two"),
-    ("0, 0\n0, 0.0005\n", "line 2: the waypoint is 0.0005 m from the one before, less than 1 mm"),
-    ("0, 0\n1, nan\n", "line 2: NaN is not a finite number"),
-    ("0, 0\n1, 0\n1.05, 0.05\n1.05, 1\n", "beyond omega_max = 1 rad/s (spread the waypoints or lower v_cruise)"),
+# How each file of the reference robot is given: its parameter set, its parameter, and settings
+# that let the path's own checks speak (the waypoints' turn rate check needs a fast robot).
+FILES = {
+    "table": ("speed_table", []),
+    "waypoints": ("waypoints_example", ["reference.v_cruise=2.0", "reference.a_max=5.0", "reference.omega_max=1.0"]),
+}
+
+
+@pytest.mark.parametrize("kind, text, words", [
+    ("table", None, "cannot read"),
+    ("table", "t, v_r, omega_r\n0, 0, 0\n", "1 rows, a table needs at least two"),
+    ("table", "0, 0, 0\n1, nan, 0\n", "line 2: NaN is not a finite number"),
+    ("table", "0, 0, 0\n2, 0.1, 0\n1, 0.2, 0\n", "line 3: t = 1 does not increase"),
+    ("table", "0, 0, 0\n1, 0.1, 9\n", "line 2: |omega_r| = 9 rad/s exceeds omega_max = 5 rad/s"),
+    ("waypoints", None, "cannot read"),
+    ("waypoints", "x, y\n0, 0\n", "1 waypoints, a path needs at least two"),
+    ("waypoints", "0, 0\n0, 0.0005\n", "line 2: the waypoint is 0.0005 m from the one before, less than 1 mm"),
+    ("waypoints", "0, 0\n1, nan\n", "line 2: NaN is not a finite number"),
+    ("waypoints", "0, 0\n1, 0\n1.05, 0.05\n1.05, 1\n", "beyond omega_max = 1 rad/s (spread the waypoints or lower v_cruise)"),
 ])
-def test_bad_waypoints_are_refused_at_initialisation_naming_file_line_and_rule(tmp_path, text, words):
+def test_a_bad_file_is_refused_at_initialisation_naming_file_line_and_rule(tmp_path, kind, text, words):
     path = tmp_path / "bad.csv"
     if text is not None:
         path.write_text(text)
+    parameter_set, extra = FILES[kind]
     with pytest.raises(master.MasterError) as e:
-        master.run(FMU_DIR, stop=0.1, parameter_set="waypoints_example", system=TRAJECTORY,
-                   sets=[f"reference.waypoints={path}", "reference.v_cruise=2.0", "reference.a_max=5.0",
-                         "reference.omega_max=1.0"])
+        master.run(FMU_DIR, stop=0.1, parameter_set=parameter_set, system=TRAJECTORY,
+                   sets=[f"reference.{kind}={path}", *extra])
     assert "reference:" in str(e.value) and words in str(e.value) and str(path) in str(e.value), e.value
 
 

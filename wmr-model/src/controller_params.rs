@@ -242,7 +242,7 @@ impl ControllerParams {
         let r = &self.reference;
         finite(n.reference.v_r, r.v_r)?;
         finite(n.reference.omega_r, r.omega_r)?;
-        for (name, v) in n.reference.pose0.into_iter().zip(r.pose0) {
+        for (name, v) in n.reference.start.pose.into_iter().zip(r.start.pose) {
             finite(name, v)?;
         }
         positive(n.l1, self.l1)?;

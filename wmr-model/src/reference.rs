@@ -14,6 +14,15 @@ pub struct Reference {
     /// Reference angular velocity (section V)
     #[var(unit = "rad/s", start = 1.0)]
     pub omega_r: f64,
+    /// The pose at the experiment's start.
+    #[var(flatten)]
+    pub start: StartPose,
+}
+
+/// A reference robot's pose q_r(0) at the experiment's start, declared once for the
+/// controller's own reference and for `wmr_reference.fmu`.
+#[derive(Debug, Clone, Copy, PartialEq, Declared)]
+pub struct StartPose {
     #[var(
         name = "x_r0",
         unit = "m",
@@ -29,7 +38,7 @@ pub struct Reference {
         unit = "rad",
         description = "Reference robot heading at the start time"
     )]
-    pub pose0: [f64; 3],
+    pub pose: [f64; 3],
 }
 
 /// sin(x) / x, 1 at 0.
@@ -66,7 +75,7 @@ impl Reference {
     /// x_r = x_r0 + v_r tau sinc(omega_r tau / 2) cos a + d (cos phi_r - cos phi_r0),
     /// y_r = y_r0 + v_r tau sinc(omega_r tau / 2) sin a + d (sin phi_r - sin phi_r0).
     pub fn pose(&self, tau: f64, d: f64) -> [f64; 3] {
-        let [x0, y0, p0] = self.pose0;
+        let [x0, y0, p0] = self.start.pose;
         let phi = p0 + self.omega_r * tau;
         let half = 0.5 * self.omega_r * tau;
         let chord = self.v_r * tau * sinc(half);
@@ -121,7 +130,9 @@ mod tests {
         let r = Reference {
             v_r: 0.7,
             omega_r: -0.4,
-            pose0: [1.0, -2.0, 0.3],
+            start: StartPose {
+                pose: [1.0, -2.0, 0.3],
+            },
         };
         let (d, h) = (0.2, 1e-5);
         for tau in [1e-3, 0.5, 3.0, 17.0] {

@@ -15,8 +15,9 @@
 use fmu_decl::Declared;
 
 use crate::params::{POSITIVE, ParamError, check};
-use crate::reference::{Reference, ReferenceSample};
+use crate::reference::{Reference, ReferenceSample, StartPose};
 
+mod csv;
 mod table;
 mod waypoints;
 
@@ -89,22 +90,9 @@ pub struct ProfileParams {
     /// moves (the robot's d)
     #[var(unit = "m", start = 0.3, min = 0.0)]
     pub d: f64,
-    #[var(
-        name = "x_r0",
-        unit = "m",
-        description = "Reference robot x at the start time"
-    )]
-    #[var(
-        name = "y_r0",
-        unit = "m",
-        description = "Reference robot y at the start time"
-    )]
-    #[var(
-        name = "phi_r0",
-        unit = "rad",
-        description = "Reference robot heading at the start time"
-    )]
-    pub pose0: [f64; 3],
+    /// The pose at the start (not used by profile 5, which starts at its first waypoint).
+    #[var(flatten)]
+    pub start: StartPose,
     /// The CSV of profile 4: rows t [s], v_r [m/s], omega_r [rad/s], linear between rows and held beyond the ends; a relative path is a file of the FMU's resources/ (speed_table.csv is shipped)
     #[var(start = "speed_table.csv")]
     pub table: String,
@@ -137,7 +125,7 @@ impl ProfileParams {
         finite(n.v_a, self.v_a)?;
         positive(n.t_v, self.t_v)?;
         non_negative(n.d, self.d)?;
-        for (name, v) in n.pose0.into_iter().zip(self.pose0) {
+        for (name, v) in n.start.pose.into_iter().zip(self.start.pose) {
             finite(name, v)?;
         }
         positive(n.v_cruise, self.v_cruise)?;
@@ -294,7 +282,7 @@ impl Profile {
             ProfileKind::Table => self.table().turned(tau),
             ProfileKind::Waypoints => return self.waypoints().state(tau).1,
         };
-        p.pose0[2] + turned
+        p.start.pose[2] + turned
     }
 
     /// The constant profile as the controller's internal reference.
@@ -302,7 +290,7 @@ impl Profile {
         Reference {
             v_r: self.p.v_0,
             omega_r: self.p.omega_0,
-            pose0: self.p.pose0,
+            start: self.p.start,
         }
     }
 }
@@ -341,7 +329,7 @@ impl ReferenceRobot {
 
     fn restart(&mut self) {
         let p = &self.p.p;
-        let [x0, y0, phi0] = p.pose0;
+        let [x0, y0, phi0] = p.start.pose;
         let (s, c) = phi0.sin_cos();
         self.k = 0;
         self.state = [x0 - p.d * c, y0 - p.d * s];
@@ -431,6 +419,22 @@ impl ReferenceRobot {
 mod tests {
     use super::*;
 
+    /// (13) at `tau`: central differences of the pose over +-h against v_r, omega_r, within
+    /// `tol`.
+    fn assert_13(r: &mut ReferenceRobot, tau: f64, h: f64, d: f64, tol: f64) {
+        let (a, m, b) = (r.sample(tau - h), r.sample(tau), r.sample(tau + h));
+        let dq = [0, 1, 2].map(|i| (b.pose[i] - a.pose[i]) / (2.0 * h));
+        let (s, c) = m.pose[2].sin_cos();
+        let want = [
+            m.v_r * c - m.omega_r * d * s,
+            m.v_r * s + m.omega_r * d * c,
+            m.omega_r,
+        ];
+        for i in 0..3 {
+            assert!((dq[i] - want[i]).abs() < tol, "at {tau}: {dq:?} {want:?}");
+        }
+    }
+
     fn robot(p: ProfileParams) -> ReferenceRobot {
         ReferenceRobot::new(Profile::new(p, Files::default()).unwrap())
     }
@@ -443,7 +447,9 @@ mod tests {
             v_a: 0.5,
             t_v: 8.0,
             v_0: 0.3,
-            pose0: [0.2, -0.1, 0.4],
+            start: StartPose {
+                pose: [0.2, -0.1, 0.4],
+            },
             ..ProfileParams::default()
         }
     }
@@ -520,21 +526,7 @@ mod tests {
             let mut r = robot(p.clone());
             let h = 1e-4;
             for k in 1..100 {
-                let tau = k as f64 * 0.173;
-                let (a, m, b) = (r.sample(tau - h), r.sample(tau), r.sample(tau + h));
-                let dq = [0, 1, 2].map(|i| (b.pose[i] - a.pose[i]) / (2.0 * h));
-                let (s, c) = m.pose[2].sin_cos();
-                let want = [
-                    m.v_r * c - m.omega_r * p.d * s,
-                    m.v_r * s + m.omega_r * p.d * c,
-                    m.omega_r,
-                ];
-                for i in 0..3 {
-                    assert!(
-                        (dq[i] - want[i]).abs() < 1e-7,
-                        "{kind:?} at {tau}: {dq:?} {want:?}"
-                    );
-                }
+                assert_13(&mut r, k as f64 * 0.173, h, p.d, 1e-7);
             }
         }
     }
@@ -573,17 +565,7 @@ mod tests {
             {
                 continue;
             }
-            let (a, m, b) = (r.sample(tau - h), r.sample(tau), r.sample(tau + h));
-            let dq = [0, 1, 2].map(|i| (b.pose[i] - a.pose[i]) / (2.0 * h));
-            let (s, c) = m.pose[2].sin_cos();
-            let want = [
-                m.v_r * c - m.omega_r * d * s,
-                m.v_r * s + m.omega_r * d * c,
-                m.omega_r,
-            ];
-            for i in 0..3 {
-                assert!((dq[i] - want[i]).abs() < 1e-7, "at {tau}: {dq:?} {want:?}");
-            }
+            assert_13(&mut r, tau, h, d, 1e-7);
         }
         let mut fine = ReferenceRobot::with_grid(table_profile(), GRID / 16.0);
         let (a, b) = (r.sample(9.0).pose, fine.sample(9.0).pose);
@@ -625,17 +607,7 @@ mod tests {
         let (d, h) = (0.3, 1e-5);
         for k in 1..200 {
             let tau = k as f64 * 0.137;
-            let (a, m, b) = (r.sample(tau - h), r.sample(tau), r.sample(tau + h));
-            let dq = [0, 1, 2].map(|i| (b.pose[i] - a.pose[i]) / (2.0 * h));
-            let (s, c) = m.pose[2].sin_cos();
-            let want = [
-                m.v_r * c - m.omega_r * d * s,
-                m.v_r * s + m.omega_r * d * c,
-                m.omega_r,
-            ];
-            for i in 0..3 {
-                assert!((dq[i] - want[i]).abs() < 1e-6, "at {tau}: {dq:?} {want:?}");
-            }
+            assert_13(&mut r, tau, h, d, 1e-6);
         }
         let tight = "0, 0\n1, 0\n1.05, 0.05\n1.05, 1\n";
         let e = waypoint_profile(tight, 0.5).unwrap_err();

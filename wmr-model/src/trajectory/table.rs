@@ -22,46 +22,18 @@ impl Table {
     /// that is not numbers (a header). An error names the file, the line and the rule.
     pub fn parse(text: &str, origin: &str) -> Result<Table, String> {
         let (mut t, mut v, mut omega, mut lines) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        let mut first = true;
-        for (i, line) in text.lines().enumerate() {
-            let n = i + 1;
-            let line = line.trim();
-            if line.is_empty() || line.starts_with('#') {
-                continue;
-            }
-            let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-            let numbers: Result<Vec<f64>, _> = fields.iter().map(|f| f.parse::<f64>()).collect();
-            let Ok(row) = numbers else {
-                if first {
-                    first = false;
-                    continue;
-                }
-                return Err(format!(
-                    "{origin} line {n}: {line:?} is not three numbers t, v_r, omega_r"
-                ));
-            };
-            first = false;
-            if row.len() != 3 {
-                return Err(format!(
-                    "{origin} line {n}: {} values, a row has three: t, v_r, omega_r",
-                    row.len()
-                ));
-            }
-            if let Some(x) = row.iter().find(|x| !x.is_finite()) {
-                return Err(format!("{origin} line {n}: {x} is not a finite number"));
-            }
+        for (n, [ti, vi, wi]) in super::csv::rows::<3>(text, origin, "t, v_r, omega_r")? {
             if let Some(&last) = t.last()
-                && row[0] <= last
+                && ti <= last
             {
                 return Err(format!(
-                    "{origin} line {n}: t = {} does not increase (the row before has t = {last})",
-                    row[0]
+                    "{origin} line {n}: t = {ti} does not increase (the row before has t = {last})"
                 ));
             }
             lines.push(n);
-            t.push(row[0]);
-            v.push(row[1]);
-            omega.push(row[2]);
+            t.push(ti);
+            v.push(vi);
+            omega.push(wi);
         }
         if t.len() < 2 {
             return Err(format!(

@@ -135,36 +135,10 @@ impl Waypoints {
     /// `v_cruise` and `a_max` shape the speed. An error names the file, the line and the rule.
     pub fn parse(text: &str, origin: &str, v_cruise: f64, a_max: f64) -> Result<Self, String> {
         let (mut points, mut lines) = (Vec::<[f64; 2]>::new(), Vec::new());
-        let mut first = true;
-        for (i, line) in text.lines().enumerate() {
-            let n = i + 1;
-            let line = line.trim();
-            if line.is_empty() || line.starts_with('#') {
-                continue;
-            }
-            let numbers: Result<Vec<f64>, _> = line.split(',').map(|f| f.trim().parse()).collect();
-            let Ok(row) = numbers else {
-                if first {
-                    first = false;
-                    continue;
-                }
-                return Err(format!(
-                    "{origin} line {n}: {line:?} is not two numbers x, y"
-                ));
-            };
-            first = false;
-            if row.len() != 2 {
-                return Err(format!(
-                    "{origin} line {n}: {} values, a waypoint has two: x, y",
-                    row.len()
-                ));
-            }
-            if let Some(x) = row.iter().find(|x| !x.is_finite()) {
-                return Err(format!("{origin} line {n}: {x} is not a finite number"));
-            }
+        for (n, row) in super::csv::rows::<2>(text, origin, "x, y")? {
             if let Some(last) = points.last() {
                 let gap = (row[0] - last[0]).hypot(row[1] - last[1]);
-                let closes = points.len() >= 3 && row[0] == points[0][0] && row[1] == points[0][1];
+                let closes = points.len() >= 3 && row == points[0];
                 if gap < 1e-3 && !closes {
                     return Err(format!(
                         "{origin} line {n}: the waypoint is {} m from the one before, less than 1 mm",
@@ -172,7 +146,7 @@ impl Waypoints {
                     ));
                 }
             }
-            points.push([row[0], row[1]]);
+            points.push(row);
             lines.push(n);
         }
         if points.len() < 2 {
@@ -438,7 +412,7 @@ mod tests {
             ("0, 0\n1, inf\n", "w.csv line 2: inf is not a finite number"),
             (
                 "0, 0\n1, 2, 3\n",
-                "w.csv line 2: 3 values, a waypoint has two",
+                "w.csv line 2: 3 values, a row has two: x, y",
             ),
             (
                 "0, 0\nnorth, 1\n",
