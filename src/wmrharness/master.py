@@ -62,6 +62,8 @@ class Fmu:
             self.slave.setInteger([var.valueReference], [int(value)])
         elif var.type == "Boolean":
             self.slave.setBoolean([var.valueReference], [bool(value)])
+        elif var.type == "String":
+            self.slave.setString([var.valueReference], [str(value)])
         else:
             self.slave.setReal([var.valueReference], [float(value)])
 

@@ -30,8 +30,8 @@
 //! does. `--against CONFIG` adds the run against what section V reports for configuration
 //! CONFIG, whose claims `--claims` prints.
 //!
-//! Writes DIR/signals.csv (the same text as the fmpy master's) and DIR/metrics.json, and prints
-//! the metrics and the wall time. Bad input: a one-line error, exit code 2, nothing written.
+//! Writes DIR/signals.csv and DIR/metrics.json (the fmpy master's are written here too, by
+//! `--metrics --out`), and prints the metrics and the wall time. Bad input: a one-line error, exit code 2, nothing written.
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
