@@ -274,3 +274,21 @@ def test_the_trajectory_system_files_are_valid_and_libcosim_runs_the_osp_structu
     # The OSP structure carries the first set (circle): section V through the reference FMU.
     m = metrics.compute(libcosim_run(FMU_DIR, system="wmr_trajectory_loop", source="osp", stop=20.0))
     assert abs(m["max_e_last_5s"] / 0.0194 - 1) < 0.02, m
+
+
+@pytest.mark.parametrize("name", ["snake", "speed_table", "waypoints_example"])
+def test_fmpy_simulate_ssp_runs_the_trajectory_loop_with_the_fmus_resources(tmp_path, name):
+    import zipfile
+
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import read_ssv
+
+    ssp = os.path.join(FMU_DIR, "wmr_trajectory_loop.ssp")
+    with zipfile.ZipFile(ssp) as z:
+        (tmp_path / "set.ssv").write_bytes(z.read(f"resources/{name}.ssv"))
+    res = simulate_ssp(ssp, stop_time=1.0, step_size=1e-3, parameter_set=read_ssv(str(tmp_path / "set.ssv")))
+    assert len(res) >= 999 and all(np.all(np.isfinite(res[c].astype(float))) for c in res.dtype.names)
+    # The table and the waypoints are read from the reference FMU's resources: both start from rest
+    # (fmpy records from the first step on).
+    v = res["reference.v_r"]
+    assert (v[0] < 1e-3 and v[-1] > 0.1) if name != "snake" else np.all(v == 0.5), v[[0, -1]]
