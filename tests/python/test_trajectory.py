@@ -106,10 +106,9 @@ def test_the_paths_are_tracked_as_measured(tmp_path):
     assert results["circle"]["max_u_jump_after_1s"] < 1e-3
 
 
-def test_the_calm_option_tracks_every_path_and_calms_the_voltages_but_at_the_spline_kinks(tmp_path):
+def test_the_calm_option_tracks_every_path_and_calms_the_voltages(tmp_path):
     """docs/paper-notes.md, 'Calm voltages on any path': with the items of the set `calm`, every
-    path ends inside the paper's bound with no voltage jump over 0.05 V per step after 1 s, but
-    the waypoint lap (0.056 V at its curvature kinks)."""
+    path ends inside the paper's bound with no voltage jump over 0.05 V per step after 1 s."""
     calm = System.load(TRAJECTORY).items("calm")
     for name in PATHS:
         r = subprocess.run([BIN, "--fmu-dir", FMU_DIR, "--system", TRAJECTORY, "--config", name,
@@ -118,11 +117,7 @@ def test_the_calm_option_tracks_every_path_and_calms_the_voltages_but_at_the_spl
         assert r.returncode == 0, r.stderr
         m = json.loads((tmp_path / name / "metrics.json").read_text())
         assert m["max_e_last_5s"] < 0.01, (name, m["max_e_last_5s"])
-        jump = m["max_u_jump_after_1s"]
-        if name == "waypoints_example":
-            assert 0.05 < jump < 0.06, jump
-        else:
-            assert jump <= 0.05, (name, jump)
+        assert m["max_u_jump_after_1s"] <= 0.05, (name, m["max_u_jump_after_1s"])
 
 
 def test_the_voltages_jump_where_a_sliding_variable_crosses_zero(tmp_path):

@@ -66,7 +66,7 @@ fmu_decl::integer_enum!(ProfileKind {
 /// experiment's start.
 #[derive(Debug, Clone, PartialEq, Declared)]
 pub struct ProfileParams {
-    #[var(name = "profile", start = ProfileKind::Constant, min = 1, max = 5, description = "1 = constant v_0, omega_0 (section V's circle); 2 = omega_r = omega_0 + omega_a sin(2 pi t / T_omega) at v_r = v_0; 3 = v_r = v_0 + v_a sin(2 pi t / T_v) at omega_r = omega_0; 4 = v_r, omega_r from the rows of the CSV file `table`; 5 = along the cubic spline through the waypoints of the CSV file `waypoints`, at v_cruise with acceleration a_max, from rest to rest")]
+    #[var(name = "profile", start = ProfileKind::Constant, min = 1, max = 5, description = "1 = constant v_0, omega_0 (section V's circle); 2 = omega_r = omega_0 + omega_a sin(2 pi t / T_omega) at v_r = v_0; 3 = v_r = v_0 + v_a sin(2 pi t / T_v) at omega_r = omega_0; 4 = v_r, omega_r from the rows of the CSV file `table`; 5 = along the quintic spline through the waypoints of the CSV file `waypoints`, at v_cruise with acceleration a_max, from rest to rest")]
     pub kind: ProfileKind,
     /// Linear velocity v_0 of the profile (section V: 0.5)
     #[var(unit = "m/s", start = 0.5)]

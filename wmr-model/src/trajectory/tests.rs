@@ -194,7 +194,7 @@ fn the_waypoint_profile_satisfies_13_and_respects_the_turn_rate_limit() {
     let tight = "0, 0\n1, 0\n1.05, 0.05\n1.05, 1\n";
     let e = waypoint_profile(tight, 0.5).unwrap_err();
     assert!(
-        e.starts_with("w.csv lines 1-2: the path's radius of 0.47"),
+        e.starts_with("w.csv lines 1-2: the path's radius of 0.66"),
         "{e}"
     );
     assert!(e.contains("beyond omega_max = 0.5 rad/s"), "{e}");

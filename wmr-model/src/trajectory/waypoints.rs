@@ -1,12 +1,15 @@
 //! Profile 5: the reference robot driven along a smooth path through waypoints.
 //!
-//! The path is the cubic spline through the points, parameterised by the cumulative chord
-//! length u: natural (zero second derivative at both ends) for an open path, periodic for a
-//! closed one (the last point equal to the first). A cubic spline is the curve of least
-//! degree whose second derivative is continuous, so its curvature
-//! kappa = (x' y'' - y' x'') / |r'|^3 is continuous, and with it omega_r = v_r kappa: a path
-//! with corners (a polyline) or only continuous tangents (Catmull-Rom, Bezier joints) would make
-//! omega_r jump. The axle midpoint P of the reference robot follows the path, heading along its
+//! The path is the quintic spline through the points, parameterised by the cumulative chord
+//! length u: natural (zero third and fourth derivatives at both ends) for an open path,
+//! periodic for a closed one (the last point equal to the first). Its curvature
+//! kappa = (x' y'' - y' x'') / |r'|^3 must be continuous for omega_r = v_r kappa to be (a
+//! polyline, or a curve with only continuous tangents such as Catmull-Rom or joined Bezier
+//! pieces, makes omega_r jump), and its slope too for omega_r' to be: a step in the reference's
+//! angular acceleration is a step in the torque it asks for, which a cubic spline (continuous
+//! kappa, kinked kappa') puts at every waypoint (docs/paper-notes.md, "Calm voltages on any
+//! path"). The odd-degree spline of least degree with a continuous third derivative is the
+//! quintic, continuous to the fourth. The axle midpoint P of the reference robot follows the path, heading along its
 //! tangent, with the speed of a trapezoid in time from rest to rest over the path's length
 //! (acceleration `a_max` up to `v_cruise`, down again at the same rate to stop at the end), so
 //! P' = v_r (cos phi_r, sin phi_r) holds exactly: (13) in closed form, no integration.
@@ -25,84 +28,87 @@ const GAUSS: [(f64, f64); 8] = [
     (0.960_289_856_497_536_2, 0.101_228_536_290_376_26),
 ];
 
+/// The most waypoints a path may have (the spline is one dense system of 6 unknowns a segment).
+pub const MAX_WAYPOINTS: usize = 200;
+
 /// Samples per segment where the curvature and the tangent's turn are checked.
 const CHECKS: usize = 64;
 
-/// One coordinate of the spline: a + b t + c t^2 + d t^3 on segment k, t = u - u_k.
+/// One coordinate of the spline: sum of c_j t^j (j = 0..5) on segment k, t = u - u_k.
 #[derive(Debug, Clone, PartialEq)]
-struct Cubic {
-    coef: Vec<[f64; 4]>,
+struct Quintic {
+    coef: Vec<[f64; 6]>,
 }
 
-impl Cubic {
-    /// The spline through `values` at the knots `u` (second derivatives M from the natural or
-    /// periodic conditions).
-    fn through(u: &[f64], values: &[f64], closed: bool) -> Cubic {
-        let n = u.len() - 1; // segments
+/// d^m/dt^m of t^j at `t`, times c_j: the coefficient row of derivative m of a quintic.
+fn derivative_row(t: f64, m: usize) -> [f64; 6] {
+    let mut row = [0.0; 6];
+    for (j, r) in row.iter_mut().enumerate().skip(m) {
+        let falling: f64 = (0..m).map(|i| (j - i) as f64).product();
+        *r = falling * t.powi((j - m) as i32);
+    }
+    row
+}
+
+impl Quintic {
+    /// The quintic spline through `values` at the knots `u`: continuous to the fourth
+    /// derivative at every inner knot (and at the closing one of a closed path); an open path
+    /// has zero third and fourth derivatives at both ends (the natural conditions of odd
+    /// degree 5). One dense system of 6 unknowns a segment.
+    fn through(u: &[f64], values: &[f64], closed: bool) -> Quintic {
+        let n = u.len() - 1;
         let h: Vec<f64> = (0..n).map(|k| u[k + 1] - u[k]).collect();
-        let slope = |k: usize| (values[k + 1] - values[k]) / h[k];
-        let m: Vec<f64> = if closed {
-            // Unknowns M_0..M_{n-1}, M_n = M_0; one equation per knot, indices modulo n.
-            let mut a = DMatrix::<f64>::zeros(n, n);
-            let mut rhs = DVector::<f64>::zeros(n);
-            for i in 0..n {
-                let prev = (i + n - 1) % n;
-                a[(i, prev)] += h[prev];
-                a[(i, i)] += 2.0 * (h[prev] + h[i]);
-                a[(i, (i + 1) % n)] += h[i];
-                rhs[i] = 6.0 * (slope(i) - slope(prev));
+        let mut a = DMatrix::<f64>::zeros(6 * n, 6 * n);
+        let mut rhs = DVector::<f64>::zeros(6 * n);
+        let mut row = 0;
+        let put = |a: &mut DMatrix<f64>, seg: usize, coefs: [f64; 6], sign: f64, r: usize| {
+            for (j, c) in coefs.iter().enumerate() {
+                a[(r, 6 * seg + j)] += sign * c;
             }
-            let sol = a
-                .lu()
-                .solve(&rhs)
-                .expect("the periodic spline system is regular");
-            (0..=n).map(|i| sol[i % n]).collect()
-        } else if n == 1 {
-            vec![0.0, 0.0]
-        } else {
-            let mut a = DMatrix::<f64>::zeros(n - 1, n - 1);
-            let mut rhs = DVector::<f64>::zeros(n - 1);
-            for i in 1..n {
-                let r = i - 1;
-                if i > 1 {
-                    a[(r, r - 1)] = h[i - 1];
-                }
-                a[(r, r)] = 2.0 * (h[i - 1] + h[i]);
-                if i < n - 1 {
-                    a[(r, r + 1)] = h[i];
-                }
-                rhs[r] = 6.0 * (slope(i) - slope(i - 1));
-            }
-            let sol = a
-                .lu()
-                .solve(&rhs)
-                .expect("the natural spline system is regular");
-            std::iter::once(0.0)
-                .chain(sol.iter().copied())
-                .chain(std::iter::once(0.0))
-                .collect()
         };
-        let coef = (0..n)
-            .map(|k| {
-                [
-                    values[k],
-                    slope(k) - h[k] * (2.0 * m[k] + m[k + 1]) / 6.0,
-                    0.5 * m[k],
-                    (m[k + 1] - m[k]) / (6.0 * h[k]),
-                ]
-            })
+        for k in 0..n {
+            // Interpolation at both ends of segment k.
+            put(&mut a, k, derivative_row(0.0, 0), 1.0, row);
+            rhs[row] = values[k];
+            row += 1;
+            put(&mut a, k, derivative_row(h[k], 0), 1.0, row);
+            rhs[row] = values[k + 1];
+            row += 1;
+        }
+        let joints: Vec<(usize, usize)> = (0..n - 1)
+            .map(|k| (k, k + 1))
+            .chain(closed.then_some((n - 1, 0)))
             .collect();
-        Cubic { coef }
+        for &(before, after) in &joints {
+            for m in 1..=4 {
+                put(&mut a, before, derivative_row(h[before], m), 1.0, row);
+                put(&mut a, after, derivative_row(0.0, m), -1.0, row);
+                row += 1;
+            }
+        }
+        if !closed {
+            for m in [3, 4] {
+                put(&mut a, 0, derivative_row(0.0, m), 1.0, row);
+                row += 1;
+                put(&mut a, n - 1, derivative_row(h[n - 1], m), 1.0, row);
+                row += 1;
+            }
+        }
+        debug_assert_eq!(row, 6 * n);
+        let sol = a
+            .lu()
+            .solve(&rhs)
+            .expect("the quintic spline system is regular");
+        let coef = (0..n)
+            .map(|k| std::array::from_fn(|j| sol[6 * k + j]))
+            .collect();
+        Quintic { coef }
     }
 
     /// Value, first and second derivative on segment `k` at `t` from its start.
     fn eval(&self, k: usize, t: f64) -> [f64; 3] {
-        let [a, b, c, d] = self.coef[k];
-        [
-            a + t * (b + t * (c + t * d)),
-            b + t * (2.0 * c + 3.0 * t * d),
-            2.0 * c + 6.0 * t * d,
-        ]
+        let c = &self.coef[k];
+        [0, 1, 2].map(|m| derivative_row(t, m).iter().zip(c).map(|(r, c)| r * c).sum())
     }
 }
 
@@ -115,8 +121,8 @@ pub struct Waypoints {
     points: Vec<[f64; 2]>,
     /// The knots: cumulative chord length.
     u: Vec<f64>,
-    x: Cubic,
-    y: Cubic,
+    x: Quintic,
+    y: Quintic,
     /// Arc length at each knot.
     s: Vec<f64>,
     /// The tangent's angle at each knot, unwrapped along the path.
@@ -149,6 +155,12 @@ impl Waypoints {
             points.push(row);
             lines.push(n);
         }
+        if points.len() > MAX_WAYPOINTS {
+            return Err(format!(
+                "{origin}: {} waypoints, at most {MAX_WAYPOINTS}",
+                points.len()
+            ));
+        }
         if points.len() < 2 {
             return Err(format!(
                 "{origin}: {} waypoints, a path needs at least two",
@@ -166,8 +178,8 @@ impl Waypoints {
         let mut w = Waypoints {
             origin: origin.to_string(),
             lines,
-            x: Cubic::through(&u, &xs, closed),
-            y: Cubic::through(&u, &ys, closed),
+            x: Quintic::through(&u, &xs, closed),
+            y: Quintic::through(&u, &ys, closed),
             points,
             u,
             s: vec![0.0],
@@ -366,9 +378,18 @@ mod tests {
                 .chain(closed.then_some((last - 1, 0)))
                 .collect();
             for (before, after) in joints {
-                let left = w.curvature(before, w.u[before + 1] - w.u[before]);
+                let end = w.u[before + 1] - w.u[before];
+                let left = w.curvature(before, end);
                 let right = w.curvature(after, 0.0);
                 assert!((left - right).abs() < 1e-9, "{text}: {left} {right}");
+                // And its slope (by differences one micrometre of u either side).
+                let e = 1e-6;
+                let slope_left = (left - w.curvature(before, end - e)) / e;
+                let slope_right = (w.curvature(after, e) - right) / e;
+                assert!(
+                    (slope_left - slope_right).abs() < 1e-4,
+                    "{text}: {slope_left} {slope_right}"
+                );
             }
         }
     }
@@ -403,6 +424,9 @@ mod tests {
 
     #[test]
     fn bad_waypoints_are_named_by_file_line_and_rule() {
+        let many: String = (0..=MAX_WAYPOINTS).map(|k| format!("{k}, 0\n")).collect();
+        let e = Waypoints::parse(&many, "w.csv", 0.4, 0.2).unwrap_err();
+        assert_eq!(e, "w.csv: 201 waypoints, at most 200");
         let cases = [
             ("0, 0\n", "w.csv: 1 waypoints, a path needs at least two"),
             (
