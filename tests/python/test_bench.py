@@ -152,10 +152,14 @@ def test_the_robustness_study_runs_in_its_quick_mode(tmp_path):
     quick = [("noise", [("1 mm / 1 mrad", {"sensor.sigma_xy": 1e-3, "sensor.sigma_phi": 1e-3})]),
              ("saturation", [("2 V", {"plant.saturate": "true", "plant.u_max": 2.0})])]
     rows = robustness.run_study(FMU_DIR, str(tmp_path / "rob"), stop=6.0, conditions=quick, with_plots=False)
-    configurations = len(System.load().parameter_sets)
+    configurations = len(System.load().parameter_sets) + len(robustness.PATHS)
     assert len(rows) == configurations * 2 and all(r[-1] == "ok" for r in rows), rows
     by = {(r[0], r[1]): r for r in rows}
     # Pose noise turns into voltage jumps of volts per step (9.3 V measured for 20 s).
     assert by[("proposed", "noise")][4] > 1.0
+    # The snake runs on the bench loop on any path, with the paper's controller and the calm
+    # option: 1 mm of noise makes both jump by volts (the calm option is no noise filter; that is
+    # pose_noise's prefilter).
+    assert by[("snake", "noise")][4] > 1.0 and by[("snake + calm", "noise")][4] > 1.0
     text = (tmp_path / "rob" / "ROBUSTNESS.md").read_text()
     assert "max \\|e_i\\| last 5 s" in text and text.count("\n| proposed |") == 2

@@ -261,11 +261,13 @@ def test_the_trajectory_system_files_are_valid_and_libcosim_runs_the_osp_structu
     import fmpy.ssp
     from lxml import etree
 
-    z = zipfile.ZipFile(os.path.join(FMU_DIR, "wmr_trajectory_loop.ssp"))
     schema = etree.XMLSchema(file=os.path.join(os.path.dirname(fmpy.ssp.__file__), "schema", "SystemStructureDescription.xsd"))
-    assert schema.validate(etree.fromstring(z.read("SystemStructure.ssd"))), schema.error_log
-    names = z.namelist()
-    assert "resources/wmr_reference.fmu" in names and "resources/waypoints_example.ssv" in names
+    for name, fmus in (("wmr_trajectory_loop", 3), ("wmr_trajectory_hil_loop", 4)):
+        z = zipfile.ZipFile(os.path.join(FMU_DIR, f"{name}.ssp"))
+        assert schema.validate(etree.fromstring(z.read("SystemStructure.ssd"))), (name, schema.error_log)
+        names = z.namelist()
+        assert "resources/wmr_reference.fmu" in names and sum(n.endswith(".fmu") for n in names) == fmus, names
+    assert "resources/waypoints_example.ssv" in zipfile.ZipFile(os.path.join(FMU_DIR, "wmr_trajectory_loop.ssp")).namelist()
     # The OSP structure carries the first set (circle): section V through the reference FMU.
     m = metrics.compute(libcosim_run(FMU_DIR, system="wmr_trajectory_loop", source="osp", stop=20.0))
     assert abs(m["max_e_last_5s"] / 0.0194 - 1) < 0.02, m

@@ -121,7 +121,17 @@ static TRAJECTORY_LOOP: LazyLock<System> = LazyLock::new(|| {
         .expect("systems/wmr_trajectory_loop.toml is valid (tested)")
 });
 
+static TRAJECTORY_HIL_LOOP: LazyLock<System> = LazyLock::new(|| {
+    System::from_toml(include_str!("../../systems/wmr_trajectory_hil_loop.toml"))
+        .expect("systems/wmr_trajectory_hil_loop.toml is valid (tested)")
+});
+
 impl System {
+    /// The bench loop on any path: reference robot, plant, sensor, controller.
+    pub fn trajectory_hil_loop() -> &'static System {
+        &TRAJECTORY_HIL_LOOP
+    }
+
     /// The loop on any path: reference robot, plant, controller (reference = 2).
     pub fn trajectory_loop() -> &'static System {
         &TRAJECTORY_LOOP
@@ -297,6 +307,20 @@ mod tests {
                 "{}",
                 p.name
             );
+        }
+    }
+
+    #[test]
+    fn the_trajectory_hil_loop_file_is_valid_and_takes_the_trajectory_loops_paths() {
+        let bench = System::trajectory_hil_loop();
+        assert_eq!(bench.connections.len(), 13);
+        for p in &System::trajectory_loop().parameter_sets {
+            let items: Vec<String> = p
+                .values
+                .iter()
+                .map(|(k, v)| format!("{k}={}", v.item_text()))
+                .collect();
+            bench.bindings("bench_ideal", &items).unwrap();
         }
     }
 

@@ -1,6 +1,8 @@
 """The robustness study of the bench loop (systems/wmr_hil_loop.toml): for each configuration of
 section V, the tail tracking error, the largest voltage jump per step and the largest voltage,
-against pose noise, delay, resolution and voltage limits. Writes ROBUSTNESS.md, robustness.csv
+against pose noise, delay, resolution and voltage limits; and the same for paths of the
+trajectory loop (`PATHS`, with the paper's controller and with its `calm` option) on the bench
+loop on any path (systems/wmr_trajectory_hil_loop.toml). Writes ROBUSTNESS.md, robustness.csv
 and one plot per condition."""
 from __future__ import annotations
 
@@ -21,23 +23,38 @@ CONDITIONS = [
 ]
 
 
+# Paths of the trajectory loop run on the bench loop on any path, as (label, the path's set,
+# whether the calm option's items are applied too).
+PATHS = [("snake", "snake", False), ("snake + calm", "snake", True)]
+
+
 def _items(overrides):
     return [f"{k}={v}" for k, v in overrides.items()]
 
 
-def study(fmu_dir, stop=20.0, step=1e-3, conditions=CONDITIONS):
-    """Rows: configuration, condition, level, and the three numbers (None when a run fails)."""
+def _loops(paths):
+    """(configuration label, bench system, its items): every configuration of section V on the
+    bench loop, then each path of `paths` on the bench loop on any path."""
     closed = System.load()
     hil = System.load(system_path("wmr_hil_loop"))
-    rows = []
     for config in closed.parameter_sets:
         # The configuration's controller settings, applied on the bench loop.
-        config_items = closed.items(config)
+        yield config, hil, closed.items(config)
+    trajectory = System.load(system_path("wmr_trajectory_loop"))
+    bench = System.load(system_path("wmr_trajectory_hil_loop"))
+    for label, path, calm in paths:
+        yield label, bench, trajectory.items(path) + (trajectory.items("calm") if calm else [])
+
+
+def study(fmu_dir, stop=20.0, step=1e-3, conditions=CONDITIONS, paths=PATHS):
+    """Rows: configuration, condition, level, and the three numbers (None when a run fails)."""
+    rows = []
+    for config, system, config_items in _loops(paths):
         for condition, levels in conditions:
             for label, overrides in levels:
                 try:
                     res = master.run(fmu_dir, stop=stop, step=step, parameter_set="bench_ideal",
-                                     sets=config_items + _items(overrides), system=hil)
+                                     sets=config_items + _items(overrides), system=system)
                     m = metrics.compute(res)
                     u = metrics.max_abs_u(m)
                     row = (config, condition, label, m["max_e_last_5s"], m["max_u_jump_after_1s"], u, "ok" if m["all_finite"] else "non-finite")
@@ -55,7 +72,8 @@ def report(rows, stop, step):
     lines = [
         "# Robustness of the controller on a bench",
         "",
-        f"Written by `python -m wmrharness robustness` (`./scripts/demo`): the loop of `systems/wmr_hil_loop.toml`, "
+        f"Written by `python -m wmrharness robustness` (`./scripts/demo`): the loop of `systems/wmr_hil_loop.toml` "
+        "(the paths: `systems/wmr_trajectory_hil_loop.toml` with the trajectory loop's sets), "
         f"{stop:g} s at {step * 1e3:g} ms, one condition changed at a time from the ideal bench. Max |e_i| over the last 5 s "
         "(the paper's bound is 2.402e-2), the largest change of a voltage between two steps after 1 s, and the largest "
         "|u| the controller asks for (the plant clips it when saturated).",
@@ -97,8 +115,8 @@ def plots(rows, out_dir):
         plt.close(fig)
 
 
-def run_study(fmu_dir, out, stop=20.0, step=1e-3, conditions=CONDITIONS, with_plots=True):
-    rows = study(fmu_dir, stop, step, conditions)
+def run_study(fmu_dir, out, stop=20.0, step=1e-3, conditions=CONDITIONS, with_plots=True, paths=PATHS):
+    rows = study(fmu_dir, stop, step, conditions, paths)
     with Staged(out) as tmp:
         with open(os.path.join(tmp, "robustness.csv"), "w", newline="") as f:
             w = csv.writer(f)

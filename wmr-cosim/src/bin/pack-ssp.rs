@@ -1,6 +1,6 @@
 //! `pack-ssp [FMU_DIR]`: writes FMU_DIR/wmr_closed_loop.ssp and FMU_DIR/osp/ (the OSP system
 //! structure with copies of the FMUs) from `systems/wmr_closed_loop.toml`, FMU_DIR/osp_trajectory/
-//! from `systems/wmr_trajectory_loop.toml`, and
+//! from `systems/wmr_trajectory_loop.toml`, FMU_DIR/wmr_trajectory_hil_loop.ssp, and
 //! FMU_DIR/wmr_hil_loop.ssp and FMU_DIR/wmr_trajectory_loop.ssp from `systems/wmr_hil_loop.toml`
 //! and `systems/wmr_trajectory_loop.toml`, with the FMUs in FMU_DIR (default target/fmu).
 //! `scripts/build-fmus` runs it.
@@ -22,6 +22,7 @@ fn main() -> ExitCode {
             a,
             write_system_files(System::hil_loop(), &dir, &dir, None)?,
             write_system_files(System::trajectory_loop(), &dir, &dir, Some(&osp_trajectory))?,
+            write_system_files(System::trajectory_hil_loop(), &dir, &dir, None)?,
         ])
     });
     match written {
