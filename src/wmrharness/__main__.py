@@ -2,9 +2,10 @@
 
     python -m wmrharness run [--stop 20] [--step 1e-3] [--config PARAMETER_SET]
                              [--set COMPONENT.NAME=VALUE ...] [--out DIR] [--no-figures]
-                             [--system systems/wmr_closed_loop.toml]
+                             [--system systems/wmr_closed_loop.toml] [--reference FILE.csv]
                              [--scheme gauss-seidel|jacobi|jacobi-reread]
     python -m wmrharness reproduce [--out results]
+    python -m wmrharness trajectories [--out results/trajectories] [--stop 20]   (other paths)
     python -m wmrharness interface        (the interface tables of docs/interface.md, from the built FMUs)
     python -m wmrharness schemes [--out results]   (output_timing x master scheme, results/SCHEMES.md)
     python -m wmrharness robustness [--out results/robustness] [--stop 20]   (the bench study)
