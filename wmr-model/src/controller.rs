@@ -252,17 +252,13 @@ impl Controller {
         let r = self.reference();
         let pose_r = r.pose;
         let e = crate::reference::tracking_error_with(pose_r, pose, (sp, cp));
-        let (s3, c3) = e[2].sin_cos();
-        // Eq. (16), with v_r, omega_r of the present instant.
-        let vel_c = [
-            r.v_r * c3 + self.p.k1 * (e[0] + d - d * c3),
-            r.omega_r + self.p.k3 * r.v_r * (e[1] - d * s3) + self.p.k2 * s3,
-        ];
+        let trig3 = e[2].sin_cos();
+        let gains = [self.p.k1, self.p.k2, self.p.k3];
         Kinematic {
             pose_r,
             e,
-            vel_c,
-            trig3: (s3, c3),
+            vel_c: crate::reference::kinematic_commands(&r, e, trig3, d, gains),
+            trig3,
         }
     }
 

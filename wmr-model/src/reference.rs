@@ -96,6 +96,24 @@ pub fn tracking_error_with(pose_r: [f64; 3], pose: [f64; 3], (sp, cp): (f64, f64
     [dx * cp + dy * sp, -dx * sp + dy * cp, pose_r[2] - pose[2]]
 }
 
+/// The kinematic controller (16): the velocity commands [v_c, omega_c] that track the reference
+/// robot `r` with tracking errors `e` (14), (sin e3, cos e3) = `trig3`, the robot's d and the
+/// gains k = [k1, k2, k3]: v_c = v_r cos e3 + k1 (e1 + d - d cos e3),
+/// omega_c = omega_r + k3 v_r (e2 - d sin e3) + k2 sin e3. v_r and omega_r are those of the
+/// instant (any reference robot, not only a constant one).
+pub fn kinematic_commands(
+    r: &ReferenceSample,
+    e: [f64; 3],
+    (s3, c3): (f64, f64),
+    d: f64,
+    [k1, k2, k3]: [f64; 3],
+) -> [f64; 2] {
+    [
+        r.v_r * c3 + k1 * (e[0] + d - d * c3),
+        r.omega_r + k3 * r.v_r * (e[1] - d * s3) + k2 * s3,
+    ]
+}
+
 /// [`tracking_error_with`] for any pose (e.g. the plant's true pose, for metrics).
 pub fn tracking_error(pose_r: [f64; 3], pose: [f64; 3]) -> [f64; 3] {
     tracking_error_with(pose_r, pose, pose[2].sin_cos())
@@ -166,5 +184,24 @@ mod tests {
             "{e:?}"
         );
         assert_eq!(e[2], 2.0 - std::f64::consts::FRAC_PI_2);
+    }
+
+    /// (16) on the reference itself commands the reference's velocities, and a lateral error
+    /// e2 turns the robot towards the reference by k3 v_r e2.
+    #[test]
+    fn the_kinematic_controller_commands_the_references_velocities_on_track() {
+        let r = ReferenceSample {
+            pose: [0.0; 3],
+            v_r: 0.4,
+            omega_r: -0.7,
+        };
+        let k = [1.0, 3.0, 10.0];
+        assert_eq!(
+            kinematic_commands(&r, [0.0; 3], (0.0, 1.0), 0.3, k),
+            [0.4, -0.7]
+        );
+        let [v, w] = kinematic_commands(&r, [0.0, 0.01, 0.0], (0.0, 1.0), 0.3, k);
+        assert_eq!(v, 0.4);
+        assert!((w - (-0.7 + 10.0 * 0.4 * 0.01)).abs() < 1e-15);
     }
 }
