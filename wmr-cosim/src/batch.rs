@@ -25,7 +25,7 @@ use std::io::{BufRead, Write};
 use serde_json::{Value as Json, json};
 use wmr_system::{Scheme, System};
 
-use crate::{Fmu, Read, Session, UsageError, check_times, communication_points, metrics};
+use crate::{Fmu, Read, Session, UsageError, metrics, prepare};
 
 /// One request, parsed.
 struct Request {
@@ -130,11 +130,7 @@ impl<'a> Batch<'a> {
         let system = self.system;
         let fmus = self.fmus;
         let prepared = (|| {
-            check_times(system, r.stop, r.step)?;
-            let bindings = system
-                .bindings(&r.parameter_set, &r.sets)
-                .map_err(UsageError)?;
-            let times = communication_points(system, r.stop, r.step);
+            let (bindings, times) = prepare(system, r.stop, r.step, &r.parameter_set, &r.sets)?;
             let s = self.fresh()?;
             s.initialize(system, fmus, &bindings, times.last().copied())?;
             Ok::<_, UsageError>(times)

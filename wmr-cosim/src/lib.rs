@@ -411,13 +411,26 @@ pub fn run_paced(
     sets: &[String],
     mut pacer: Option<pacing::Pacer>,
 ) -> Result<(Trace, Option<pacing::Pacer>), UsageError> {
-    check_times(system, stop, step)?;
-    let bindings = system.bindings(set, sets).map_err(UsageError)?;
-    let times = communication_points(system, stop, step);
+    let (bindings, times) = prepare(system, stop, step, set, sets)?;
     let mut s = Session::start(system, fmus, &bindings, times.last().copied(), Read::All)?;
     let trace = s.record(system, &times, step, scheme, pacer.as_mut())?;
     s.terminate();
     Ok((trace, pacer))
+}
+
+/// What every master checks and resolves before a run of `system` to `stop` with step `step`,
+/// parameter set `set` and the items `sets`: the times ([`check_times`]), the bindings and the
+/// communication points. The Rust run, the batch engine and the plan of the fmpy master call it.
+pub fn prepare(
+    system: &System,
+    stop: f64,
+    step: f64,
+    set: &str,
+    sets: &[String],
+) -> Result<(Vec<Binding>, Vec<f64>), UsageError> {
+    check_times(system, stop, step)?;
+    let bindings = system.bindings(set, sets).map_err(UsageError)?;
+    Ok((bindings, communication_points(system, stop, step)))
 }
 
 /// The stop time and step of a run of `system`, or the error naming the bad one: a positive

@@ -49,8 +49,8 @@ pub fn write_csv(trace: &Trace, path: &Path) -> std::io::Result<()> {
 pub const E_SOURCE: &str = "plant pose (x, y, phi) against the reference (reference x_r, y_r, phi_r of a reference robot component if the system has one, else controller x_r, y_r, phi_r) at the same communication point, eq. (14)";
 
 /// The signals of `tr` that the metrics read, by name.
-struct Signals {
-    t: Vec<f64>,
+struct Signals<'a> {
+    t: &'a [f64],
     pose: [Vec<f64>; 3],
     pose_r: [Vec<f64>; 3],
     e_theta: [Vec<f64>; 2],
@@ -60,12 +60,12 @@ struct Signals {
     all_finite: bool,
 }
 
-impl Signals {
+impl<'a> Signals<'a> {
     /// The reference pose is that of a component `reference` (a reference robot FMU) if the
     /// run has one, else the controller's: the pose the reference robot has at the point, in
     /// every master order (the controller's echo of its reference inputs shows, in a Jacobi
     /// master, the inputs set at the point before).
-    fn of(tr: &Trace) -> Result<Self, UsageError> {
+    fn of(tr: &'a Trace) -> Result<Self, UsageError> {
         let col = |n: &str| tr.column(n);
         let c = |n: &str| col(&format!("controller.{n}"));
         let source = if tr.names.iter().any(|n| n == "reference.x_r") {
@@ -75,7 +75,7 @@ impl Signals {
         };
         let r = |n: &str| col(&format!("{source}.{n}"));
         Ok(Self {
-            t: tr.t.clone(),
+            t: &tr.t,
             pose: [col("x")?, col("y")?, col("phi")?],
             pose_r: [r("x_r")?, r("y_r")?, r("phi_r")?],
             e_theta: [c("e_v")?, c("e_omega")?],
@@ -90,7 +90,7 @@ impl Signals {
         let [x, y, phi] = &self.pose;
         let [x_r, y_r, phi_r] = &self.pose_r;
         Columns {
-            t: &self.t,
+            t: self.t,
             pose: [x, y, phi],
             pose_r: [x_r, y_r, phi_r],
             e_theta: [&self.e_theta[0], &self.e_theta[1]],
@@ -143,7 +143,7 @@ pub fn measure(tr: &Trace, against: Option<&str>) -> Result<Measured, UsageError
                 known()
             ))
         })?;
-        let a = Against::of(&signals.t, &errors, claim);
+        let a = Against::of(signals.t, &errors, claim);
         json["max_e_after_paper_time"] = a.max_e_after.into();
         json["max_e_theta_after_paper_time"] = a.max_e_theta_after.into();
         json["settle_e_into_paper_bound_of_this_config"] = a.settle_e.into();

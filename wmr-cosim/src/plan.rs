@@ -9,7 +9,7 @@
 use serde_json::{Value as Json, json};
 use wmr_system::{Binding, Call, Scheme, System, Wiring};
 
-use crate::{Fmu, UsageError, Value, check_times, communication_points, resolve, signal_names};
+use crate::{Fmu, UsageError, Value, prepare, resolve, signal_names};
 
 fn call_json(call: &Call) -> Json {
     match call {
@@ -45,8 +45,7 @@ pub fn plan(
     set: &str,
     sets: &[String],
 ) -> Result<Json, UsageError> {
-    check_times(system, stop, step)?;
-    let bindings = system.bindings(set, sets).map_err(UsageError)?;
+    let (bindings, times) = prepare(system, stop, step, set, sets)?;
     let bindings = bindings
         .iter()
         .map(|b| binding_json(system, fmus, b))
@@ -62,7 +61,6 @@ pub fn plan(
         .collect();
     let wiring =
         Wiring::new(system, outputs.clone(), |i, name| fmus[i].try_vr(name)).map_err(UsageError)?;
-    let times = communication_points(system, stop, step);
     let components: Vec<Json> = system
         .components
         .iter()

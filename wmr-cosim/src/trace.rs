@@ -75,7 +75,7 @@ impl Trace {
             .map(|b| f64::from_le_bytes(b.try_into().expect("chunks of 8")))
             .collect();
         let mut t = Vec::with_capacity(points as usize);
-        let mut rows = Vec::with_capacity(values.len() - t.capacity().min(values.len()));
+        let mut rows = Vec::with_capacity(values.len() - points as usize);
         for row in values.chunks_exact(width) {
             t.push(row[0]);
             rows.extend_from_slice(&row[1..]);

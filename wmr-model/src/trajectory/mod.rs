@@ -232,10 +232,6 @@ impl Profile {
         })
     }
 
-    pub fn params(&self) -> &ProfileParams {
-        &self.p
-    }
-
     /// The times after the start where the velocities' slopes change (a table's rows).
     fn knots(&self) -> &[f64] {
         self.table.as_ref().map_or(&[], |t| t.knots())
@@ -321,10 +317,6 @@ impl ReferenceRobot {
         };
         r.restart();
         r
-    }
-
-    pub fn profile(&self) -> &Profile {
-        &self.p
     }
 
     fn restart(&mut self) {
