@@ -9,6 +9,7 @@ import os
 import tempfile
 
 import numpy as np
+from fmpy.fmi1 import FMICallException
 import pytest
 from fmpy import read_model_description
 
@@ -122,7 +123,7 @@ def test_every_parameter_changes_the_outputs(version, name):
     ignored = []
     for v in parameters(name):
         if (name, v.name) in LIMITS:
-            with pytest.raises(Exception):
+            with pytest.raises(FMICallException):
                 run(version, name, {v.name: LIMITS[name, v.name]}, v.name)
             continue
         settings, words = CONTEXT.get((name, v.name), ({}, None))

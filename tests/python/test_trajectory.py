@@ -9,6 +9,7 @@ import subprocess
 import sys
 
 import numpy as np
+from fmpy.fmi1 import FMICallException
 import pytest
 from fmpy import simulate_fmu
 
@@ -156,7 +157,7 @@ def test_a_non_finite_reference_input_is_refused_and_changes_nothing():
     u.fmu.exitInitializationMode()
     before = u.get(u.outputs())
     for bad in (math.nan, math.inf):
-        with pytest.raises(Exception):
+        with pytest.raises(FMICallException):
             u.set("x_ref", bad)
         assert np.array_equal(bits(u.get(u.outputs())), bits(before))
         assert u.get(["x_ref"]) == [0.0]
