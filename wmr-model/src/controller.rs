@@ -253,11 +253,10 @@ impl Controller {
         let pose_r = r.pose;
         let e = crate::reference::tracking_error_with(pose_r, pose, (sp, cp));
         let trig3 = e[2].sin_cos();
-        let gains = [self.p.k1, self.p.k2, self.p.k3];
         Kinematic {
             pose_r,
             e,
-            vel_c: crate::reference::kinematic_commands(&r, e, trig3, d, gains),
+            vel_c: self.p.kinematic.commands(&r, e, trig3, d),
             trig3,
         }
     }
@@ -355,7 +354,7 @@ impl Controller {
             + self.robust(0, s[0]))
             / self.a11;
         let big_u2 = (vel_c_dot[1] - g_hat[1] - yt * d - pt
-            + s3 / p.k3
+            + s3 / p.kinematic.k3
             + p.beta[1] * e_pow[1]
             + p.k_lin[1] * s[1]
             + self.power_term(1, s[1])

@@ -6,7 +6,7 @@ use fmu_decl::Declared;
 
 use crate::fuzzy::FuzzySets;
 use crate::params::{POSITIVE, ParamError, RobotParams, check};
-use crate::reference::Reference;
+use crate::reference::{KinematicGains, Reference};
 
 /// Which sliding surface the ITSMC uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -127,15 +127,9 @@ pub struct ControllerParams {
     #[var(name = "sigma1", start = 0.1, min = POSITIVE, description = "Leakage sigma1 (eq. 19, or of the law adaptation selects)")]
     #[var(name = "sigma2", start = 0.1, min = POSITIVE, description = "Leakage sigma2 (eq. 19, or of the law adaptation selects)")]
     pub sigma: [f64; 2],
-    /// Kinematic gain k1 (eq. 16)
-    #[var(start = 1.0, min = POSITIVE)]
-    pub k1: f64,
-    /// Kinematic gain k2 (eq. 16)
-    #[var(start = 3.0, min = POSITIVE)]
-    pub k2: f64,
-    /// Kinematic gain k3 (eq. 16)
-    #[var(start = 10.0, min = POSITIVE)]
-    pub k3: f64,
+    /// The gains of the kinematic controller (16).
+    #[var(flatten)]
+    pub kinematic: KinematicGains,
     #[var(name = "alpha1", unit = "s", start = 0.01, min = POSITIVE, description = "Filter time constant alpha1 (eq. 57)")]
     #[var(name = "alpha2", unit = "s", start = 0.01, min = POSITIVE, description = "Filter time constant alpha2 (eq. 57)")]
     pub alpha: [f64; 2],
@@ -266,9 +260,7 @@ impl ControllerParams {
             rule(names[0], values[0])?;
             rule(names[1], values[1])?;
         }
-        positive(n.k1, self.k1)?;
-        positive(n.k2, self.k2)?;
-        positive(n.k3, self.k3)?;
+        self.kinematic.validate()?;
         open_unit(n.rho, self.rho)?;
         let c = self.sets.centres;
         for (name, v) in n.sets.centres.into_iter().zip(c) {

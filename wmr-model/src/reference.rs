@@ -4,6 +4,8 @@
 
 use fmu_decl::Declared;
 
+use crate::params::{POSITIVE, ParamError, check};
+
 /// Reference robot parameters: constant velocities and the pose at the experiment's start
 /// (section V: v_r = 0.5, omega_r = 1, q_r(0) = 0).
 #[derive(Debug, Clone, Copy, PartialEq, Declared)]
@@ -96,22 +98,48 @@ pub fn tracking_error_with(pose_r: [f64; 3], pose: [f64; 3], (sp, cp): (f64, f64
     [dx * cp + dy * sp, -dx * sp + dy * cp, pose_r[2] - pose[2]]
 }
 
-/// The kinematic controller (16): the velocity commands [v_c, omega_c] that track the reference
-/// robot `r` with tracking errors `e` (14), (sin e3, cos e3) = `trig3`, the robot's d and the
-/// gains k = [k1, k2, k3]: v_c = v_r cos e3 + k1 (e1 + d - d cos e3),
-/// omega_c = omega_r + k3 v_r (e2 - d sin e3) + k2 sin e3. v_r and omega_r are those of the
-/// instant (any reference robot, not only a constant one).
-pub fn kinematic_commands(
-    r: &ReferenceSample,
-    e: [f64; 3],
-    (s3, c3): (f64, f64),
-    d: f64,
-    [k1, k2, k3]: [f64; 3],
-) -> [f64; 2] {
-    [
-        r.v_r * c3 + k1 * (e[0] + d - d * c3),
-        r.omega_r + k3 * r.v_r * (e[1] - d * s3) + k2 * s3,
-    ]
+/// The gains k1, k2, k3 of the kinematic controller (16) (section V: 1, 3, 10), declared once for
+/// every controller that uses the law.
+#[derive(Debug, Clone, Copy, PartialEq, Declared)]
+pub struct KinematicGains {
+    /// Kinematic gain k1 (eq. 16)
+    #[var(start = 1.0, min = POSITIVE)]
+    pub k1: f64,
+    /// Kinematic gain k2 (eq. 16)
+    #[var(start = 3.0, min = POSITIVE)]
+    pub k2: f64,
+    /// Kinematic gain k3 (eq. 16)
+    #[var(start = 10.0, min = POSITIVE)]
+    pub k3: f64,
+}
+
+impl KinematicGains {
+    /// Every gain positive (the Lyapunov argument behind (16) needs k1, k2, k3 > 0).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let n = Self::NAMES;
+        check::positive(n.k1, self.k1)?;
+        check::positive(n.k2, self.k2)?;
+        check::positive(n.k3, self.k3)
+    }
+
+    /// The kinematic controller (16): the velocity commands [v_c, omega_c] that track the
+    /// reference robot `r` with tracking errors `e` (14), (sin e3, cos e3) = `trig3` and the
+    /// robot's d: v_c = v_r cos e3 + k1 (e1 + d - d cos e3),
+    /// omega_c = omega_r + k3 v_r (e2 - d sin e3) + k2 sin e3. v_r and omega_r are those of the
+    /// instant (any reference robot, not only a constant one).
+    pub fn commands(
+        &self,
+        r: &ReferenceSample,
+        e: [f64; 3],
+        (s3, c3): (f64, f64),
+        d: f64,
+    ) -> [f64; 2] {
+        let Self { k1, k2, k3 } = *self;
+        [
+            r.v_r * c3 + k1 * (e[0] + d - d * c3),
+            r.omega_r + k3 * r.v_r * (e[1] - d * s3) + k2 * s3,
+        ]
+    }
 }
 
 /// [`tracking_error_with`] for any pose (e.g. the plant's true pose, for metrics).
@@ -195,12 +223,9 @@ mod tests {
             v_r: 0.4,
             omega_r: -0.7,
         };
-        let k = [1.0, 3.0, 10.0];
-        assert_eq!(
-            kinematic_commands(&r, [0.0; 3], (0.0, 1.0), 0.3, k),
-            [0.4, -0.7]
-        );
-        let [v, w] = kinematic_commands(&r, [0.0, 0.01, 0.0], (0.0, 1.0), 0.3, k);
+        let k = KinematicGains::default();
+        assert_eq!(k.commands(&r, [0.0; 3], (0.0, 1.0), 0.3), [0.4, -0.7]);
+        let [v, w] = k.commands(&r, [0.0, 0.01, 0.0], (0.0, 1.0), 0.3);
         assert_eq!(v, 0.4);
         assert!((w - (-0.7 + 10.0 * 0.4 * 0.01)).abs() < 1e-15);
     }

@@ -65,7 +65,7 @@ fn every_rule_rejects_its_bad_value() {
         ("rho", |p| p.rho = 1.5),
         ("eta1", |p| p.eta[0] = 0.0),
         ("varsigma2", |p| p.varsigma[1] = 0.0),
-        ("k3", |p| p.k3 = 0.0),
+        ("k3", |p| p.kinematic.k3 = 0.0),
         ("fuzzy_width", |p| p.sets.width = 0.0),
         ("fuzzy_c2", |p| p.sets.centres[1] = 2.0),
         ("hgo_eps", |p| p.hgo_eps = 0.0),

@@ -112,7 +112,7 @@ impl Controller {
             ObserverKind::AdaptiveFuzzy => {
                 // Eq. (10) with phi_1, phi_2 of (18).
                 let phi1 = xt - (ev.e[0] + d - d * c3);
-                let phi2 = yt * d + pt - s3 / p.k3;
+                let phi2 = yt * d + pt - s3 / p.kinematic.k3;
                 let dx = vh * cp - wh * d * sp + p.l1 * xt * cp - p.l1 * yt * sp;
                 let dy = vh * sp + wh * d * cp + p.l1 * xt * sp + p.l1 * yt * cp;
                 let dphi = wh + p.l1 * pt;
