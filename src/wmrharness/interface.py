@@ -56,9 +56,15 @@ def fmi3_table(fmu_dir: str, fmus) -> str:
     return "\n".join(lines)
 
 
+# The controller the scorecard compares with: in no system of systems/, it takes the
+# controller's place in the loops the scorecard builds (wmrharness.score).
+BASELINE = "wmr_baseline"
+
+
 def project_fmus() -> list:
-    """Every FMU of the project's systems (systems/*.toml), in the order they first appear in
-    the bench loop and then the trajectory loop (together they hold every FMU)."""
+    """Every FMU the project builds: those of its systems (systems/*.toml), in the order they
+    first appear in the bench loop and then the trajectory loop (together they hold every FMU
+    of a system), then the baseline controller."""
     from .system import system_path
 
     fmus = []
@@ -66,7 +72,7 @@ def project_fmus() -> list:
         for c in System.load(system_path(name)).components:
             if c.fmu not in fmus:
                 fmus.append(c.fmu)
-    return fmus
+    return fmus + [BASELINE]
 
 
 def tables(fmu_dir: str) -> str:

@@ -2,7 +2,7 @@ import os
 
 import pytest
 
-from wmrharness import master
+from wmrharness import interface, master
 
 ROOT = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", ".."))
 FMU_DIR = os.environ.get("WMR_FMU_DIR", os.path.join(ROOT, "target", "fmu"))
@@ -10,6 +10,8 @@ PLANT = os.path.join(FMU_DIR, "wmr_plant.fmu")
 CONTROLLER = os.path.join(FMU_DIR, "wmr_controller.fmu")
 REFERENCE = os.path.join(FMU_DIR, "wmr_reference.fmu")
 TRAJECTORY = os.path.join(ROOT, "systems", "wmr_trajectory_loop.toml")
+# Every FMU the build packs, by model identifier.
+FMUS = interface.project_fmus()
 
 
 def pytest_sessionstart(session):

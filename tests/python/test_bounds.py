@@ -8,6 +8,8 @@ import math
 import sys
 
 import pytest
+
+from conftest import FMUS
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 
@@ -78,7 +80,7 @@ def edges(v):
 
 
 @pytest.mark.parametrize("version", VERSIONS)
-@pytest.mark.parametrize("name", ["wmr_plant", "wmr_controller", "wmr_sensor", "wmr_reference"])
+@pytest.mark.parametrize("name", FMUS)
 def test_declared_bounds_refuse_just_outside_and_take_the_bound(version, name):
     checked = 0
     for v in bounded(name):
@@ -88,7 +90,8 @@ def test_declared_bounds_refuse_just_outside_and_take_the_bound(version, name):
             where, why = attempt(version, name, {v.name: on})
             assert where != "set", (v.name, on, why)
             checked += 1
-    assert checked >= {"wmr_plant": 9, "wmr_controller": 42, "wmr_sensor": 7, "wmr_reference": 5}[name], checked
+    assert checked >= {"wmr_plant": 9, "wmr_controller": 42, "wmr_sensor": 7, "wmr_reference": 5,
+                       "wmr_baseline": 16}[name], checked
 
 
 @pytest.mark.parametrize("version", VERSIONS)

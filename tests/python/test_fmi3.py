@@ -10,12 +10,12 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
-from conftest import FMU_DIR
+from conftest import FMU_DIR, FMUS
 from units import Unit
 from wmrharness.system import System
 
 FMI3_DIR = os.path.join(FMU_DIR, "fmi3")
-NAMES = ("wmr_plant", "wmr_controller", "wmr_sensor", "wmr_reference")
+NAMES = tuple(FMUS)
 
 
 def fmi3(name):

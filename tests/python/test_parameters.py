@@ -11,6 +11,8 @@ import tempfile
 import numpy as np
 from fmpy.fmi1 import FMICallException
 import pytest
+
+from conftest import FMUS
 from fmpy import read_model_description
 
 from units import H, VERSIONS, initialised, inputs, path
@@ -76,6 +78,8 @@ VALUE = {
     # The lap accelerates at a_max = 0.2 m/s2: within the run a cruise speed is reached only
     # below 0.06 m/s.
     ("wmr_reference", "v_cruise"): 0.03,
+    # The test's inputs ask the baseline for a few volts: a limit below them clips.
+    ("wmr_baseline", "u_max"): 0.5,
 }
 
 
@@ -117,7 +121,7 @@ def run(version, name, params, tag):
 
 
 @pytest.mark.parametrize("version", VERSIONS)
-@pytest.mark.parametrize("name", ["wmr_plant", "wmr_controller", "wmr_sensor", "wmr_reference"])
+@pytest.mark.parametrize("name", FMUS)
 def test_every_parameter_changes_the_outputs(version, name):
     runs = {}
     ignored = []

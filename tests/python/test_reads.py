@@ -18,6 +18,8 @@ CASES = [
     ("wmr_controller", {"reference": 2, "output_timing": 1}),
     ("wmr_reference", {"profile": 2, "omega_a": 0.8}),
     ("wmr_reference", {"profile": 3, "v_a": 0.5}),
+    ("wmr_baseline", {}),
+    ("wmr_baseline", {"reference": 2, "u_max": 2.0}),
     ("wmr_sensor", {"sigma_xy": 1e-3, "sigma_phi": 1e-3, "dropout": 0.2, "delay": 2e-3}),
 ]
 

@@ -22,15 +22,16 @@ def path(version, name):
 
 def inputs(name, k):
     """Deterministic inputs at point k: voltages for the plant, a pose near the reference
-    circle for the controller and the sensor, and for the controller also a reference robot
-    on a wavy path (its inputs act with reference = 2); the reference robot has no inputs."""
+    circle for the controllers and the sensor, and for the controllers (the paper's and the
+    baseline) also a reference robot on a wavy path (its inputs act with reference = 2); the
+    reference robot has no inputs."""
     t = k * H
     if name == "wmr_plant":
         return {"u1": 1.0 + math.sin(3 * t), "u2": 0.5 * math.cos(2 * t)}
     if name == "wmr_reference":
         return {}
     pose = {"x": 0.1 + 0.5 * math.sin(t), "y": 0.2 + 0.5 * (1 - math.cos(t)), "phi": 0.9 * t}
-    if name == "wmr_controller":
+    if name in ("wmr_controller", "wmr_baseline"):
         omega = 1.0 + 0.3 * math.sin(2 * t)
         pose.update({"x_ref": 0.5 * math.sin(t), "y_ref": 0.5 * (1 - math.cos(t)), "phi_ref": t,
                      "v_ref": 0.5 + 0.1 * math.cos(t), "omega_ref": omega})

@@ -7,12 +7,15 @@
 //! * [`controller`]: the adaptive fuzzy observer (10), (18), (19), the reference robot (13), the
 //!   tracking errors (14), the kinematic controller (16), the filter (57) and the integral
 //!   terminal sliding mode controller (29)-(34) with the variants of section V and Remark 4.
+//! * [`baseline`]: the textbook controller an engineer would write instead (kinematic
+//!   controller (16), a filtered differentiator, a PI loop per wheel), for comparisons.
 //! * [`closed_loop`]: the sampled-data loop of section V (zero-order hold both ways).
 //! * [`metrics`]: the numbers a run is judged by, and the claims of section V.
 //! * [`trajectory`]: reference robots (13) driven by time-varying velocity profiles.
 //!
 //! Equation numbers in doc comments refer to the paper.
 
+pub mod baseline;
 pub mod closed_loop;
 pub mod controller;
 pub mod controller_params;

@@ -31,7 +31,13 @@ pub mod abi;
 pub mod raw3;
 
 /// The model identifiers of the built FMUs.
-pub const IDS: [&str; 4] = ["wmr_plant", "wmr_controller", "wmr_sensor", "wmr_reference"];
+pub const IDS: [&str; 5] = [
+    "wmr_plant",
+    "wmr_controller",
+    "wmr_sensor",
+    "wmr_reference",
+    "wmr_baseline",
+];
 
 pub fn fmu_path(id: &str) -> PathBuf {
     let dir = std::env::var_os("WMR_FMU_DIR")

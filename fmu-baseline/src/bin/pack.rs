@@ -1,0 +1,8 @@
+//! Packs target/<profile>/libwmr_baseline.so into OUT_DIR/wmr_baseline.fmu (default target/fmu), and as FMI 3.0 into OUT_DIR/fmi3.
+fn main() -> std::process::ExitCode {
+    type M = wmr_baseline::WmrBaseline;
+    fmu_core::archive::pack_main::<M>(&[
+        fmi2_cs::pack::pack_into::<M>,
+        fmi3_cs::pack::pack_into::<M>,
+    ])
+}
