@@ -9,8 +9,9 @@
 //! {"id": 7, "status": "ok", "message": null, "t_end": 20.0, "metrics": {...}}
 //! ```
 //!
-//! `id` is echoed as given; `set`, `stop` (20), `step` (1e-3) and `scheme` ("gauss-seidel") may
-//! be left out. A run that cannot be done is an answer, never the end of the batch:
+//! `id` is echoed as given; `set`, `stop` (20), `step` (1e-3), `scheme` ("gauss-seidel") and
+//! `measure` ("metrics": those of `metrics.json`; "score": those of any controller,
+//! `output::score`) may be left out. A run that cannot be done is an answer, never the end of the batch:
 //!
 //! | status | meaning |
 //! |---|---|
@@ -25,7 +26,7 @@ use std::io::{BufRead, Write};
 use serde_json::{Value as Json, json};
 use wmr_system::{Scheme, System};
 
-use crate::{Fmu, Read, Session, UsageError, metrics, prepare};
+use crate::{Fmu, Read, Session, UsageError, metrics, prepare, score};
 
 /// One request, parsed.
 struct Request {
@@ -34,12 +35,23 @@ struct Request {
     stop: f64,
     step: f64,
     scheme: Scheme,
+    /// The scorecard's numbers ([`score`]) instead of the metrics.
+    score: bool,
 }
 
 fn parse(v: &Json) -> Result<Request, String> {
     let obj = v.as_object().ok_or("a request is a JSON object")?;
     for key in obj.keys() {
-        if !["id", "parameter_set", "set", "stop", "step", "scheme"].contains(&key.as_str()) {
+        let known = [
+            "id",
+            "parameter_set",
+            "set",
+            "stop",
+            "step",
+            "scheme",
+            "measure",
+        ];
+        if !known.contains(&key.as_str()) {
             return Err(format!("unknown field {key:?}"));
         }
     }
@@ -69,6 +81,15 @@ fn parse(v: &Json) -> Result<Request, String> {
         stop: number("stop", 20.0)?,
         step: number("step", 1e-3)?,
         scheme: text("scheme", "gauss-seidel")?.parse()?,
+        score: match text("measure", "metrics")?.as_str() {
+            "metrics" => false,
+            "score" => true,
+            other => {
+                return Err(format!(
+                    "\"measure\" is \"metrics\" or \"score\", not {other:?}"
+                ));
+            }
+        },
     })
 }
 
@@ -143,7 +164,12 @@ impl<'a> Batch<'a> {
         match s.record(system, &times, r.step, r.scheme, None) {
             Ok(trace) => {
                 s.terminate();
-                match metrics(&trace) {
+                let measured = if r.score {
+                    score(&trace)
+                } else {
+                    metrics(&trace)
+                };
+                match measured {
                     Ok(m) => answer("ok", None, Some(s.time), m),
                     Err(e) => answer("error", Some(e.0), Some(s.time), Json::Null),
                 }

@@ -462,5 +462,5 @@ pub fn communication_points(system: &System, stop: f64, step: f64) -> Vec<f64> {
     (0..=n).map(|k| t0 + k as f64 * step).collect()
 }
 
-pub use output::{Measured, claims, measure, metrics, py_repr, write_csv, write_run};
+pub use output::{Measured, claims, measure, metrics, py_repr, score, write_csv, write_run};
 pub use trace::Trace;

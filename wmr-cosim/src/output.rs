@@ -4,7 +4,9 @@
 
 use std::path::{Path, PathBuf};
 
-use wmr_model::metrics::{Against, Columns, Errors, Metrics, SECTION_V, claim};
+use wmr_model::metrics::{
+    Against, Columns, Errors, Metrics, SECTION_V, Score, claim, position_errors,
+};
 
 use crate::{Trace, UsageError};
 
@@ -60,24 +62,28 @@ struct Signals<'a> {
     all_finite: bool,
 }
 
+/// The reference pose of run `tr`: that of a component `reference` (a reference robot FMU) if
+/// the run has one, else the controller's: the pose the reference robot has at the point, in
+/// every master order (the controller's echo of its reference inputs shows, in a Jacobi
+/// master, the inputs set at the point before).
+fn reference_pose(tr: &Trace) -> Result<[Vec<f64>; 3], UsageError> {
+    let source = if tr.names.iter().any(|n| n == "reference.x_r") {
+        "reference"
+    } else {
+        "controller"
+    };
+    let r = |n: &str| tr.column(&format!("{source}.{n}"));
+    Ok([r("x_r")?, r("y_r")?, r("phi_r")?])
+}
+
 impl<'a> Signals<'a> {
-    /// The reference pose is that of a component `reference` (a reference robot FMU) if the
-    /// run has one, else the controller's: the pose the reference robot has at the point, in
-    /// every master order (the controller's echo of its reference inputs shows, in a Jacobi
-    /// master, the inputs set at the point before).
     fn of(tr: &'a Trace) -> Result<Self, UsageError> {
         let col = |n: &str| tr.column(n);
         let c = |n: &str| col(&format!("controller.{n}"));
-        let source = if tr.names.iter().any(|n| n == "reference.x_r") {
-            "reference"
-        } else {
-            "controller"
-        };
-        let r = |n: &str| col(&format!("{source}.{n}"));
         Ok(Self {
             t: &tr.t,
             pose: [col("x")?, col("y")?, col("phi")?],
-            pose_r: [r("x_r")?, r("y_r")?, r("phi_r")?],
+            pose_r: reference_pose(tr)?,
             e_theta: [c("e_v")?, c("e_omega")?],
             u: [c("u1")?, c("u2")?],
             v: [col("v")?, c("v_hat")?],
@@ -153,6 +159,31 @@ pub fn measure(tr: &Trace, against: Option<&str>) -> Result<Measured, UsageError
         metrics: json,
         errors,
     })
+}
+
+/// The score of run `tr` ([`Score`]): what is measured of any controller, from the plant's pose,
+/// the reference pose and the controller's `u1`, `u2` alone (the scorecard's numbers).
+pub fn score(tr: &Trace) -> Result<serde_json::Value, UsageError> {
+    let pose = [tr.column("x")?, tr.column("y")?, tr.column("phi")?];
+    let pose_r = reference_pose(tr)?;
+    let u = [tr.column("controller.u1")?, tr.column("controller.u2")?];
+    let (e, e_max) = position_errors(
+        [&pose[0], &pose[1], &pose[2]],
+        [&pose_r[0], &pose_r[1], &pose_r[2]],
+    );
+    let finite = |c: &[Vec<f64>]| c.iter().flatten().all(|x| x.is_finite());
+    let all_finite = finite(&pose) && finite(&pose_r) && finite(&u);
+    let s = Score::of(&tr.t, (&e, &e_max), [&u[0], &u[1]], all_finite);
+    Ok(serde_json::json!({
+        "stop_time": s.stop_time,
+        "max_e_last_5s": s.max_e_last5,
+        "settle_e_paper_bound": s.settle_e_paper,
+        "rms_e": s.rms_e,
+        "rms_u": s.rms_u,
+        "peak_u": s.peak_u,
+        "max_u_jump_after_1s": s.max_u_jump_after_1s,
+        "all_finite": s.all_finite,
+    }))
 }
 
 /// The metrics of run `tr` ([`measure`] without a claim).

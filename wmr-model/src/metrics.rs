@@ -84,23 +84,31 @@ pub struct Errors {
     pub e_theta_max: Vec<f64>,
 }
 
+/// The tracking errors (14) of the robot at `pose` against `pose_r`, per point: e1, e2, e3 and
+/// max_i |e_i|.
+pub fn position_errors(pose: [&[f64]; 3], pose_r: [&[f64]; 3]) -> ([Vec<f64>; 3], Vec<f64>) {
+    let at = |p: &[&[f64]; 3], k: usize| [p[0][k], p[1][k], p[2][k]];
+    let rows: Vec<[f64; 3]> = (0..pose[0].len())
+        .map(|k| tracking_error(at(&pose_r, k), at(&pose, k)))
+        .collect();
+    let e_max = rows
+        .iter()
+        .map(|r| r.iter().fold(0.0_f64, |m, x| m.max(x.abs())))
+        .collect();
+    (
+        [0, 1, 2].map(|i| rows.iter().map(|r| r[i]).collect()),
+        e_max,
+    )
+}
+
 impl Columns<'_> {
     pub fn errors(&self) -> Errors {
-        let n = self.t.len();
-        let at = |p: &[&[f64]; 3], k: usize| [p[0][k], p[1][k], p[2][k]];
-        let rows: Vec<[f64; 3]> = (0..n)
-            .map(|k| tracking_error(at(&self.pose_r, k), at(&self.pose, k)))
-            .collect();
-        let abs_max = |xs: &mut dyn Iterator<Item = f64>| xs.fold(0.0_f64, |m, x| m.max(x.abs()));
+        let (e, e_max) = position_errors(self.pose, self.pose_r);
+        let [a, b] = self.e_theta;
         Errors {
-            e: [0, 1, 2].map(|i| rows.iter().map(|r| r[i]).collect()),
-            e_max: rows
-                .iter()
-                .map(|r| abs_max(&mut r.iter().copied()))
-                .collect(),
-            e_theta_max: (0..n)
-                .map(|k| abs_max(&mut self.e_theta.iter().map(|c| c[k])))
-                .collect(),
+            e,
+            e_max,
+            e_theta_max: a.iter().zip(b).map(|(x, y)| x.abs().max(y.abs())).collect(),
         }
     }
 }
@@ -122,6 +130,71 @@ pub fn max_from(t: &[f64], value: &[f64], from: f64) -> Option<f64> {
         .filter(|(_, ti)| **ti >= from - 1e-12)
         .map(|(x, _)| *x)
         .reduce(f64::max)
+}
+
+/// The largest change of u1 or u2 between consecutive samples from t = 1 s on (chattering).
+pub fn max_jump_after_1s(t: &[f64], [u1, u2]: [&[f64]; 2]) -> f64 {
+    (0..t.len().saturating_sub(1))
+        .filter(|&k| t[k] >= 1.0)
+        .map(|k| (u1[k + 1] - u1[k]).abs().max((u2[k + 1] - u2[k]).abs()))
+        .fold(0.0, f64::max)
+}
+
+/// How well any controller tracks, from the signals every controller has: the plant's pose,
+/// the reference's and the two voltages (the scorecard's numbers; [`Metrics`] adds those of the
+/// paper's controller's own outputs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Score {
+    pub stop_time: f64,
+    /// max_i |e_i| over the last 5 s.
+    pub max_e_last5: Option<f64>,
+    /// First time after which max_i |e_i| stays below the paper's bound ([`PAPER`]).
+    pub settle_e_paper: Option<f64>,
+    /// Root mean square over the run of the position error sqrt(e1^2 + e2^2) [m].
+    pub rms_e: f64,
+    /// Root mean square over the run of the voltages, sqrt(mean((u1^2 + u2^2) / 2)) [V].
+    pub rms_u: f64,
+    /// max |u_i| over the run [V].
+    pub peak_u: f64,
+    /// [`max_jump_after_1s`] [V].
+    pub max_u_jump_after_1s: f64,
+    /// True when every signal read was finite.
+    pub all_finite: bool,
+}
+
+impl Score {
+    /// From the times, the tracking errors and their max_i |e_i| ([`position_errors`]) and
+    /// the voltages.
+    pub fn of(
+        t: &[f64],
+        (e, e_max): (&[Vec<f64>; 3], &[f64]),
+        u: [&[f64]; 2],
+        all_finite: bool,
+    ) -> Self {
+        let n = t.len().max(1) as f64;
+        let end = t.last().copied().unwrap_or(0.0);
+        let [e1, e2, _] = e;
+        let rms_e = (e1.iter().zip(e2).map(|(a, b)| a * a + b * b).sum::<f64>() / n).sqrt();
+        let [u1, u2] = u;
+        let rms_u = (u1
+            .iter()
+            .zip(u2)
+            .map(|(a, b)| (a * a + b * b) / 2.0)
+            .sum::<f64>()
+            / n)
+            .sqrt();
+        let peak_u = u1.iter().chain(u2).fold(0.0_f64, |m, x| m.max(x.abs()));
+        Self {
+            stop_time: end,
+            max_e_last5: max_from(t, e_max, end - 5.0),
+            settle_e_paper: settling_time(t, e_max, PAPER.e_bound),
+            rms_e,
+            rms_u,
+            peak_u,
+            max_u_jump_after_1s: max_jump_after_1s(t, u),
+            all_finite,
+        }
+    }
 }
 
 /// A run measured against a [`Claim`].
@@ -197,10 +270,7 @@ impl Metrics {
                 })
         };
         let [u1, u2] = c.u;
-        let jump = (0..n.saturating_sub(1))
-            .filter(|&k| t[k] >= 1.0)
-            .map(|k| (u1[k + 1] - u1[k]).abs().max((u2[k + 1] - u2[k]).abs()))
-            .fold(0.0, f64::max);
+        let jump = max_jump_after_1s(t, c.u);
         let mean_last5 = |a: &[f64], b: &[f64]| {
             let d: Vec<f64> = (0..n)
                 .filter(|&k| t[k] >= last5 - 1e-12)
@@ -306,6 +376,32 @@ mod tests {
         assert_eq!(settling_time(&t, &[1.0, 0.1, 1.0, 0.1], 0.5), Some(3.0));
         assert_eq!(settling_time(&t, &[0.1; 4], 0.5), Some(0.0));
         assert_eq!(settling_time(&t, &[0.1, 0.1, 0.1, 1.0], 0.5), None);
+    }
+
+    /// The score of a made-up run: errors (3, 4) m then 0 (RMS position error 5 / sqrt 2), the
+    /// voltages 1 and -1 V then a jump to 3 V at 1.5 s.
+    #[test]
+    fn a_score_is_computed_from_errors_and_voltages() {
+        let t = [0.0, 1.0, 1.5, 2.0];
+        let e = [
+            vec![3.0, 0.0, 0.0, 0.0],
+            vec![4.0, 0.0, 0.0, 0.0],
+            vec![0.0; 4],
+        ];
+        let e_max = [4.0, 0.0, 0.0, 0.0];
+        let (u1, u2) = ([1.0, 1.0, 1.0, 3.0], [-1.0, -1.0, -1.0, -1.0]);
+        let s = Score::of(&t, (&e, &e_max), [&u1, &u2], true);
+        assert_eq!(s.rms_e, (25.0_f64 / 4.0).sqrt());
+        assert_eq!(s.rms_u, ((1.0 + 1.0 + 1.0 + 5.0) / 4.0_f64).sqrt());
+        assert_eq!(s.peak_u, 3.0);
+        assert_eq!(s.max_u_jump_after_1s, 2.0);
+        assert_eq!(s.settle_e_paper, Some(1.0));
+        assert_eq!(
+            s.max_e_last5,
+            Some(4.0),
+            "a 2 s run's last 5 s is all of it"
+        );
+        assert_eq!(s.stop_time, 2.0);
     }
 
     #[test]
