@@ -66,36 +66,37 @@ pub struct ModelDescription {
     pub model_structure: ModelStructure,
 }
 
-/// The `CoSimulation` element: the capability flags this layer states explicitly.
+/// The `CoSimulation` element: the capability flags this layer states explicitly (each optional
+/// in the XSD, false or 0 when absent).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CoSimulation {
     #[serde(rename = "@modelIdentifier")]
     pub model_identifier: String,
-    #[serde(rename = "@needsExecutionTool")]
+    #[serde(rename = "@needsExecutionTool", default)]
     pub needs_execution_tool: bool,
-    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default)]
     pub can_be_instantiated_only_once_per_process: bool,
-    #[serde(rename = "@canGetAndSetFMUState")]
+    #[serde(rename = "@canGetAndSetFMUState", default)]
     pub can_get_and_set_fmu_state: bool,
-    #[serde(rename = "@canSerializeFMUState")]
+    #[serde(rename = "@canSerializeFMUState", default)]
     pub can_serialize_fmu_state: bool,
-    #[serde(rename = "@providesDirectionalDerivatives")]
+    #[serde(rename = "@providesDirectionalDerivatives", default)]
     pub provides_directional_derivatives: bool,
-    #[serde(rename = "@providesAdjointDerivatives")]
+    #[serde(rename = "@providesAdjointDerivatives", default)]
     pub provides_adjoint_derivatives: bool,
-    #[serde(rename = "@canHandleVariableCommunicationStepSize")]
+    #[serde(rename = "@canHandleVariableCommunicationStepSize", default)]
     pub can_handle_variable_communication_step_size: bool,
-    #[serde(rename = "@maxOutputDerivativeOrder")]
+    #[serde(rename = "@maxOutputDerivativeOrder", default)]
     pub max_output_derivative_order: u32,
-    #[serde(rename = "@providesIntermediateUpdate")]
+    #[serde(rename = "@providesIntermediateUpdate", default)]
     pub provides_intermediate_update: bool,
-    #[serde(rename = "@mightReturnEarlyFromDoStep")]
+    #[serde(rename = "@mightReturnEarlyFromDoStep", default)]
     pub might_return_early_from_do_step: bool,
-    #[serde(rename = "@canReturnEarlyAfterIntermediateUpdate")]
+    #[serde(rename = "@canReturnEarlyAfterIntermediateUpdate", default)]
     pub can_return_early_after_intermediate_update: bool,
-    #[serde(rename = "@hasEventMode")]
+    #[serde(rename = "@hasEventMode", default)]
     pub has_event_mode: bool,
-    #[serde(rename = "@providesEvaluateDiscreteStates")]
+    #[serde(rename = "@providesEvaluateDiscreteStates", default)]
     pub provides_evaluate_discrete_states: bool,
 }
 

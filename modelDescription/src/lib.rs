@@ -48,9 +48,10 @@ pub struct ModelDescription {
         default
     )]
     pub generation_tool: Option<String>,
-    #[serde(rename = "@variableNamingConvention")]
+    #[serde(rename = "@variableNamingConvention", default = "flat")]
     pub variable_naming_convention: String,
-    #[serde(rename = "@numberOfEventIndicators")]
+    /// Optional in the XSD (a Co-Simulation FMU need not say); 0 when absent.
+    #[serde(rename = "@numberOfEventIndicators", default)]
     pub number_of_event_indicators: u32,
     #[serde(rename = "CoSimulation")]
     pub co_simulation: CoSimulation,
@@ -78,30 +79,31 @@ pub struct ModelDescription {
     pub model_structure: ModelStructure,
 }
 
-/// The `CoSimulation` element and its capability flags.
+/// The `CoSimulation` element and its capability flags (each optional in the XSD, false or 0
+/// when absent; written always).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CoSimulation {
     #[serde(rename = "@modelIdentifier")]
     pub model_identifier: String,
-    #[serde(rename = "@needsExecutionTool")]
+    #[serde(rename = "@needsExecutionTool", default)]
     pub needs_execution_tool: bool,
-    #[serde(rename = "@canHandleVariableCommunicationStepSize")]
+    #[serde(rename = "@canHandleVariableCommunicationStepSize", default)]
     pub can_handle_variable_communication_step_size: bool,
-    #[serde(rename = "@canInterpolateInputs")]
+    #[serde(rename = "@canInterpolateInputs", default)]
     pub can_interpolate_inputs: bool,
-    #[serde(rename = "@maxOutputDerivativeOrder")]
+    #[serde(rename = "@maxOutputDerivativeOrder", default)]
     pub max_output_derivative_order: u32,
-    #[serde(rename = "@canRunAsynchronuously")]
+    #[serde(rename = "@canRunAsynchronuously", default)]
     pub can_run_asynchronuously: bool,
-    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default)]
     pub can_be_instantiated_only_once_per_process: bool,
-    #[serde(rename = "@canNotUseMemoryManagementFunctions")]
+    #[serde(rename = "@canNotUseMemoryManagementFunctions", default)]
     pub can_not_use_memory_management_functions: bool,
-    #[serde(rename = "@canGetAndSetFMUstate")]
+    #[serde(rename = "@canGetAndSetFMUstate", default)]
     pub can_get_and_set_fmu_state: bool,
-    #[serde(rename = "@canSerializeFMUstate")]
+    #[serde(rename = "@canSerializeFMUstate", default)]
     pub can_serialize_fmu_state: bool,
-    #[serde(rename = "@providesDirectionalDerivative")]
+    #[serde(rename = "@providesDirectionalDerivative", default)]
     pub provides_directional_derivative: bool,
 }
 
@@ -123,9 +125,9 @@ pub struct ScalarVariable {
         default
     )]
     pub description: Option<String>,
-    #[serde(rename = "@causality")]
+    #[serde(rename = "@causality", default = "local")]
     pub causality: String,
-    #[serde(rename = "@variability")]
+    #[serde(rename = "@variability", default = "continuous")]
     pub variability: String,
     #[serde(rename = "@initial", skip_serializing_if = "Option::is_none", default)]
     pub initial: Option<String>,
@@ -225,6 +227,19 @@ fn read_indices<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<u32>>, D::
         .map(|t| t.parse::<u32>().map_err(serde::de::Error::custom))
         .collect::<Result<Vec<_>, _>>()
         .map(Some)
+}
+
+// The XSD's defaults of the optional attributes that are not false or 0.
+fn flat() -> String {
+    "flat".into()
+}
+
+fn local() -> String {
+    "local".into()
+}
+
+fn continuous() -> String {
+    "continuous".into()
 }
 
 /// Namespace of the content-derived GUIDs (a fixed, arbitrary UUID).
@@ -419,5 +434,39 @@ mod tests {
         let xml = md.to_xml().unwrap();
         assert!(xml.contains("dependencies=\"\""), "{xml}");
         assert_eq!(ModelDescription::from_xml(&xml).unwrap(), md);
+    }
+
+    /// Another tool's description that leaves out every optional attribute reads with the
+    /// XSD's defaults.
+    #[test]
+    fn optional_attributes_take_the_xsd_defaults() {
+        let xml = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="M" guid="{g}">
+  <CoSimulation modelIdentifier="M" canHandleVariableCommunicationStepSize="true"/>
+  <VendorAnnotations><Tool name="t"/></VendorAnnotations>
+  <ModelVariables>
+    <ScalarVariable name="u" valueReference="1" causality="input"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="k" valueReference="2"><Real/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure/>
+</fmiModelDescription>"#;
+        let md = ModelDescription::from_xml(xml).unwrap();
+        let cs = &md.co_simulation;
+        assert!(cs.can_handle_variable_communication_step_size);
+        assert!(!cs.needs_execution_tool && !cs.can_get_and_set_fmu_state);
+        assert_eq!(cs.max_output_derivative_order, 0);
+        assert_eq!(
+            (
+                md.variable_naming_convention.as_str(),
+                md.number_of_event_indicators
+            ),
+            ("flat", 0)
+        );
+        let k = md.variable("k").unwrap().1;
+        assert_eq!(
+            (k.causality.as_str(), k.variability.as_str()),
+            ("local", "continuous")
+        );
+        assert_eq!(md.variable("u").unwrap().1.variability, "continuous");
     }
 }
