@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from ..system import MasterError
 from . import engine, report, spec as specs
 
-__all__ = ["sweep", "run", "connect", "Outcome"]
+__all__ = ["sweep", "run", "dispatch", "connect", "Outcome"]
 
 # Tasks whose worker died are re-run; after this many deaths one task is given up (the
 # scheduler's allowed-failures then decides too).
@@ -108,47 +108,63 @@ def sweep(spec_path, out, fmu_dir, scheduler=None, workers=None, batch=None, pro
 def run(client, n_workers, spec, out, fmu_dir, batch=None, progress=True, scheduler="local"):
     """[`sweep`] of a parsed spec on a connected client ([`connect`]), so that several sweeps
     share one cluster."""
-    from distributed import as_completed
-
     from ..output import Staged
 
     specs.check_parameters(spec, fmu_dir)
     runs = spec.runs()
     fmus = [os.path.join(fmu_dir, f"{c.fmu}.fmu") for c in spec.system.components]
     package = engine.Package.of(spec.system_path, fmus)
-    requests = [spec.request(r) for r in runs]
     started = time.perf_counter()
-    size = batch or max(1, min(50, len(requests) // (4 * max(1, n_workers)) or 1))
-    pkg = client.submit(by_value(engine.hold), package.files, package.digest,
-                        key=f"wmr-package-{package.digest[:16]}", pure=False)
-    futures = [client.submit(by_value(engine.run_batch), pkg, chunk, retries=RETRIES, pure=False,
-                             key=f"wmr-runs-{package.digest[:12]}-{chunk[0]['id']}-{chunk[-1]['id']}")
-               for chunk in _batches(requests, size)]
-    answers = {}
-    bar = None
-    if progress is True:
-        from tqdm import tqdm
-        bar = tqdm(total=len(requests), unit="run", mininterval=0.5)
-    try:
-        for fut in as_completed(futures):
-            try:
-                chunk = fut.result()
-            except Exception as e:  # the engine could not run at all, or the task was given up
-                raise MasterError(f"a batch of runs failed on its worker: {e}") from None
-            for a in chunk:
-                answers[a["id"]] = a
-            fut.release()
-            if bar is not None:
-                bar.update(len(chunk))
-            elif callable(progress):
-                progress(len(answers), len(requests))
-    finally:
-        if bar is not None:
-            bar.close()
-    pkg.release()
+    [answers], size = dispatch(client, n_workers, [(package, [spec.request(r) for r in runs])], batch, progress)
     wall = time.perf_counter() - started
     rows = [report.row(spec, r, answers[r.index]) for r in runs]
     info = {"wall": wall, "workers": n_workers, "batch": size, "scheduler": scheduler}
     with Staged(out) as tmp:
         report.write(spec, rows, tmp, info)
     return Outcome(rows, info)
+
+
+def dispatch(client, n_workers, work, batch=None, progress=True):
+    """The engine's answers to the requests of each (Package, requests) pair of `work`, as one
+    dict per pair from request id to answer, and the batch size used. Every request becomes
+    part of a task on the cluster of `client`; a package travels once. `progress` as
+    [`sweep`]'s, over all requests."""
+    from distributed import as_completed
+
+    total = sum(len(requests) for _, requests in work)
+    size = batch or max(1, min(50, total // (4 * max(1, n_workers)) or 1))
+    holds, futures = [], {}
+    for k, (package, requests) in enumerate(work):
+        pkg = client.submit(by_value(engine.hold), package.files, package.digest,
+                            key=f"wmr-package-{package.digest[:16]}", pure=False)
+        holds.append(pkg)
+        for chunk in _batches(requests, size):
+            fut = client.submit(by_value(engine.run_batch), pkg, chunk, retries=RETRIES, pure=False,
+                                key=f"wmr-runs-{package.digest[:12]}-{chunk[0]['id']}-{chunk[-1]['id']}")
+            futures[fut] = k
+    answers = [{} for _ in work]
+    done = 0
+    bar = None
+    if progress is True:
+        from tqdm import tqdm
+        bar = tqdm(total=total, unit="run", mininterval=0.5)
+    try:
+        for fut in as_completed(list(futures)):
+            try:
+                chunk = fut.result()
+            except Exception as e:  # the engine could not run at all, or the task was given up
+                raise MasterError(f"a batch of runs failed on its worker: {e}") from None
+            for a in chunk:
+                answers[futures[fut]][a["id"]] = a
+            done += len(chunk)
+            fut.release()
+            if bar is not None:
+                bar.update(len(chunk))
+            elif callable(progress):
+                progress(done, total)
+    finally:
+        if bar is not None:
+            bar.close()
+    for pkg in holds:
+        pkg.release()
+    return answers, size

@@ -74,9 +74,13 @@ class Engine:
         self.folder = folder
         self.exe = os.path.join(folder, ENGINE)
         self.proc = None
+        self.log = None
 
     def _start(self):
+        if self.log is not None:
+            self.log.close()
         self.log = open(os.path.join(self.folder, f"engine-{os.getpid()}-{threading.get_ident()}.log"), "ab")
+        self.log_start = self.log.seek(0, os.SEEK_END)  # where this engine's lines begin
         self.proc = subprocess.Popen(
             [self.exe, "--batch", "--system", os.path.join(self.folder, "system.toml"), "--fmu-dir", self.folder],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self.log, text=True, bufsize=1)
@@ -96,14 +100,20 @@ class Engine:
             return json.loads(line)
         code = self.proc.wait()
         self.proc = None
+        self.log.close()
+        with open(self.log.name, "rb") as f:
+            f.seek(self.log_start)
+            said = [line for line in f.read().decode("utf-8", "replace").splitlines() if line.strip()]
         return {"id": request.get("id"), "status": "crashed", "t_end": None, "metrics": None,
-                "message": f"the engine (wmr-cosim --batch) ended with exit status {code} during this run"}
+                "message": f"the engine (wmr-cosim --batch) ended with exit status {code} during this run"
+                           + (f": {said[-1].removeprefix('error: ')}" if said else "")}
 
     def close(self):
         if self.proc is not None:
             self.proc.stdin.close()
             self.proc.wait()
             self.proc = None
+            self.log.close()
 
 
 def hold(files: tuple, digest: str) -> tuple:

@@ -54,7 +54,8 @@ def columns(spec, rows) -> list:
     return head + [k for k in first if k not in head]
 
 
-def _cell(v) -> str:
+def cell(v) -> str:
+    """A value as a CSV cell: empty for None, true/false, floats in full (repr)."""
     if v is None:
         return ""
     if isinstance(v, bool):
@@ -70,7 +71,7 @@ def write_csv(spec, rows, path):
         w = csv.writer(f)
         w.writerow(cols)
         for r in rows:
-            w.writerow([_cell(r.get(c)) for c in cols])
+            w.writerow([cell(r.get(c)) for c in cols])
 
 
 def values(rows, key):
@@ -94,7 +95,7 @@ def _pct_row(label, v, fmt):
 
 def _params(spec, r) -> str:
     """The run's values, floats to 4 significant digits (runs.csv has them in full)."""
-    show = lambda v: format(v, ".4g") if isinstance(v, float) else _cell(v)
+    show = lambda v: format(v, ".4g") if isinstance(v, float) else cell(v)
     return ", ".join(f"{n} = {show(r[n])}" for n in spec.varied)
 
 
@@ -107,7 +108,7 @@ def summary(spec, rows, info) -> str:
     what = (f"a grid over {', '.join(f'`{k}` ({len(v)} values)' for k, v in spec.grid.items())}"
             if spec.kind == "grid" else
             f"{spec.runs_count} Monte-Carlo draws (seed {spec.seed}) of "
-            + ", ".join(f"`{k}` ({d.kind} {', '.join(_cell(a) for a in d.args)})" for k, d in spec.draws.items()))
+            + ", ".join(f"`{k}` ({d.kind} {', '.join(cell(a) for a in d.args)})" for k, d in spec.draws.items()))
     lines = [
         "# Sweep summary", "",
         f"`{os.path.basename(spec.path)}`: system `{spec.system.name}`, parameter set `{spec.parameter_set}`"
@@ -145,7 +146,7 @@ def summary(spec, rows, info) -> str:
                   "|---|---|---|---|---|"]
         for r in failed[:10]:
             msg = (r["message"] or "").replace("|", "\\|")
-            lines.append(f"| {r['run']} | {_params(spec, r)} | {r['status']} | {_cell(r['t_end'])} | {msg} |")
+            lines.append(f"| {r['run']} | {_params(spec, r)} | {r['status']} | {cell(r['t_end'])} | {msg} |")
         lines.append("")
     return "\n".join(lines).rstrip("\n") + "\n"
 
@@ -182,9 +183,9 @@ def plots(spec, rows, out_dir) -> list:
             # The tail error spans decades over a gain grid: a log scale keeps the good corner legible.
             norm = LogNorm() if key == TAIL and np.isfinite(z).any() and np.nanmin(z) > 0 else None
             im = ax.imshow(z, origin="lower", aspect="auto", cmap="viridis", norm=norm)
-            ax.set_xticks(range(len(xs)), [format(x, "g") if isinstance(x, float) else _cell(x) for x in xs],
+            ax.set_xticks(range(len(xs)), [format(x, "g") if isinstance(x, float) else cell(x) for x in xs],
                           rotation=90 if len(xs) > 8 else 0)
-            ax.set_yticks(range(len(ys)), [format(y, "g") if isinstance(y, float) else _cell(y) for y in ys])
+            ax.set_yticks(range(len(ys)), [format(y, "g") if isinstance(y, float) else cell(y) for y in ys])
             ax.set(xlabel=xn, ylabel=yn, title=label)
             for (i, j), val in np.ndenumerate(z if z.size <= 100 else np.empty((0, 0))):
                 ax.text(j, i, "-" if np.isnan(val) else f"{val:.3g}", ha="center", va="center", fontsize=7, color="w")

@@ -106,7 +106,9 @@ def _value(where, v):
     return _number(where, v)
 
 
-def _distribution(where, d) -> Distribution:
+def distribution(where, d) -> Distribution:
+    """A [monte_carlo.parameters] entry (a table with dist = ...) checked, as a Distribution;
+    mistakes are SpecErrors naming `where`."""
     if not isinstance(d, dict) or "dist" not in d:
         raise SpecError(f"{where}: expected a table with dist = normal, uniform, integers or choice")
     kind = d["dist"]
@@ -208,7 +210,7 @@ def parse(data: dict, path: str = "<spec>") -> Spec:
         spec.runs_count, spec.seed = runs, seed
         for name, d in params.items():
             where = f"{path}: monte_carlo.parameters.{name!r}"
-            spec.draws[name] = _distribution(where, d)
+            spec.draws[name] = distribution(where, d)
     return spec
 
 
