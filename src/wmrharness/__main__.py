@@ -13,6 +13,10 @@
                                [--workers N] [--batch K]   (grids and Monte Carlo on Dask)
     python -m wmrharness beyond [--out results/beyond] [--stop 20] [--mc-runs N] [--mc-stop S]
                                 (the paper's controller against the options of results/BEYOND.md)
+    python -m wmrharness score [--paper] [--controller [LABEL=]FMU[,NAME=VALUE...] ...]
+                               --out DIR [--set COMPONENT.NAME=VALUE ...] [--suite SUITE.toml]
+                               [--quick] [--scheduler tcp://HOST:PORT] [--workers N] [--batch K]
+                               (any controller FMU on a fixed suite, SCORECARD.md; docs/scorecard.md)
 
 `--config` names a parameter set of the system. Bad input (an option, a system file, a value
 an FMU refuses) gets a one-line error naming it and exit code 2; nothing is written then. The
@@ -130,6 +134,15 @@ def cmd_beyond(args):
     print(open(os.path.join(args.out, "BEYOND.md")).read(), end="")
 
 
+def cmd_score(args):
+    from .score import paper_candidates, score
+
+    controllers = (paper_candidates(args.fmu_dir) if args.paper else []) + args.controller
+    score(controllers, args.out, args.fmu_dir, sets=args.set, suite_path=args.suite, quick=args.quick,
+          scheduler=args.scheduler, workers=args.workers, batch=args.batch, progress=not args.no_progress)
+    print(open(os.path.join(args.out, "SCORECARD.md")).read(), end="")
+
+
 def main(argv=None):
     from . import paths
     from .master import SCHEMES
@@ -181,6 +194,22 @@ def main(argv=None):
     sw.add_argument("--workers", type=int, help="workers of the local cluster (default: one per core)")
     sw.add_argument("--batch", type=int, help="runs per task (default: from the runs and workers)")
     sw.add_argument("--no-progress", action="store_true")
+    so = sub.add_parser("score", help="score controller FMUs on a fixed suite of paths, sensors, limits, steps and plants")
+    so.add_argument("--controller", action="append", default=[], metavar="[LABEL=]FMU[,NAME=VALUE...]",
+                    help="an FMI 2.0 Co-Simulation FMU with the controller's interface, with values of its parameters "
+                         "(repeat for several)")
+    so.add_argument("--paper", action="store_true",
+                    help="score the paper's controller in each parameter set of systems/wmr_closed_loop.toml and in calm, "
+                         "and the baseline, before the --controller ones")
+    so.add_argument("--out", required=True, help="output folder: SCORECARD.md, score.csv, score.json, figures")
+    so.add_argument("--set", action="append", default=[], metavar="COMPONENT.NAME=VALUE",
+                    help="a value on the loop's reference, plant or sensor in every run")
+    so.add_argument("--suite", help="suite file (default: the package's suite.toml)")
+    so.add_argument("--quick", action="store_true", help="the suite's short runs and few draws (for tests)")
+    so.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local cluster)")
+    so.add_argument("--workers", type=int, help="workers of the local cluster (default: one per core)")
+    so.add_argument("--batch", type=int, help="runs per task (default: from the runs and workers)")
+    so.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
     for flag in ("workers", "batch"):
         if getattr(args, flag, None) is not None and getattr(args, flag) < 1:
@@ -188,7 +217,7 @@ def main(argv=None):
     try:
         {"run": cmd_run, "reproduce": cmd_reproduce, "interface": cmd_interface, "schemes": cmd_schemes,
          "robustness": cmd_robustness, "sweep": cmd_sweep, "beyond": cmd_beyond,
-         "trajectories": cmd_trajectories}[args.cmd](args)
+         "trajectories": cmd_trajectories, "score": cmd_score}[args.cmd](args)
     except MasterError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
