@@ -91,7 +91,7 @@ def test_quick_runs_keep_every_scenario_and_shorten_them():
     (('set = ["plant.saturate=true", "plant.u_max=12.0"]', 'set = ["controller.u_max=12.0"]'), "controller_set"),
     (('"plant.m" = {', '"controller.l2" = {'), "the draws are of the loop"),
     (('name = "snake"', 'name = "circle"'), "'circle' is given twice"),
-    (("runs = 200", "runs = 0"), "monte_carlo].runs"),
+    (("runs = 200", "runs = 0"), "monte_carlo.runs: expected a positive integer"),
 ])
 def test_a_bad_suite_is_one_error_naming_the_key(tmp_path, edit, needle):
     text = open(suites.DEFAULT).read()

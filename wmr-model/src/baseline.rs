@@ -273,10 +273,7 @@ impl Baseline {
         input: ReferenceSample,
     ) -> Result<Self, ParamError> {
         p.validate()?;
-        check::finite("startTime", t0)?;
-        for (n, v) in ["x", "y", "phi"].into_iter().zip(pose) {
-            check::finite(n, v)?;
-        }
+        check::start_pose(t0, pose)?;
         let mut b = Self {
             p,
             design: p.design(),

@@ -118,10 +118,7 @@ impl Controller {
         input: ReferenceSample,
     ) -> Result<Self, ParamError> {
         p.validate()?;
-        check::finite("startTime", t0)?;
-        for (n, v) in ["x", "y", "phi"].into_iter().zip(pose) {
-            check::finite(n, v)?;
-        }
+        check::start_pose(t0, pose)?;
         let c = p.robot.coefficients();
         let mut state = ControllerState::zeroed();
         state.t = t0;

@@ -31,6 +31,15 @@ pub mod check {
         }
     }
 
+    /// The start time and the measured pose x, y, phi a controller starts from: all finite.
+    pub fn start_pose(t0: f64, pose: [f64; 3]) -> Result<(), ParamError> {
+        finite("startTime", t0)?;
+        for (n, v) in ["x", "y", "phi"].into_iter().zip(pose) {
+            finite(n, v)?;
+        }
+        Ok(())
+    }
+
     pub fn positive(name: &'static str, v: f64) -> Result<(), ParamError> {
         finite(name, v)?;
         if v > 0.0 {

@@ -10,7 +10,7 @@ import tomllib
 from dataclasses import dataclass, field
 
 from ..cosim import MasterError
-from ..sweep.spec import Distribution, distribution, literal
+from ..sweep.spec import Distribution, SpecError, literal, monte_carlo
 from ..system import System, system_path
 
 DEFAULT = os.path.join(os.path.dirname(__file__), "suite.toml")
@@ -148,23 +148,16 @@ def parse(data: dict, path: str = "<suite>") -> Suite:
         suite.scenarios.append(_scenario(f"{path}: scenario[{k}]", t, paths, names))
     if "monte_carlo" in data:
         mc = data["monte_carlo"]
-        where = f"{path}: [monte_carlo]"
-        _keys(where, mc, ("name", "description", "runs", "seed", "parameters", "set"))
-        base = {k: mc[k] for k in ("name", "description", "set") if k in mc}
-        suite.monte_carlo = _scenario(where, base, paths, names)
-        runs, seed = mc.get("runs"), mc.get("seed", 0)
-        if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
-            raise SuiteError(f"{where}.runs: expected a positive integer, got {runs!r}")
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise SuiteError(f"{where}.seed: expected a non-negative integer, got {seed!r}")
-        params = mc.get("parameters")
-        if not isinstance(params, dict) or not params:
-            raise SuiteError(f"{where}.parameters: names no parameter")
-        suite.mc_runs, suite.mc_seed = runs, seed
-        for name, d in params.items():
+        where = f"{path}: monte_carlo"
+        try:
+            suite.mc_runs, suite.mc_seed, suite.mc_draws = monte_carlo(where, mc, extra=("name", "description", "set"))
+        except SpecError as e:
+            raise SuiteError(str(e)) from None
+        for name in suite.mc_draws:
             if name.split(".", 1)[0] == CONTROLLER:
                 raise SuiteError(f"{where}.parameters: {name!r}: the draws are of the loop, not of the candidate")
-            suite.mc_draws[name] = distribution(f"{where}.parameters.{name!r}", d)
+        base = {k: mc[k] for k in ("name", "description", "set") if k in mc}
+        suite.monte_carlo = _scenario(where, base, paths, names)
     return suite
 
 

@@ -106,9 +106,7 @@ def _value(where, v):
     return _number(where, v)
 
 
-def distribution(where, d) -> Distribution:
-    """A [monte_carlo.parameters] entry (a table with dist = ...) checked, as a Distribution;
-    mistakes are SpecErrors naming `where`."""
+def _distribution(where, d) -> Distribution:
     if not isinstance(d, dict) or "dist" not in d:
         raise SpecError(f"{where}: expected a table with dist = normal, uniform, integers or choice")
     kind = d["dist"]
@@ -144,6 +142,28 @@ def distribution(where, d) -> Distribution:
     if high < low:
         raise SpecError(f"{where}: high ({high!r}) is below low ({low!r})")
     return Distribution(kind, (low, high))
+
+
+def monte_carlo(where, mc, extra=()) -> tuple:
+    """A [monte_carlo] table (runs, seed, parameters, and the keys `extra` left to the
+    caller) checked, as (runs, seed, {name: Distribution}); mistakes are SpecErrors naming
+    `where`."""
+    if not isinstance(mc, dict):
+        raise SpecError(f"{where}: expected a table")
+    allowed = ("runs", "seed", "parameters", *extra)
+    for key in mc:
+        if key not in allowed:
+            raise SpecError(f"{where}: unknown key {key!r} ({', '.join(allowed)})")
+    runs = mc.get("runs")
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+        raise SpecError(f"{where}.runs: expected a positive integer, got {runs!r}")
+    seed = mc.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise SpecError(f"{where}.seed: expected a non-negative integer, got {seed!r}")
+    params = mc.get("parameters")
+    if not isinstance(params, dict) or not params:
+        raise SpecError(f"{where}.parameters names no parameter")
+    return runs, seed, {name: _distribution(f"{where}.parameters.{name!r}", d) for name, d in params.items()}
 
 
 def _system_path(where, name, spec_dir):
@@ -193,24 +213,8 @@ def parse(data: dict, path: str = "<spec>") -> Spec:
                 raise SpecError(f"{where}: expected a non-empty list of values")
             spec.grid[name] = [_value(f"{where}[{i}]", v) for i, v in enumerate(values)]
     else:
-        mc = data["monte_carlo"]
         spec.kind = "monte_carlo"
-        for key in mc:
-            if key not in ("runs", "seed", "parameters"):
-                raise SpecError(f"{path}: [monte_carlo] has unknown key {key!r} (runs, seed, parameters)")
-        runs = mc.get("runs")
-        if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
-            raise SpecError(f"{path}: monte_carlo.runs: expected a positive integer, got {runs!r}")
-        seed = mc.get("seed", 0)
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise SpecError(f"{path}: monte_carlo.seed: expected a non-negative integer, got {seed!r}")
-        params = mc.get("parameters")
-        if not isinstance(params, dict) or not params:
-            raise SpecError(f"{path}: [monte_carlo.parameters] names no parameter")
-        spec.runs_count, spec.seed = runs, seed
-        for name, d in params.items():
-            where = f"{path}: monte_carlo.parameters.{name!r}"
-            spec.draws[name] = distribution(where, d)
+        spec.runs_count, spec.seed, spec.draws = monte_carlo(f"{path}: monte_carlo", data["monte_carlo"])
     return spec
 
 
