@@ -8,7 +8,9 @@ use fmu_core::{Model, ModelInfo};
 use fmu_decl::{Kind, OwnedValue, Variable};
 use model_description as md;
 
-fn scalar(v: &Variable, vr: u32) -> md::ScalarVariable {
+/// The row of `v` (value reference `vr`); `state` the 1-based index of the state `v` is the
+/// derivative of.
+fn scalar(v: &Variable, vr: u32, state: Option<u32>) -> md::ScalarVariable {
     let kind = match (v.kind, v.start.clone()) {
         (Kind::Real, start) => md::VariableKind::Real(md::RealType {
             unit: v.unit.map(str::to_string),
@@ -19,6 +21,7 @@ fn scalar(v: &Variable, vr: u32) -> md::ScalarVariable {
                 Some(OwnedValue::Real(x)) => Some(x),
                 _ => None,
             },
+            derivative: state,
         }),
         (Kind::Integer, start) => md::VariableKind::Integer(md::IntegerType {
             min: v.min.map(|m| m as i32),
@@ -60,25 +63,40 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
     let table = &fmu_decl::build_table::<M::Vars>();
     check_table::<M>(table)?;
     let info: &ModelInfo = M::info();
+    let states = fmu_decl::continuous_states(table)?;
+    let state_of = |d: usize| states.iter().find(|s| s.1 == d).map(|s| s.0 as u32 + 1);
     let variables = table
         .iter()
         .enumerate()
-        .map(|(i, v)| scalar(v, i as u32))
+        .map(|(i, v)| scalar(v, i as u32, state_of(i)))
         .collect();
-    let mut outputs = Vec::new();
-    let mut initial_unknowns = Vec::new();
-    for (i, deps) in output_dependencies(table)? {
-        let index = i as u32 + 1;
-        outputs.push(md::Unknown {
-            index,
+    let outputs: Vec<md::Unknown> = output_dependencies(table)?
+        .into_iter()
+        .map(|(i, deps)| md::Unknown {
+            index: i as u32 + 1,
             dependencies: Some(deps.iter().map(|&d| d as u32 + 1).collect()),
-        });
-        // Initial values of outputs may depend on every known (parameters and inputs).
-        initial_unknowns.push(md::Unknown {
-            index,
+        })
+        .collect();
+    // The derivatives, in the order of the state vector, each depending on every known (the
+    // states and the inputs: the attribute left out).
+    let derivatives: Vec<md::Unknown> = states
+        .iter()
+        .map(|&(_, d)| md::Unknown {
+            index: d as u32 + 1,
             dependencies: None,
-        });
-    }
+        })
+        .collect();
+    // Section 2.2.8: the outputs and the state derivatives (all calculated here), in index
+    // order, may depend on every known in initialisation mode.
+    let initial_unknowns: Vec<md::Unknown> = table
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == fmu_decl::Causality::Output || v.derivative_of.is_some())
+        .map(|(i, _)| md::Unknown {
+            index: i as u32 + 1,
+            dependencies: None,
+        })
+        .collect();
     let caps = info.capabilities;
     let d = md::ModelDescription {
         fmi_version: "2.0".into(),
@@ -89,6 +107,16 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
         generation_tool: Some(format!("fmi2-cs {}", env!("CARGO_PKG_VERSION"))),
         variable_naming_convention: "flat".into(),
         number_of_event_indicators: 0,
+        model_exchange: M::MODEL_EXCHANGE.then(|| md::ModelExchange {
+            model_identifier: info.model_identifier.into(),
+            needs_execution_tool: false,
+            completed_integrator_step_not_needed: true,
+            can_be_instantiated_only_once_per_process: false,
+            can_not_use_memory_management_functions: true,
+            can_get_and_set_fmu_state: caps.get_set_state,
+            can_serialize_fmu_state: caps.serialize_state,
+            provides_directional_derivative: false,
+        }),
         co_simulation: md::CoSimulation {
             model_identifier: info.model_identifier.into(),
             needs_execution_tool: false,
@@ -108,6 +136,9 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
         model_variables: md::ModelVariables { variables },
         model_structure: md::ModelStructure {
             outputs: (!outputs.is_empty()).then_some(md::Unknowns { unknowns: outputs }),
+            derivatives: (!derivatives.is_empty()).then_some(md::Unknowns {
+                unknowns: derivatives,
+            }),
             initial_unknowns: (!initial_unknowns.is_empty()).then_some(md::Unknowns {
                 unknowns: initial_unknowns,
             }),

@@ -1,6 +1,6 @@
 //! [`export_fmi2!`](crate::export_fmi2): the `#[no_mangle] extern "C"` symbols of one model type.
 
-/// Emits the 34 FMI 2.0 common and Co-Simulation functions for one [`fmu_core::Model`] type. Invoke once,
+/// Emits the 44 FMI 2.0 functions (common, Co-Simulation and Model Exchange) for one [`fmu_core::Model`] type. Invoke once,
 /// in the `cdylib` crate of the FMU.
 #[macro_export]
 macro_rules! export_fmi2 {
@@ -9,6 +9,7 @@ macro_rules! export_fmi2 {
             #![allow(non_snake_case, clippy::missing_safety_doc)]
             use super::*;
             use std::ffi::{c_char, c_int, c_void};
+            use $crate::exchange as me;
             use $crate::ffi;
             use $crate::types::*;
             type M = $model;
@@ -320,6 +321,83 @@ macro_rules! export_fmi2 {
                         v as *mut c_void,
                     )
                 }
+            }
+
+            // Model Exchange (FMI 2.0 section 3.2.1): refused unless instantiated for it.
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterEventMode(c: Fmi2Component) -> c_int {
+                unsafe { me::enter_event_mode::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2NewDiscreteStates(
+                c: Fmi2Component,
+                info: *mut EventInfo,
+            ) -> c_int {
+                unsafe { me::new_discrete_states::<M>(c, info) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: Fmi2Component) -> c_int {
+                unsafe { me::enter_continuous_time_mode::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+                c: Fmi2Component,
+                no_prior: Fmi2Boolean,
+                enter_event_mode: *mut Fmi2Boolean,
+                terminate_simulation: *mut Fmi2Boolean,
+            ) -> c_int {
+                unsafe {
+                    me::completed_integrator_step::<M>(
+                        c,
+                        no_prior,
+                        enter_event_mode,
+                        terminate_simulation,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetTime(c: Fmi2Component, t: f64) -> c_int {
+                unsafe { me::set_time::<M>(c, t) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetContinuousStates(
+                c: Fmi2Component,
+                x: *const f64,
+                n: usize,
+            ) -> c_int {
+                unsafe { me::set_continuous_states::<M>(c, x, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetEventIndicators(
+                c: Fmi2Component,
+                z: *mut f64,
+                n: usize,
+            ) -> c_int {
+                unsafe { me::get_event_indicators::<M>(c, z, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetContinuousStates(
+                c: Fmi2Component,
+                x: *mut f64,
+                n: usize,
+            ) -> c_int {
+                unsafe { me::get_continuous_states::<M>(c, x, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetDerivatives(
+                c: Fmi2Component,
+                dx: *mut f64,
+                n: usize,
+            ) -> c_int {
+                unsafe { me::get_derivatives::<M>(c, dx, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+                c: Fmi2Component,
+                x: *mut f64,
+                n: usize,
+            ) -> c_int {
+                unsafe { me::get_nominals::<M>(c, x, n) }
             }
         }
     };

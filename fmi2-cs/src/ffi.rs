@@ -17,7 +17,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use fmu_core::access::CValue;
 use fmu_core::boundary::{cstr, into_component, null_arg, slice, slice_mut, with};
 use fmu_core::logger::{LogSink, Logger};
-use fmu_core::states::{Function, Version};
+use fmu_core::states::{Function, Interface, Version};
 use fmu_core::{Instance, Model};
 
 use crate::access::Fmi2Bool;
@@ -108,11 +108,20 @@ pub unsafe fn instantiate<M: Model>(
                     .into(),
             );
         }
-        if fmu_type != FMI2_CO_SIMULATION {
-            return refuse(format!(
-                "fmuType = {fmu_type}: this FMU supports only fmi2CoSimulation ({FMI2_CO_SIMULATION})"
-            ));
-        }
+        let interface = match fmu_type {
+            FMI2_CO_SIMULATION => Interface::CoSimulation,
+            FMI2_MODEL_EXCHANGE if M::MODEL_EXCHANGE => Interface::ModelExchange,
+            _ if M::MODEL_EXCHANGE => {
+                return refuse(format!(
+                    "fmuType = {fmu_type}: give fmi2ModelExchange ({FMI2_MODEL_EXCHANGE}) or fmi2CoSimulation ({FMI2_CO_SIMULATION})"
+                ));
+            }
+            _ => {
+                return refuse(format!(
+                    "fmuType = {fmu_type}: this FMU supports only fmi2CoSimulation ({FMI2_CO_SIMULATION})"
+                ));
+            }
+        };
         let expected = match crate::description::model_description_xml::<M>() {
             Ok((_, g)) => g,
             Err(e) => return refuse(format!("internal: cannot build the model description: {e}")),
@@ -127,7 +136,7 @@ pub unsafe fn instantiate<M: Model>(
             }
             None => return refuse("fmuGUID is NULL or not UTF-8".into()),
         }
-        let mut inst = Instance::<M>::new(log, expected);
+        let mut inst = Instance::<M>::new_for(Version::Fmi2, interface, log, expected);
         let has_resources = !M::info().resources.is_empty();
         match unsafe { cstr(resource_location) } {
             Some(r) if !has_resources => inst.event(&format!(

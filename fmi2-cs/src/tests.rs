@@ -11,8 +11,8 @@ use crate::access::Fmi2Bool;
 use fmu_core::logger::{LogSink, Logger};
 use fmu_core::snapshot::Snapshot;
 use fmu_core::{
-    Capabilities, DefaultExperiment, FmiState, Function, Instance, Model, ModelError, ModelInfo,
-    StateReader, StateWriter, Status, StepError, StepReport, Version,
+    Capabilities, DefaultExperiment, FmiState, Function, Instance, Interface, Model, ModelError,
+    ModelInfo, StateReader, StateWriter, Status, StepError, StepReport, Version,
 };
 
 #[derive(Debug, Clone, PartialEq, Declared)]
@@ -309,10 +309,21 @@ fn booleans_and_strings_are_variables_like_the_others() {
 fn the_guard_follows_the_one_table() {
     let (mut i, l) = toy();
     for f in Function::ALL {
-        let allowed = f.allowed().contains(&FmiState::Instantiated);
+        let ours = f.interface().is_none_or(|x| x == Interface::CoSimulation);
+        let allowed = ours && f.allowed().contains(&FmiState::Instantiated);
         assert_eq!(i.require(*f).is_ok(), allowed, "{f:?}");
     }
-    assert!(last(&l).contains("illegal call sequence"));
+    assert_eq!(
+        i.require(Function::GetNominalsOfContinuousStates),
+        Err(Status::Error)
+    );
+    assert!(last(&l).contains(
+        "a Model Exchange function, and this instance was instantiated for Co-Simulation"
+    ));
+    assert_eq!(i.require(Function::DoStep), Err(Status::Error));
+    assert!(last(&l).contains(
+        "illegal call sequence: not allowed in state Instantiated (allowed in: StepComplete)"
+    ));
     assert_eq!(Function::by_name("fmi2DoStep"), Some(Function::DoStep));
     assert_eq!(Function::DoStep.allowed(), [FmiState::StepComplete]);
 }

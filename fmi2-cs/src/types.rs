@@ -23,6 +23,18 @@ pub use fmu_core::Status;
 pub const FMI2_MODEL_EXCHANGE: c_int = 0;
 pub const FMI2_CO_SIMULATION: c_int = 1;
 
+/// fmi2EventInfo (Model Exchange).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EventInfo {
+    pub new_discrete_states_needed: Fmi2Boolean,
+    pub terminate_simulation: Fmi2Boolean,
+    pub nominals_of_continuous_states_changed: Fmi2Boolean,
+    pub values_of_continuous_states_changed: Fmi2Boolean,
+    pub next_event_time_defined: Fmi2Boolean,
+    pub next_event_time: Fmi2Real,
+}
+
 /// fmi2StatusKind.
 pub const FMI2_DO_STEP_STATUS: c_int = 0;
 pub const FMI2_PENDING_STATUS: c_int = 1;

@@ -9,7 +9,7 @@ use fmu_core::declaration::{
     check_table, default_experiment, initial, log_categories, output_dependencies, unit_definitions,
 };
 use fmu_core::{Model, ModelInfo};
-use fmu_decl::{Causality, Kind, OwnedValue, Variable};
+use fmu_decl::{Kind, OwnedValue, Variable};
 use model_description::fmi3 as md;
 
 /// The value reference of the independent variable `time` for a model with `n` declared
@@ -44,8 +44,8 @@ fn var(v: &Variable, vr: u32) -> md::Variable {
         }
         Kind::Boolean | Kind::String => {}
     }
-    // FMI 3.0: an output with initial = calculated has no start value.
-    let start = if v.causality == Causality::Output {
+    // FMI 3.0: an output or local with initial = calculated has no start value.
+    let start = if v.is_calculated() {
         None
     } else {
         v.start.clone()

@@ -78,7 +78,7 @@ pub fn initial(causality: Causality) -> Option<&'static str> {
     match causality {
         Causality::Parameter => Some("exact"),
         Causality::Input => None,
-        Causality::Output => Some("calculated"),
+        Causality::Output | Causality::Local => Some("calculated"),
     }
 }
 

@@ -18,7 +18,7 @@ use fmu_decl::Variable;
 
 use crate::logger::Logger;
 use crate::model::Model;
-use crate::states::{FmiState, Function, Version};
+use crate::states::{FmiState, Function, Interface, Version};
 use crate::status::Status;
 use FmiState::*;
 
@@ -32,6 +32,13 @@ pub struct Instance<M: Model> {
     pub(crate) log: Logger,
     /// The FMI version whose functions created the instance (names in messages, state table).
     pub(crate) version: Version,
+    /// Co-Simulation or Model Exchange, as instantiated.
+    pub(crate) interface: Interface,
+    /// Model Exchange: (state, derivative) value references of the continuous states, in the
+    /// order of the state vector.
+    pub(crate) continuous: Box<[(usize, usize)]>,
+    /// Pre-allocated room for one state vector (to put back states the model refuses).
+    pub(crate) scratch: Box<[f64]>,
     pub(crate) state: FmiState,
     pub(crate) guid: String,
     pub(crate) start_time: f64,
@@ -40,7 +47,7 @@ pub struct Instance<M: Model> {
     /// The model's variable table, indexed by value reference. Owned by the instance (not a
     /// static cache), so nothing of it outlives fmi2FreeInstance.
     pub(crate) table: Arc<[Variable]>,
-    /// The value references of the outputs, checked after every calculation.
+    /// The value references of the outputs and locals, checked after every calculation.
     pub(crate) outputs: Box<[usize]>,
     /// Every variable's value (parameters and inputs as set, outputs as last calculated).
     pub(crate) vars: M::Vars,
@@ -72,14 +79,27 @@ impl<M: Model> Instance<M> {
     /// An instance created through the functions of FMI version `version`; `guid` is the
     /// GUID (FMI 2.0) or instantiation token (FMI 3.0) its snapshots carry.
     pub fn new_in(version: Version, log: Logger, guid: String) -> Self {
+        Self::new_for(version, Interface::CoSimulation, log, guid)
+    }
+
+    /// An instance of `interface` (a Model Exchange one only of a model that has it,
+    /// [`Model::MODEL_EXCHANGE`]: the layer checks before).
+    pub fn new_for(version: Version, interface: Interface, log: Logger, guid: String) -> Self {
         let info = M::info();
         let table: Arc<[Variable]> = fmu_decl::build_table::<M::Vars>().into();
         let outputs = (0..table.len())
-            .filter(|&i| table[i].causality == fmu_decl::Causality::Output)
+            .filter(|&i| table[i].is_calculated())
             .collect();
+        let continuous: Box<[(usize, usize)]> = fmu_decl::continuous_states(&table)
+            .expect("the declaration is checked when the description is built")
+            .into();
+        let scratch = vec![0.0; continuous.len()].into();
         let mut i = Self {
             log,
             version,
+            interface,
+            continuous,
+            scratch,
             state: Instantiated,
             guid,
             start_time: 0.0,
@@ -100,8 +120,10 @@ impl<M: Model> Instance<M> {
             resources: None,
         };
         i.event(&format!(
-            "instantiated {} ({})",
-            info.model_name, info.model_identifier
+            "instantiated {} ({}) for {}",
+            info.model_name,
+            info.model_identifier,
+            interface.name()
         ));
         i
     }
@@ -112,6 +134,10 @@ impl<M: Model> Instance<M> {
 
     pub fn version(&self) -> Version {
         self.version
+    }
+
+    pub fn interface(&self) -> Interface {
+        self.interface
     }
 
     /// True once a step diverged: the instance cannot go on with these parameters.
@@ -179,8 +205,19 @@ impl<M: Model> Instance<M> {
         status
     }
 
-    /// Err(Error) with "illegal call sequence" unless the table allows `f` in this state.
+    /// Err(Error) with "illegal call sequence" unless the table allows `f` in this state (and
+    /// `f` belongs to the instance's interface).
     pub fn require(&mut self, f: Function) -> Result<(), Status> {
+        if let Some(i) = f.interface()
+            && i != self.interface
+        {
+            let why = format!(
+                "illegal call: a {} function, and this instance was instantiated for {}",
+                i.name(),
+                self.interface.name()
+            );
+            return Err(self.fail(Status::Error, self.name(f), &why));
+        }
         self.require_in(f.allowed_in(self.version), self.name(f))
     }
 
@@ -196,7 +233,11 @@ impl<M: Model> Instance<M> {
                 v.prefix()
             )
         } else {
-            let names: Vec<_> = allowed.iter().map(|s| s.name_in(v)).collect();
+            let names: Vec<_> = allowed
+                .iter()
+                .filter(|s| self.interface.has(**s))
+                .map(|s| s.name_in(v))
+                .collect();
             let how = match v.state_after_error() {
                 Some(s) if s == self.state => format!(
                     "; an instance enters {} by {} or when a call returns {}Error, and leaves it by {} or {}",
@@ -219,6 +260,16 @@ impl<M: Model> Instance<M> {
             )
         };
         Err(self.fail(Status::Error, name, &msg))
+    }
+
+    /// The Error of `f` when the instance has no model (a call the table allows only after
+    /// initialisation found none: a bug of the layer, reported, not a panic).
+    pub(crate) fn no_model(&mut self, f: Function) -> Status {
+        self.fail(
+            Status::Error,
+            self.name(f),
+            "the instance has no initialised model",
+        )
     }
 
     /// The test feature's injected fault, if the model asks for one in `f`.
@@ -385,7 +436,7 @@ impl<M: Model> Instance<M> {
         } else {
             self.model.clone()
         };
-        self.state = StepComplete;
+        self.state = self.interface.initialized();
         self.time = self.start_time;
         self.last_successful_time = self.start_time;
         self.terminated = false;

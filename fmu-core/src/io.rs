@@ -41,14 +41,15 @@ impl<M: Model> Instance<M> {
     fn prepare_get(&mut self, f: Function, kind: Kind, vrs: &[u32]) -> Result<(), Status> {
         self.require(f)?;
         let table = self.table.clone();
-        let mut needs_outputs = false;
+        let (mut needs_outputs, mut needs_derivatives) = (false, false);
         for &vr in vrs {
             let why = match row_of(vr, kind, &table) {
                 Ok(v) if self.state == FmiState::Instantiated && v.start.is_none() => {
                     self.no_start_value(v.name)
                 }
                 Ok(v) => {
-                    needs_outputs |= v.causality == Causality::Output;
+                    needs_outputs |= v.is_calculated();
+                    needs_derivatives |= v.derivative_of.is_some();
                     continue;
                 }
                 Err(msg) => msg,
@@ -56,7 +57,9 @@ impl<M: Model> Instance<M> {
             return Err(self.fail(Status::Error, self.name(f), &why));
         }
         self.maybe_panic(f);
-        if needs_outputs {
+        if needs_derivatives {
+            self.refresh_derivatives(f)?;
+        } else if needs_outputs {
             self.refresh_outputs(f)?;
         }
         Ok(())
@@ -96,8 +99,25 @@ impl<M: Model> Instance<M> {
     /// The reason why `var` may not be set to `value` now, if any.
     fn settable(&self, var: &Variable, value: Value<'_>) -> Option<String> {
         match var.causality {
-            Causality::Output => {
-                return Some(format!("`{}` is an output and cannot be set", var.name));
+            Causality::Output | Causality::Local => {
+                return Some(format!(
+                    "`{}` is {} and cannot be set",
+                    var.name,
+                    if var.causality == Causality::Output {
+                        "an output"
+                    } else {
+                        "a local variable"
+                    }
+                ));
+            }
+            _ if self.state == FmiState::ContinuousTimeMode
+                && !(var.causality == Causality::Input
+                    && var.variability == Variability::Continuous) =>
+            {
+                return Some(format!(
+                    "`{}` is not a continuous-time input: in ContinuousTimeMode only those can be set (FMI 2.0 section 3.2.3); set it in EventMode",
+                    var.name
+                ));
             }
             Causality::Parameter
                 if var.variability == Variability::Fixed

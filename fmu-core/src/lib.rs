@@ -23,6 +23,7 @@ pub mod archive;
 pub mod boundary;
 pub mod declaration;
 pub mod error;
+pub mod exchange;
 pub mod fmu_state;
 pub mod idle;
 pub mod instance;
@@ -43,5 +44,5 @@ pub use model::{
     StepReport,
 };
 pub use record::{StateReader, StateWriter};
-pub use states::{FmiState, Function, Version};
+pub use states::{FmiState, Function, Interface, Version};
 pub use status::Status;

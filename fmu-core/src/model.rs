@@ -137,6 +137,42 @@ pub trait Model: Clone + Send + Sized + 'static {
     /// Reads a state written by [`Model::save_state`] into a freshly configured model.
     fn load_state(&mut self, r: &mut StateReader) -> Result<(), ModelError>;
 
+    /// Whether the model also offers Model Exchange: the importer's solver integrates its
+    /// continuous states, the states of its declared derivatives
+    /// ([`fmu_decl::continuous_states`], which give the order of the state vector). Such a
+    /// model implements the four methods below; `calculate` writes the outputs from the
+    /// time and states they set.
+    const MODEL_EXCHANGE: bool = false;
+
+    /// Model Exchange: the time the next evaluation is at.
+    fn set_time(&mut self, t: f64) {
+        let _ = t;
+    }
+
+    /// Model Exchange: the continuous states into `x` (one per declared derivative, in order).
+    fn continuous_states(&self, x: &mut [f64]) {
+        let _ = x;
+    }
+
+    /// Model Exchange: the continuous states from `x`; checked by the layer through
+    /// [`Model::health`] after (and put back if unhealthy).
+    fn set_continuous_states(&mut self, x: &[f64]) {
+        let _ = x;
+    }
+
+    /// Writes the declared derivatives into `vars` for the present time, states and inputs of
+    /// `vars`. Must not allocate.
+    fn derivatives(&self, vars: &mut Self::Vars) {
+        let _ = vars;
+    }
+
+    /// The nominal magnitude of each continuous state for the values of `vars` (default 1,
+    /// FMI 2.0 section 3.2.2); also asked before initialisation.
+    fn nominals(vars: &Self::Vars, n: &mut [f64]) {
+        let _ = vars;
+        n.fill(1.0);
+    }
+
     /// A deliberately injected fault for tests of the panic barrier (never true otherwise):
     /// the layer panics in the entry point named, after its checks.
     fn injected_panic(_vars: &Self::Vars, _function: &str) -> bool {

@@ -10,7 +10,7 @@
 //! A buffer from another model or version, a truncated or altered one, or one whose contents
 //! break the model's declared ranges is refused with the reason.
 
-use fmu_decl::{Causality, Declared, Kind, Value, Variable};
+use fmu_decl::{Declared, Kind, Value, Variable};
 
 use crate::instance::Instance;
 use crate::model::{Model, ModelError};
@@ -181,7 +181,7 @@ impl<M: Model> Snapshot<M> {
                     Value::String(text)
                 }
             };
-            if var.causality != Causality::Output
+            if !var.is_calculated()
                 && let Some(x) = value.as_f64()
             {
                 if !x.is_finite() {
@@ -292,10 +292,24 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
+    /// Why `snap` cannot be this instance's state: taken in a state of the other interface.
+    fn foreign_state(&self, snap: &Snapshot<M>) -> Option<String> {
+        (!self.interface.has(snap.state)).then(|| {
+            format!(
+                "the FMU state was taken in state {}, which a {} instance does not have",
+                snap.state.name_in(self.version),
+                self.interface.name()
+            )
+        })
+    }
+
     /// fmi2SetFMUstate.
     pub fn restore(&mut self, snap: &Snapshot<M>) -> Status {
         if let Err(s) = self.require_state_capability(Function::SetFMUstate) {
             return s;
+        }
+        if let Some(why) = self.foreign_state(snap) {
+            return self.fail(Status::Error, self.name(Function::SetFMUstate), &why);
         }
         self.maybe_panic(Function::SetFMUstate);
         self.state = snap.state;
@@ -333,7 +347,15 @@ impl<M: Model> Instance<M> {
     pub fn deserialize(&mut self, bytes: &[u8]) -> Result<Snapshot<M>, Status> {
         const F: Function = Function::DeSerializeFMUstate;
         self.require_state_capability(F)?;
-        Snapshot::deserialize(bytes, &self.guid, &self.table, &self.environment())
-            .map_err(|e| self.fail(Status::Error, self.name(F), &e.0))
+        let snap = Snapshot::deserialize(bytes, &self.guid, &self.table, &self.environment())
+            .map_err(|e| self.fail(Status::Error, self.name(F), &e.0))?;
+        match self.foreign_state(&snap) {
+            None => Ok(snap),
+            Some(why) => Err(self.fail(
+                Status::Error,
+                self.name(F),
+                &format!("serialized FMU state refused: {why}"),
+            )),
+        }
     }
 }

@@ -1,10 +1,48 @@
-//! The Co-Simulation state machines of FMI 2.0 and FMI 3.0 as one table: per function, its C
-//! name and the states it may be called in, for each version, each row resting on its own
-//! standard's text (FMI 2.0.5 section 4.2.4, "State Machine of Calling Sequence from Master to
-//! Slave"; FMI 3.0.2 sections 2.3 and 4.2, restricted to the states an FMU without event mode,
-//! clocks or early return has). Where the two texts differ the row has two rules; where they
+//! The state machines of FMI 2.0 (Co-Simulation and Model Exchange) and FMI 3.0 (Co-Simulation)
+//! as one table: per function, its C name and the states it may be called in, for each
+//! version, each row resting on its own standard's text (FMI 2.0.5 section 4.2.4, "State
+//! Machine of Calling Sequence from Master to Slave", and section 3.2.3 for Model Exchange; FMI
+//! 3.0.2 sections 2.3 and 4.2, restricted to the states an FMU without event mode, clocks or
+//! early return has). An instance of one interface never enters the other's states (StepComplete
+//! is Co-Simulation's, EventMode and ContinuousTimeMode are Model Exchange's), so one list per
+//! function serves both; a function of one interface called on an instance of the other is
+//! refused by [`Function::interface`] first. Where the two texts differ the row has two rules; where they
 //! agree it names one. What an error does to the state is [`Version::state_after_error`]. The
 //! guard of every entry point and the hostile-importer tests read the same table.
+
+/// The interface an instance was instantiated for (FMI 2.0's fmuType).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interface {
+    CoSimulation,
+    ModelExchange,
+}
+
+impl Interface {
+    pub fn name(self) -> &'static str {
+        match self {
+            Interface::CoSimulation => "Co-Simulation",
+            Interface::ModelExchange => "Model Exchange",
+        }
+    }
+
+    /// The state fmi2ExitInitializationMode leaves an instance in: StepComplete (FMI 2.0
+    /// section 4.2.4) or EventMode (section 3.2.3: "the FMU is in Event Mode").
+    pub fn initialized(self) -> FmiState {
+        match self {
+            Interface::CoSimulation => FmiState::StepComplete,
+            Interface::ModelExchange => FmiState::EventMode,
+        }
+    }
+
+    /// Whether an instance of this interface can be in state `s`.
+    pub fn has(self, s: FmiState) -> bool {
+        match s {
+            FmiState::StepComplete => self == Interface::CoSimulation,
+            FmiState::EventMode | FmiState::ContinuousTimeMode => self == Interface::ModelExchange,
+            _ => true,
+        }
+    }
+}
 
 /// The FMI version an instance was created through: it names the functions and states in
 /// messages and chooses the column of the table.
@@ -52,15 +90,21 @@ pub enum FmiState {
     StepComplete = 2,
     Terminated = 3,
     Fatal = 5,
+    /// Model Exchange (FMI 2.0 section 3.2.3): after initialisation and at events.
+    EventMode = 6,
+    /// Model Exchange: while the importer's solver integrates the continuous states.
+    ContinuousTimeMode = 7,
 }
 
 impl FmiState {
     /// The states an instance can be saved in (Fatal refuses fmi2GetFMUstate).
-    pub const LIVE: [FmiState; 4] = [
+    pub const LIVE: [FmiState; 6] = [
         FmiState::Instantiated,
         FmiState::InitializationMode,
         FmiState::StepComplete,
         FmiState::Terminated,
+        FmiState::EventMode,
+        FmiState::ContinuousTimeMode,
     ];
 
     /// The FMI 2.0 name.
@@ -76,6 +120,8 @@ impl FmiState {
             (FmiState::StepComplete, Version::Fmi3) => "StepMode",
             (FmiState::Terminated, _) => "Terminated",
             (FmiState::Fatal, _) => "Fatal",
+            (FmiState::EventMode, _) => "EventMode",
+            (FmiState::ContinuousTimeMode, _) => "ContinuousTimeMode",
         }
     }
 
@@ -93,8 +139,18 @@ use FmiState::*;
 // The rules of more than one function. A comment names the text each rests on.
 
 /// FMI 2.0, fmi2Get*: initializationMode, stepComplete, terminated (section 4.2.4; its error and
-/// stepFailed states do not occur here). Not in instantiated.
-const GET_FMI2: &[FmiState] = &[InitializationMode, StepComplete, Terminated];
+/// stepFailed states do not occur here), and Model Exchange's eventMode and continuousTimeMode
+/// (section 3.2.3). Not in instantiated.
+const GET_FMI2: &[FmiState] = &[
+    InitializationMode,
+    StepComplete,
+    Terminated,
+    EventMode,
+    ContinuousTimeMode,
+];
+/// Co-Simulation's part of GET_FMI2 (fmi3GetDirectionalDerivative: FMI 3.0 sections 2.3.3,
+/// 4.2.1 and 2.3.8).
+const GET_CS: &[FmiState] = &[InitializationMode, StepComplete, Terminated];
 /// FMI 3.0, fmi3Get*: also in Instantiated, for variables with a start value (section 2.3.2's
 /// table: "Get variable start values as defined in modelDescription.xml"; which variables have
 /// one is the getters' check), then Initialization Mode (2.3.3), Step Mode (4.2.1) and
@@ -108,6 +164,17 @@ const GET_FMI3: &[FmiState] = &[Instantiated, InitializationMode, StepComplete, 
 /// Which variables each state accepts (fixed parameters before initialisation only) is
 /// the setters' check.
 const SETTABLE: &[FmiState] = &[Instantiated, InitializationMode, StepComplete];
+/// fmi2Set* of a Model Exchange instance (FMI 2.0 section 3.2.3): instantiated,
+/// initializationMode, eventMode (inputs and tunable parameters) and continuousTimeMode
+/// (continuous Real inputs only: the setters' check). A Co-Simulation instance is never in the
+/// last two, so this one list serves both interfaces.
+const SETTABLE_FMI2: &[FmiState] = &[
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    EventMode,
+    ContinuousTimeMode,
+];
 /// The super state FMU State Settable: every live state (FMI 2.0 section 4.2.4 lists
 /// fmi2SetDebugLogging, fmi2Reset and the FMU-state functions in each of its states; FMI 3.0
 /// section 2.3.1 allows fmi3SetDebugLogging, fmi3Reset and the FMU-state functions in the super
@@ -121,6 +188,28 @@ const STATUS: &[FmiState] = &[StepComplete, Terminated];
 /// (FMI 3.0 section 4.2.1) and fmi3Terminate in the super state Initialized (2.3.4), which for an
 /// FMU without event mode is Step Mode.
 const STEPPING: &[FmiState] = &[StepComplete];
+/// fmi2Terminate: stepComplete (Co-Simulation, section 4.2.4), eventMode and continuousTimeMode
+/// (Model Exchange, section 3.2.3).
+const TERMINATE_FMI2: &[FmiState] = &[StepComplete, EventMode, ContinuousTimeMode];
+/// Model Exchange, FMI 2.0 section 3.2.3: fmi2EnterEventMode and fmi2SetTime in eventMode and
+/// continuousTimeMode.
+const EVENT_OR_CONTINUOUS: &[FmiState] = &[EventMode, ContinuousTimeMode];
+/// fmi2NewDiscreteStates and fmi2EnterContinuousTimeMode in eventMode.
+const EVENT: &[FmiState] = &[EventMode];
+/// fmi2CompletedIntegratorStep and fmi2SetContinuousStates in continuousTimeMode.
+const CONTINUOUS: &[FmiState] = &[ContinuousTimeMode];
+/// fmi2GetEventIndicators and fmi2GetContinuousStates: initializationMode, eventMode,
+/// continuousTimeMode, terminated.
+const STATES_READABLE: &[FmiState] = &[
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+    Terminated,
+];
+/// fmi2GetDerivatives: eventMode, continuousTimeMode, terminated (not initializationMode).
+const DERIVATIVES: &[FmiState] = &[EventMode, ContinuousTimeMode, Terminated];
+/// fmi2GetNominalsOfContinuousStates: instantiated, eventMode, continuousTimeMode, terminated.
+const NOMINALS: &[FmiState] = &[Instantiated, EventMode, ContinuousTimeMode, Terminated];
 /// fmi2CancelStep needs a step in progress, which a synchronous FMU never has; a function the
 /// version does not have.
 const NONE: &[FmiState] = &[];
@@ -174,16 +263,16 @@ functions! {
     SetupExperiment = "fmi2SetupExperiment" &[Instantiated], "" NONE;
     EnterInitializationMode = "fmi2EnterInitializationMode" &[Instantiated], "fmi3EnterInitializationMode" &[Instantiated];
     ExitInitializationMode = "fmi2ExitInitializationMode" &[InitializationMode], "fmi3ExitInitializationMode" &[InitializationMode];
-    Terminate = "fmi2Terminate" STEPPING, "fmi3Terminate" STEPPING;
+    Terminate = "fmi2Terminate" TERMINATE_FMI2, "fmi3Terminate" STEPPING;
     Reset = "fmi2Reset" LIVE, "fmi3Reset" LIVE;
     GetReal = "fmi2GetReal" GET_FMI2, "fmi3GetFloat64" GET_FMI3;
     GetInteger = "fmi2GetInteger" GET_FMI2, "fmi3GetInt32" GET_FMI3;
     GetBoolean = "fmi2GetBoolean" GET_FMI2, "fmi3GetBoolean" GET_FMI3;
     GetString = "fmi2GetString" GET_FMI2, "fmi3GetString" GET_FMI3;
-    SetReal = "fmi2SetReal" SETTABLE, "fmi3SetFloat64" SETTABLE;
-    SetInteger = "fmi2SetInteger" SETTABLE, "fmi3SetInt32" SETTABLE;
-    SetBoolean = "fmi2SetBoolean" SETTABLE, "fmi3SetBoolean" SETTABLE;
-    SetString = "fmi2SetString" SETTABLE, "fmi3SetString" SETTABLE;
+    SetReal = "fmi2SetReal" SETTABLE_FMI2, "fmi3SetFloat64" SETTABLE;
+    SetInteger = "fmi2SetInteger" SETTABLE_FMI2, "fmi3SetInt32" SETTABLE;
+    SetBoolean = "fmi2SetBoolean" SETTABLE_FMI2, "fmi3SetBoolean" SETTABLE;
+    SetString = "fmi2SetString" SETTABLE_FMI2, "fmi3SetString" SETTABLE;
     GetFMUstate = "fmi2GetFMUstate" LIVE, "fmi3GetFMUState" LIVE;
     SetFMUstate = "fmi2SetFMUstate" LIVE, "fmi3SetFMUState" LIVE;
     FreeFMUstate = "fmi2FreeFMUstate" LIVE, "fmi3FreeFMUState" LIVE;
@@ -192,7 +281,7 @@ functions! {
     DeSerializeFMUstate = "fmi2DeSerializeFMUstate" LIVE, "fmi3DeserializeFMUState" LIVE;
     // Not provided by these FMUs (refused with that reason where the table allows the call):
     // FMI 2.0 section 4.2.4 and FMI 3.0 sections 2.3.3, 4.2.1 and 2.3.8 (not Instantiated).
-    GetDirectionalDerivative = "fmi2GetDirectionalDerivative" GET_FMI2, "fmi3GetDirectionalDerivative" GET_FMI2;
+    GetDirectionalDerivative = "fmi2GetDirectionalDerivative" GET_FMI2, "fmi3GetDirectionalDerivative" GET_CS;
     SetRealInputDerivatives = "fmi2SetRealInputDerivatives" SETTABLE, "" NONE;
     GetRealOutputDerivatives = "fmi2GetRealOutputDerivatives" STATUS, "fmi3GetOutputDerivatives" STATUS;
     DoStep = "fmi2DoStep" STEPPING, "fmi3DoStep" STEPPING;
@@ -202,9 +291,47 @@ functions! {
     GetIntegerStatus = "fmi2GetIntegerStatus" STATUS, "" NONE;
     GetBooleanStatus = "fmi2GetBooleanStatus" STATUS, "" NONE;
     GetStringStatus = "fmi2GetStringStatus" STATUS, "" NONE;
+    // Model Exchange (FMI 2.0 section 3.2.3; the FMI 3.0 build is Co-Simulation only).
+    EnterEventMode = "fmi2EnterEventMode" EVENT_OR_CONTINUOUS, "" NONE;
+    NewDiscreteStates = "fmi2NewDiscreteStates" EVENT, "" NONE;
+    EnterContinuousTimeMode = "fmi2EnterContinuousTimeMode" EVENT, "" NONE;
+    CompletedIntegratorStep = "fmi2CompletedIntegratorStep" CONTINUOUS, "" NONE;
+    SetTime = "fmi2SetTime" EVENT_OR_CONTINUOUS, "" NONE;
+    SetContinuousStates = "fmi2SetContinuousStates" CONTINUOUS, "" NONE;
+    GetEventIndicators = "fmi2GetEventIndicators" STATES_READABLE, "" NONE;
+    GetContinuousStates = "fmi2GetContinuousStates" STATES_READABLE, "" NONE;
+    GetDerivatives = "fmi2GetDerivatives" DERIVATIVES, "" NONE;
+    GetNominalsOfContinuousStates = "fmi2GetNominalsOfContinuousStates" NOMINALS, "" NONE;
 }
 
 impl Function {
+    /// The interface the function belongs to; `None` for the functions both have.
+    pub fn interface(self) -> Option<Interface> {
+        use Function::*;
+        match self {
+            DoStep
+            | CancelStep
+            | GetStatus
+            | GetRealStatus
+            | GetIntegerStatus
+            | GetBooleanStatus
+            | GetStringStatus
+            | SetRealInputDerivatives
+            | GetRealOutputDerivatives => Some(Interface::CoSimulation),
+            EnterEventMode
+            | NewDiscreteStates
+            | EnterContinuousTimeMode
+            | CompletedIntegratorStep
+            | SetTime
+            | SetContinuousStates
+            | GetEventIndicators
+            | GetContinuousStates
+            | GetDerivatives
+            | GetNominalsOfContinuousStates => Some(Interface::ModelExchange),
+            _ => None,
+        }
+    }
+
     /// The function called `name` in either version (for tests and tools that hold C names).
     pub fn by_name(name: &str) -> Option<Function> {
         Self::ALL

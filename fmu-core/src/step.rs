@@ -57,11 +57,7 @@ impl<M: Model> Instance<M> {
         }
         self.maybe_panic(F);
         let Some(model) = self.model.as_mut() else {
-            return self.fail(
-                Status::Error,
-                self.name(F),
-                "the instance has no initialised model",
-            );
+            return self.no_model(F);
         };
         let outcome = if M::RESTORES_FAILED_STEPS {
             model.do_step(&self.vars, t, h)

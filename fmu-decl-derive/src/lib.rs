@@ -3,7 +3,8 @@
 //! the start values, and a `<Struct>Names` struct of the variables' names.
 //!
 //! Keys of `#[var(...)]`:
-//! - `parameter` (the default), `input`, `output`: the causality;
+//! - `parameter` (the default), `input`, `output`, `local`: the causality;
+//! - `derivative = "x"`: a local that is the time derivative of the continuous state `x`;
 //! - `name = "I"`: the variable's name (default: the field's name);
 //! - `unit = "m"`, `min = EXPR`, `max = EXPR`, `start = EXPR`;
 //! - `description = "..."` (default: the field's doc comment);
@@ -39,6 +40,7 @@ struct Spec {
     start: Option<Expr>,
     description: Option<LitStr>,
     depends: Vec<LitStr>,
+    derivative: Option<LitStr>,
     variability: Option<LitStr>,
     flatten: bool,
     skip: bool,
@@ -53,13 +55,14 @@ fn parse_spec(attr: &syn::Attribute) -> syn::Result<Spec> {
             .map(|i| i.to_string())
             .unwrap_or_default();
         match key.as_str() {
-            "parameter" | "input" | "output" => {
+            "parameter" | "input" | "output" | "local" => {
                 if s.causality.is_some() {
                     return Err(meta.error("causality given twice"));
                 }
                 s.causality = Some(match key.as_str() {
                     "parameter" => "Parameter",
                     "input" => "Input",
+                    "local" => "Local",
                     _ => "Output",
                 });
             }
@@ -69,6 +72,7 @@ fn parse_spec(attr: &syn::Attribute) -> syn::Result<Spec> {
             "unit" => s.unit = Some(meta.value()?.parse()?),
             "description" => s.description = Some(meta.value()?.parse()?),
             "variability" => s.variability = Some(meta.value()?.parse()?),
+            "derivative" => s.derivative = Some(meta.value()?.parse()?),
             "min" => s.min = Some(meta.value()?.parse()?),
             "max" => s.max = Some(meta.value()?.parse()?),
             "start" => s.start = Some(meta.value()?.parse()?),
@@ -180,6 +184,7 @@ fn row(
     let unit = opt_str(&s.unit);
     let (min, max) = (opt_f64(&s.min), opt_f64(&s.max));
     let deps = &s.depends;
+    let derivative = opt_str(&s.derivative);
     Ok(quote! {
         out.push(::fmu_decl::Variable {
             name: #name,
@@ -192,6 +197,7 @@ fn row(
             description: #description,
             depends_on: &[#(#deps),*],
             start: ::core::option::Option::None,
+            derivative_of: #derivative,
         });
     })
 }

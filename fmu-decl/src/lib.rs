@@ -61,6 +61,9 @@ pub enum Causality {
     Parameter,
     Input,
     Output,
+    /// Calculated like an output but not for connecting: the derivatives of the continuous
+    /// states.
+    Local,
 }
 
 impl Causality {
@@ -69,6 +72,7 @@ impl Causality {
             Causality::Parameter => "parameter",
             Causality::Input => "input",
             Causality::Output => "output",
+            Causality::Local => "local",
         }
     }
 }
@@ -212,8 +216,19 @@ pub struct Variable {
     pub description: &'static str,
     /// For outputs: the inputs it depends on directly (direct feedthrough).
     pub depends_on: &'static [&'static str],
-    /// The start value (from the struct's `Default`); `None` for outputs, which are calculated.
+    /// The start value (from the struct's `Default`); `None` for outputs and locals, which are
+    /// calculated.
     pub start: Option<OwnedValue>,
+    /// For the derivative of a continuous state: the state's name (the state vector of Model
+    /// Exchange is the states in the order of their derivatives, [`continuous_states`]).
+    pub derivative_of: Option<&'static str>,
+}
+
+impl Variable {
+    /// Outputs and locals: written by the model, never set.
+    pub fn is_calculated(&self) -> bool {
+        matches!(self.causality, Causality::Output | Causality::Local)
+    }
 }
 
 impl Variable {
@@ -407,7 +422,7 @@ pub fn build_table<T: Declared>() -> Vec<Variable> {
     T::rows(&mut rows);
     let defaults = T::default();
     for (i, row) in rows.iter_mut().enumerate() {
-        if row.causality != Causality::Output {
+        if !row.is_calculated() {
             row.start = defaults.get(i).map(|v| v.to_owned());
         }
     }
@@ -457,7 +472,44 @@ pub fn check_table(table: &[Variable]) -> Result<(), String> {
             }
         }
     }
-    Ok(())
+    continuous_states(table).map(|_| ())
+}
+
+/// The continuous states of a table, as (state, derivative) positions in the order of the
+/// derivatives' declaration: the state vector of Model Exchange. A derivative is a Real local
+/// naming, once, a Real continuous output or local that is no derivative itself.
+pub fn continuous_states(table: &[Variable]) -> Result<Vec<(usize, usize)>, String> {
+    let mut out: Vec<(usize, usize)> = Vec::new();
+    for (d, v) in table.iter().enumerate() {
+        let Some(state) = v.derivative_of else {
+            continue;
+        };
+        if v.kind != Kind::Real || v.causality != Causality::Local {
+            return Err(format!("`{}`: a derivative is a Real local", v.name));
+        }
+        let Some(s) = table.iter().position(|w| w.name == state) else {
+            return Err(format!(
+                "`{}` is the derivative of `{state}`, which is not declared",
+                v.name
+            ));
+        };
+        let w = &table[s];
+        if w.kind != Kind::Real
+            || w.variability != Variability::Continuous
+            || !w.is_calculated()
+            || w.derivative_of.is_some()
+        {
+            return Err(format!(
+                "`{}` is the derivative of `{state}`, which is not a continuous Real output or local",
+                v.name
+            ));
+        }
+        if out.iter().any(|&(o, _)| o == s) {
+            return Err(format!("`{state}` has two derivatives"));
+        }
+        out.push((s, d));
+    }
+    Ok(out)
 }
 
 #[cfg(test)]

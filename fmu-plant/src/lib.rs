@@ -39,6 +39,42 @@ pub struct PlantVars {
     /// Whether saturate clipped a voltage over the last step
     #[var(output)]
     pub saturated: bool,
+    #[var(
+        local,
+        name = "der(x)",
+        unit = "m/s",
+        derivative = "x",
+        description = "Time derivative of x (eq. 1)"
+    )]
+    #[var(
+        local,
+        name = "der(y)",
+        unit = "m/s",
+        derivative = "y",
+        description = "Time derivative of y (eq. 1)"
+    )]
+    #[var(
+        local,
+        name = "der(phi)",
+        unit = "rad/s",
+        derivative = "phi",
+        description = "Time derivative of phi (eq. 1)"
+    )]
+    #[var(
+        local,
+        name = "der(v)",
+        unit = "m/s2",
+        derivative = "v",
+        description = "Time derivative of v (eq. 4)"
+    )]
+    #[var(
+        local,
+        name = "der(omega)",
+        unit = "rad/s2",
+        derivative = "omega",
+        description = "Time derivative of omega (eq. 4)"
+    )]
+    pub der: [f64; 5],
 }
 
 static INFO: ModelInfo = ModelInfo {
@@ -101,6 +137,26 @@ impl Model for WmrPlant {
         self.saturated = self.plant.saturates(u);
         self.plant.step(u, h);
         Ok(StepReport::default())
+    }
+
+    /// Model Exchange: the state [x, y, phi, v, omega] of eq. (4), integrated by the importer.
+    const MODEL_EXCHANGE: bool = true;
+
+    fn set_time(&mut self, t: f64) {
+        self.plant.set_time(t);
+    }
+
+    fn continuous_states(&self, x: &mut [f64]) {
+        x.copy_from_slice(self.plant.state().as_slice());
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) {
+        self.plant.set_state(State::from_column_slice(x));
+    }
+
+    /// Eq. (1) and (4) for the present voltages (clipped when `saturate` is on).
+    fn derivatives(&self, vars: &mut PlantVars) {
+        vars.der = self.plant.rates([vars.u1, vars.u2]).into();
     }
 
     fn health(&self) -> Result<(), String> {

@@ -53,6 +53,12 @@ pub struct ModelDescription {
     /// Optional in the XSD (a Co-Simulation FMU need not say); 0 when absent.
     #[serde(rename = "@numberOfEventIndicators", default)]
     pub number_of_event_indicators: u32,
+    #[serde(
+        rename = "ModelExchange",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
+    pub model_exchange: Option<ModelExchange>,
     #[serde(rename = "CoSimulation")]
     pub co_simulation: CoSimulation,
     #[serde(
@@ -95,6 +101,28 @@ pub struct CoSimulation {
     pub max_output_derivative_order: u32,
     #[serde(rename = "@canRunAsynchronuously", default)]
     pub can_run_asynchronuously: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default)]
+    pub can_be_instantiated_only_once_per_process: bool,
+    #[serde(rename = "@canNotUseMemoryManagementFunctions", default)]
+    pub can_not_use_memory_management_functions: bool,
+    #[serde(rename = "@canGetAndSetFMUstate", default)]
+    pub can_get_and_set_fmu_state: bool,
+    #[serde(rename = "@canSerializeFMUstate", default)]
+    pub can_serialize_fmu_state: bool,
+    #[serde(rename = "@providesDirectionalDerivative", default)]
+    pub provides_directional_derivative: bool,
+}
+
+/// The `ModelExchange` element and its capability flags (each optional in the XSD, false when
+/// absent; written always).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelExchange {
+    #[serde(rename = "@modelIdentifier")]
+    pub model_identifier: String,
+    #[serde(rename = "@needsExecutionTool", default)]
+    pub needs_execution_tool: bool,
+    #[serde(rename = "@completedIntegratorStepNotNeeded", default)]
+    pub completed_integrator_step_not_needed: bool,
     #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default)]
     pub can_be_instantiated_only_once_per_process: bool,
     #[serde(rename = "@canNotUseMemoryManagementFunctions", default)]
@@ -156,6 +184,13 @@ pub struct RealType {
     pub nominal: Option<f64>,
     #[serde(rename = "@start", skip_serializing_if = "Option::is_none", default)]
     pub start: Option<f64>,
+    /// The 1-based index of the state this variable is the derivative of.
+    #[serde(
+        rename = "@derivative",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
+    pub derivative: Option<u32>,
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -184,6 +219,12 @@ pub struct StringType {
 pub struct ModelStructure {
     #[serde(rename = "Outputs", skip_serializing_if = "Option::is_none", default)]
     pub outputs: Option<Unknowns>,
+    #[serde(
+        rename = "Derivatives",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
+    pub derivatives: Option<Unknowns>,
     #[serde(
         rename = "InitialUnknowns",
         skip_serializing_if = "Option::is_none",
@@ -296,6 +337,16 @@ mod tests {
             generation_tool: Some("test".into()),
             variable_naming_convention: "flat".into(),
             number_of_event_indicators: 0,
+            model_exchange: Some(ModelExchange {
+                model_identifier: "sample".into(),
+                needs_execution_tool: false,
+                completed_integrator_step_not_needed: true,
+                can_be_instantiated_only_once_per_process: false,
+                can_not_use_memory_management_functions: true,
+                can_get_and_set_fmu_state: true,
+                can_serialize_fmu_state: true,
+                provides_directional_derivative: false,
+            }),
             co_simulation: CoSimulation {
                 model_identifier: "sample".into(),
                 needs_execution_tool: false,
@@ -377,6 +428,12 @@ mod tests {
                         dependencies: Some(vec![1]),
                     }],
                 }),
+                derivatives: Some(Unknowns {
+                    unknowns: vec![Unknown {
+                        index: 2,
+                        dependencies: None,
+                    }],
+                }),
                 initial_unknowns: Some(Unknowns {
                     unknowns: vec![Unknown {
                         index: 2,
@@ -392,6 +449,7 @@ mod tests {
         let md = sample().with_content_guid().unwrap();
         let xml = md.to_xml().unwrap();
         let order = [
+            "<ModelExchange",
             "<CoSimulation",
             "<UnitDefinitions",
             "<LogCategories",
@@ -399,6 +457,7 @@ mod tests {
             "<ModelVariables",
             "<ModelStructure",
             "<Outputs",
+            "<Derivatives",
             "<InitialUnknowns",
         ];
         let pos: Vec<usize> = order

@@ -10,7 +10,7 @@ from .system import System
 
 
 def _start(v) -> str:
-    if v.start is None or v.causality == "output":
+    if v.start is None or v.causality in ("output", "local"):
         return ""
     if v.type == "Real":
         return f"{float(v.start):g}"
@@ -20,8 +20,12 @@ def _start(v) -> str:
 def table(path: str) -> str:
     md = read_model_description(path)
     ident = md.coSimulation.modelIdentifier
+    kinds = "Co-Simulation" + (" and Model Exchange" if md.modelExchange else "")
+    states = [d.variable.derivative.name for d in md.derivatives]
     lines = [
         f"### `{ident}` (model name `{md.modelName}`)",
+        "",
+        f"FMI 2.0 {kinds}" + (f"; continuous states {', '.join(f'`{s}`' for s in states)}." if md.modelExchange else "."),
         "",
         "| name | causality | type | unit | default | meaning |",
         "|---|---|---|---|---|---|",

@@ -1,6 +1,8 @@
 //! Through the exported C functions of the built `.fmu` files (dlopened, as an importer does):
 //! fmi2DoStep of the plant and of the controller at 1 ms, and the controller's exchange
-//! (fmi2SetReal of the pose + fmi2GetReal of the voltages, which computes them).
+//! (fmi2SetReal of the pose + fmi2GetReal of the voltages, which computes them), and the
+//! plant's Model Exchange evaluation (fmi2SetTime + fmi2SetContinuousStates +
+//! fmi2GetDerivatives, what a solver calls per right-hand side).
 //! `./scripts/build-fmus && cargo bench -p wmr-fmu-tests`
 use std::hint::black_box;
 use std::time::Duration;
@@ -56,8 +58,31 @@ fn benches(c: &mut Criterion) {
             })
         },
     );
+    let me = plant.new_instance_of(0, c"plant-me", &cb, false);
+    plant.enter_init(me);
+    assert_eq!(plant.set(me, &u_p, &[1.0, 0.5]), OK);
+    unsafe {
+        assert_eq!((plant.exit_initialization_mode)(me), OK);
+        assert_eq!((plant.enter_continuous_time_mode)(me), OK);
+    }
+    let (x, mut dx, mut t) = ([0.1, 0.2, 0.3, 0.4, 0.5], [0.0; 5], 0.0);
+    c.bench_function(
+        "c-abi/plant ME fmi2SetTime + SetContinuousStates + GetDerivatives",
+        |b| {
+            b.iter(|| unsafe {
+                assert_eq!((plant.set_time)(me, t), OK);
+                assert_eq!(
+                    (plant.set_continuous_states)(me, black_box(x.as_ptr()), 5),
+                    OK
+                );
+                assert_eq!((plant.get_derivatives)(me, dx.as_mut_ptr(), 5), OK);
+                t += 1e-4;
+            })
+        },
+    );
     unsafe {
         (plant.free_instance)(p);
+        (plant.free_instance)(me);
         (ctrl.free_instance)(k);
     }
 }

@@ -7,22 +7,24 @@
 //! (FMI 3.0 section 2.3.1), from where the FMU state saved before it restores to the byte.
 use std::ffi::{c_char, c_int};
 
-use fmu_core::{FmiState, Function, states::Version};
+use fmu_core::{FmiState, Function, Interface, states::Version};
 use model_description::VariableKind;
 use wmr_fmu_tests::abi::{Abi, split_state};
 use wmr_fmu_tests::raw3::{Api3, ERROR, FATAL, Inst, Log3, OK, St3, Vr};
 use wmr_fmu_tests::{IDS, description, vr};
 
-/// The states in which the table allows `f` under FMI 3.0.
+/// The states of a (Co-Simulation) instance in which the table allows `f` under FMI 3.0.
 fn allowed3(f: Function) -> Vec<St3> {
     f.allowed_in(Version::Fmi3)
         .iter()
+        .filter(|s| Interface::CoSimulation.has(**s))
         .map(|s| match s {
             FmiState::Instantiated => St3::Instantiated,
             FmiState::InitializationMode => St3::InitializationMode,
             FmiState::StepComplete => St3::StepMode,
             FmiState::Terminated => St3::Terminated,
             FmiState::Fatal => unreachable!("no function is allowed in Fatal"),
+            FmiState::EventMode | FmiState::ContinuousTimeMode => unreachable!("filtered out"),
         })
         .collect()
 }

@@ -48,6 +48,73 @@ fn eq_4_after_one_second(m: f64) -> [f64; 2] {
     [x, v]
 }
 
+/// The same second through the plant's Model Exchange interface, integrated here with classical
+/// RK4 at 1 ms: the `fmi` crate's Model Exchange import, and the derivatives of eq. (4).
+fn plant_model_exchange_after_one_second(m: f64) -> [f64; 2] {
+    use fmi::fmi2::instance::ModelExchange;
+
+    let md = description("wmr_plant");
+    let import: Fmi2Import = fmi::import::from_path(fmu_path("wmr_plant")).unwrap();
+    let mut p = import
+        .instantiate_me("plant", false, true)
+        .expect("instantiate for ME");
+    p.setup_experiment(None, 0.0, Some(1.0)).unwrap();
+    let names = ["m", "c_c", "A_d", "u1", "u2"];
+    let vrs: Vec<u32> = names.iter().map(|n| vr(&md, n)).collect();
+    p.set_real(&vrs, &[m, 0.0, 0.0, 1.0, 1.0]).unwrap();
+    p.enter_initialization_mode().unwrap();
+    p.exit_initialization_mode().unwrap();
+    let mut flags = fmi::EventFlags::default();
+    p.new_discrete_states(&mut flags).unwrap();
+    assert!(!flags.discrete_states_need_update && !flags.terminate_simulation);
+    p.enter_continuous_time_mode().unwrap();
+    let mut x = [0.0; 5];
+    p.get_continuous_states(&mut x).unwrap();
+    let mut rhs = |t: f64, x: &[f64; 5]| {
+        let mut dx = [0.0; 5];
+        p.set_time(t).unwrap();
+        p.set_continuous_states(x).unwrap();
+        p.get_derivatives(&mut dx).unwrap();
+        dx
+    };
+    let h = 1e-3;
+    let add =
+        |x: &[f64; 5], k: &[f64; 5], a: f64| std::array::from_fn::<f64, 5, _>(|i| x[i] + a * k[i]);
+    for n in 0..1000 {
+        let t = n as f64 * h;
+        let k1 = rhs(t, &x);
+        let k2 = rhs(t + h / 2.0, &add(&x, &k1, h / 2.0));
+        let k3 = rhs(t + h / 2.0, &add(&x, &k2, h / 2.0));
+        let k4 = rhs(t + h, &add(&x, &k3, h));
+        x = std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+    }
+    p.set_time(1.0).unwrap();
+    p.set_continuous_states(&x).unwrap();
+    let (mut event, mut stop) = (true, true);
+    p.completed_integrator_step(true, &mut event, &mut stop)
+        .unwrap();
+    assert!(!event && !stop);
+    let mut out = [0.0; 2];
+    p.get_real(&[vr(&md, "x"), vr(&md, "v")], &mut out).unwrap();
+    out
+}
+
+#[test]
+fn the_plant_imports_for_model_exchange_and_its_derivatives_are_eq_4() {
+    for m in [32.0, 40.0] {
+        let (got, want) = (
+            plant_model_exchange_after_one_second(m),
+            eq_4_after_one_second(m),
+        );
+        for (g, w) in got.iter().zip(want) {
+            assert!(
+                (g - w).abs() < 1e-9,
+                "m = {m}: {got:?} against eq. (4) {want:?}"
+            );
+        }
+    }
+}
+
 #[test]
 fn the_plant_imports_steps_and_its_mass_acts_as_eq_4_says() {
     for m in [32.0, 40.0] {

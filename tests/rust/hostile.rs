@@ -140,6 +140,14 @@ struct Var {
     max: f64,
 }
 
+impl Var {
+    /// Outputs and locals (the derivatives): written by the FMU, never set, and without a
+    /// start value.
+    fn calculated(&self) -> bool {
+        matches!(self.causality.as_str(), "output" | "local")
+    }
+}
+
 /// The description's variables by value reference.
 fn variables(id: &str) -> Vec<Var> {
     use model_description::VariableKind as K;
@@ -218,7 +226,7 @@ impl Oracle {
         let ok = SETTABLE.contains(&self.st)
             && vars.get(vr as usize).is_some_and(|v| {
                 v.kind == kind
-                    && v.causality != "output"
+                    && !v.calculated()
                     && !(v.fixed && matches!(self.st, St::StepComplete | St::Terminated))
                     && x.is_finite()
                     && x >= v.min
@@ -232,13 +240,13 @@ impl Oracle {
     fn get(&self, vars: &[Var], vr: u32, kind: Kind, v3: bool) -> Vec<c_int> {
         match vars.get(vr as usize) {
             Some(v) if v3 && self.st == St::Instantiated && v.kind == kind => {
-                vec![if v.causality == "output" { ERROR } else { OK }]
+                vec![if v.calculated() { ERROR } else { OK }]
             }
             Some(v) if GETTABLE.contains(&self.st) && v.kind == kind => {
                 let unsure = self.touched
                     || self.st == St::InitializationMode
                     || (self.st == St::Terminated && !self.ran);
-                if v.causality == "output" && unsure {
+                if v.calculated() && unsure {
                     vec![OK, ERROR]
                 } else {
                     vec![OK]
@@ -261,7 +269,7 @@ fn run_sequence<A: Abi>(
     let started: Vec<Vr> = reals
         .iter()
         .copied()
-        .filter(|&v| vars[v as usize].causality != "output")
+        .filter(|&v| !vars[v as usize].calculated())
         .collect();
     let v3 = A::VERSION == "fmi3";
     let log = A::Log::default();
@@ -833,6 +841,13 @@ fn divergence_is_caught_before_any_output_turns_non_finite() {
     let mut after = plant.get(p, &all_p).1;
     after[u_p[0] as usize] = before[u_p[0] as usize];
     after[u_p[1] as usize] = before[u_p[1] as usize];
+    // The derivatives follow the voltages just set (eq. 4); the state did not move.
+    let plant_vars = variables("wmr_plant");
+    for (k, &vr) in all_p.iter().enumerate() {
+        if plant_vars[vr as usize].causality == "local" {
+            after[k] = before[k];
+        }
+    }
     assert_eq!(after, before, "the discarded step changed the plant");
     unsafe { (plant.free_instance)(p) };
 }
@@ -1002,8 +1017,13 @@ fn resealed_state_buffers_are_refused_for_what_is_wrong_in_them() {
         ),
         (
             "an invalid state code",
+            edit(&|b| b[g0] = 4),
+            "invalid instance state code 4",
+        ),
+        (
+            "a Model Exchange state code",
             edit(&|b| b[g0] = 7),
-            "invalid instance state code 7",
+            "taken in state ContinuousTimeMode, which a Co-Simulation instance does not have",
         ),
         (
             "a non-finite time",

@@ -3,24 +3,27 @@
 //! every state the table forbids.
 use std::ffi::{c_char, c_int};
 
-use fmu_core::{FmiState, Function};
+use fmu_core::{FmiState, Function, Interface};
 use wmr_fmu_tests::IDS;
 use wmr_fmu_tests::abi::Abi;
 use wmr_fmu_tests::raw::{Api, Comp, DISCARD, ERROR, Log, OK, St, Vr, instance_in};
 
 type Call = fn(&Api, Comp, Vr) -> c_int;
 
-/// The states in which fmi2-cs's table (the one its guard reads) allows `name`.
+/// The states of a Co-Simulation instance in which fmi2-cs's table (the one its guard reads)
+/// allows `name`.
 fn allowed(name: &str) -> Vec<St> {
     let f = Function::by_name(name).unwrap_or_else(|| panic!("{name} is not in the table"));
     f.allowed()
         .iter()
+        .filter(|s| Interface::CoSimulation.has(**s))
         .map(|s| match s {
             FmiState::Instantiated => St::Instantiated,
             FmiState::InitializationMode => St::InitializationMode,
             FmiState::StepComplete => St::StepComplete,
             FmiState::Terminated => St::Terminated,
             FmiState::Fatal => unreachable!("no function is allowed in Fatal"),
+            FmiState::EventMode | FmiState::ContinuousTimeMode => unreachable!("filtered out"),
         })
         .collect()
 }

@@ -41,6 +41,8 @@ pub const UNITS: &[Unit] = &[
     Unit::new("1/s", [0, 0, -1, 0, 0]),
     Unit::new("m/s", [0, 1, -1, 0, 0]),
     Unit::new("rad/s", [0, 0, -1, 0, 1]),
+    Unit::new("m/s2", [0, 1, -2, 0, 0]),
+    Unit::new("rad/s2", [0, 0, -2, 0, 1]),
     Unit::new("kg", [1, 0, 0, 0, 0]),
     Unit::new("kg.m2", [1, 2, 0, 0, 0]),
     Unit::new("V", [1, 2, -3, -1, 0]),

@@ -175,6 +175,13 @@ impl Plant {
         self.time = t0 + h;
     }
 
+    /// Eq. (4) at the present time and state for the voltages `u` as they reach the motors
+    /// ([`Plant::drive`]): the right-hand side a solver of the continuous-time plant
+    /// integrates (Model Exchange).
+    pub fn rates(&self, u: [f64; 2]) -> State {
+        self.derivative(self.time, &self.state, self.drive(u))
+    }
+
     /// The voltages that reach the motors: clipped to [-u_max, u_max] when `saturate` is on.
     pub fn drive(&self, u: [f64; 2]) -> [f64; 2] {
         if self.params.saturate {
@@ -277,6 +284,27 @@ mod tests {
             "{:?}",
             a.state() - b.state()
         );
+    }
+
+    /// The right-hand side Model Exchange hands a solver is the one the RK4 integrates: a short
+    /// step moves the state by h times it, to second order, and the clip applies to it too.
+    #[test]
+    fn rates_are_the_right_hand_side_the_steps_integrate() {
+        let params = PlantParams {
+            initial: [0.1, 0.2, 0.3, 0.4, 0.5],
+            saturate: true,
+            u_max: 5.0,
+            ..PlantParams::default()
+        };
+        let mut p = Plant::new(params, 2.0).unwrap();
+        let u = [9.0, -1.0];
+        let r = p.rates(u);
+        assert_eq!(r, p.rates([5.0, -1.0]), "clipped at u_max");
+        assert_eq!(r, p.derivative(2.0, p.state(), [5.0, -1.0]));
+        let (s0, h) = (*p.state(), 1e-6);
+        p.step(u, h);
+        let moved = (p.state() - s0) / h;
+        assert!((moved - r).norm() < 1e-4 * r.norm(), "{moved} vs {r}");
     }
 
     /// Saturation is symmetric and per wheel: each voltage beyond +-u_max drives the motor as

@@ -236,6 +236,28 @@ pub mod raw {
         get_integer_status: "fmi2GetIntegerStatus" => fn(Comp, c_int, *mut c_int) -> c_int;
         get_boolean_status: "fmi2GetBooleanStatus" => fn(Comp, c_int, *mut c_int) -> c_int;
         get_string_status: "fmi2GetStringStatus" => fn(Comp, c_int, *mut *const c_char) -> c_int;
+        enter_event_mode: "fmi2EnterEventMode" => fn(Comp) -> c_int;
+        new_discrete_states: "fmi2NewDiscreteStates" => fn(Comp, *mut EventInfo) -> c_int;
+        enter_continuous_time_mode: "fmi2EnterContinuousTimeMode" => fn(Comp) -> c_int;
+        completed_integrator_step: "fmi2CompletedIntegratorStep" => fn(Comp, c_int, *mut c_int, *mut c_int) -> c_int;
+        set_time: "fmi2SetTime" => fn(Comp, f64) -> c_int;
+        set_continuous_states: "fmi2SetContinuousStates" => fn(Comp, *const f64, usize) -> c_int;
+        get_event_indicators: "fmi2GetEventIndicators" => fn(Comp, *mut f64, usize) -> c_int;
+        get_continuous_states: "fmi2GetContinuousStates" => fn(Comp, *mut f64, usize) -> c_int;
+        get_derivatives: "fmi2GetDerivatives" => fn(Comp, *mut f64, usize) -> c_int;
+        get_nominals_of_continuous_states: "fmi2GetNominalsOfContinuousStates" => fn(Comp, *mut f64, usize) -> c_int;
+    }
+
+    /// fmi2EventInfo.
+    #[repr(C)]
+    #[derive(Debug, Default, Clone, Copy, PartialEq)]
+    pub struct EventInfo {
+        pub new_discrete_states_needed: c_int,
+        pub terminate_simulation: c_int,
+        pub nominals_of_continuous_states_changed: c_int,
+        pub values_of_continuous_states_changed: c_int,
+        pub next_event_time_defined: c_int,
+        pub next_event_time: f64,
     }
 
     // Raw function pointers and a loaded library are safe to share between threads.
@@ -250,10 +272,21 @@ pub mod raw {
         }
 
         pub fn new_instance(&self, name: &CStr, cb: &Callbacks, logging_on: bool) -> Comp {
+            self.new_instance_of(1, name, cb, logging_on)
+        }
+
+        /// An instance of fmuType `kind` (0 Model Exchange, 1 Co-Simulation).
+        pub fn new_instance_of(
+            &self,
+            kind: c_int,
+            name: &CStr,
+            cb: &Callbacks,
+            logging_on: bool,
+        ) -> Comp {
             unsafe {
                 (self.instantiate)(
                     name.as_ptr(),
-                    1,
+                    kind,
                     self.guid.as_ptr(),
                     c"file:///tmp/".as_ptr(),
                     cb,

@@ -1,0 +1,353 @@
+//! FMI 2.0 Model Exchange through the raw C ABI of the built FMUs: the table's Model Exchange
+//! rows against section 3.2.3, every function called in every state of a Model Exchange
+//! instance where the standard forbids it, the Model Exchange functions refused on every
+//! Co-Simulation instance, and which FMUs can be instantiated for Model Exchange.
+use std::ffi::c_int;
+
+use fmu_core::{FmiState, Function, Interface};
+use wmr_fmu_tests::abi::Abi;
+use wmr_fmu_tests::raw::{Api, Comp, ERROR, EventInfo, Log, OK, St, Vr, instance_in};
+use wmr_fmu_tests::{IDS, description};
+
+fn plant_vr(name: &str) -> Vr {
+    wmr_fmu_tests::vr(&description("wmr_plant"), name)
+}
+
+/// The states of the FMI 2.0 Model Exchange state machine a test drives an instance into.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Me {
+    Instantiated,
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+    Terminated,
+}
+
+fn to_me(s: FmiState) -> Me {
+    match s {
+        FmiState::Instantiated => Me::Instantiated,
+        FmiState::InitializationMode => Me::InitializationMode,
+        FmiState::EventMode => Me::EventMode,
+        FmiState::ContinuousTimeMode => Me::ContinuousTimeMode,
+        FmiState::Terminated => Me::Terminated,
+        other => unreachable!("{other:?} is no state of a Model Exchange instance"),
+    }
+}
+
+/// The states of a Model Exchange instance in which the table allows `f`.
+fn allowed(f: Function) -> Vec<Me> {
+    if f.interface() == Some(Interface::CoSimulation) {
+        return vec![];
+    }
+    f.allowed()
+        .iter()
+        .filter(|s| Interface::ModelExchange.has(**s))
+        .map(|s| to_me(*s))
+        .collect()
+}
+
+/// Spot checks of the table against FMI 2.0 section 3.2.3.
+#[test]
+fn the_model_exchange_rows_say_what_section_3_2_3_says() {
+    use Me::*;
+    assert_eq!(allowed(Function::SetTime), [EventMode, ContinuousTimeMode]);
+    assert_eq!(allowed(Function::SetContinuousStates), [ContinuousTimeMode]);
+    assert_eq!(allowed(Function::NewDiscreteStates), [EventMode]);
+    assert_eq!(allowed(Function::EnterContinuousTimeMode), [EventMode]);
+    assert_eq!(
+        allowed(Function::CompletedIntegratorStep),
+        [ContinuousTimeMode]
+    );
+    assert_eq!(
+        allowed(Function::GetDerivatives),
+        [EventMode, ContinuousTimeMode, Terminated]
+    );
+    assert_eq!(
+        allowed(Function::GetContinuousStates),
+        [
+            InitializationMode,
+            EventMode,
+            ContinuousTimeMode,
+            Terminated
+        ]
+    );
+    assert_eq!(
+        allowed(Function::GetNominalsOfContinuousStates),
+        [Instantiated, EventMode, ContinuousTimeMode, Terminated]
+    );
+    assert_eq!(
+        allowed(Function::Terminate),
+        [EventMode, ContinuousTimeMode]
+    );
+    assert_eq!(
+        allowed(Function::GetReal),
+        [
+            InitializationMode,
+            Terminated,
+            EventMode,
+            ContinuousTimeMode
+        ]
+    );
+    assert!(allowed(Function::DoStep).is_empty());
+}
+
+type Call = fn(&Api, Comp, Vr) -> c_int;
+
+/// (function, a call with valid arguments for the plant's 5 states). `input` is a Real input.
+fn calls() -> Vec<(Function, Call)> {
+    vec![
+        (Function::SetupExperiment, |a, c, _| unsafe {
+            (a.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0)
+        }),
+        (Function::EnterInitializationMode, |a, c, _| unsafe {
+            (a.enter_initialization_mode)(c)
+        }),
+        (Function::ExitInitializationMode, |a, c, _| unsafe {
+            (a.exit_initialization_mode)(c)
+        }),
+        (Function::Terminate, |a, c, _| unsafe { (a.terminate)(c) }),
+        (Function::GetReal, |a, c, vr| a.get(c, &[vr]).0),
+        (Function::SetReal, |a, c, vr| a.set(c, &[vr], &[0.0])),
+        (Function::DoStep, |a, c, _| a.step(c, 0.0, 1e-3)),
+        (Function::EnterEventMode, |a, c, _| unsafe {
+            (a.enter_event_mode)(c)
+        }),
+        (Function::NewDiscreteStates, |a, c, _| {
+            let mut info = EventInfo::default();
+            unsafe { (a.new_discrete_states)(c, &mut info) }
+        }),
+        (Function::EnterContinuousTimeMode, |a, c, _| unsafe {
+            (a.enter_continuous_time_mode)(c)
+        }),
+        (Function::CompletedIntegratorStep, |a, c, _| {
+            let (mut e, mut t) = (0, 0);
+            unsafe { (a.completed_integrator_step)(c, 1, &mut e, &mut t) }
+        }),
+        (Function::SetTime, |a, c, _| unsafe { (a.set_time)(c, 0.0) }),
+        (Function::SetContinuousStates, |a, c, _| {
+            let x = [0.1, 0.2, 0.0, 0.0, 0.0];
+            unsafe { (a.set_continuous_states)(c, x.as_ptr(), 5) }
+        }),
+        (Function::GetEventIndicators, |a, c, _| unsafe {
+            (a.get_event_indicators)(c, std::ptr::null_mut(), 0)
+        }),
+        (Function::GetContinuousStates, |a, c, _| {
+            let mut x = [0.0; 5];
+            unsafe { (a.get_continuous_states)(c, x.as_mut_ptr(), 5) }
+        }),
+        (Function::GetDerivatives, |a, c, _| {
+            let mut x = [0.0; 5];
+            unsafe { (a.get_derivatives)(c, x.as_mut_ptr(), 5) }
+        }),
+        (Function::GetNominalsOfContinuousStates, |a, c, _| {
+            let mut x = [0.0; 5];
+            unsafe { (a.get_nominals_of_continuous_states)(c, x.as_mut_ptr(), 5) }
+        }),
+    ]
+}
+
+/// A fresh Model Exchange instance of the plant driven legally into `st`.
+fn me_instance_in(api: &Api, log: &Log, st: Me) -> Comp {
+    let cb = log.callbacks();
+    let c = api.new_instance_of(0, c"me", &cb, false);
+    assert!(!c.is_null(), "{:?}", log.take());
+    if st >= Me::InitializationMode {
+        api.enter_init(c);
+    }
+    if st >= Me::EventMode {
+        assert_eq!(unsafe { (api.exit_initialization_mode)(c) }, OK);
+    }
+    if st >= Me::ContinuousTimeMode {
+        assert_eq!(unsafe { (api.enter_continuous_time_mode)(c) }, OK);
+    }
+    if st >= Me::Terminated {
+        assert_eq!(unsafe { (api.terminate)(c) }, OK);
+    }
+    log.take();
+    c
+}
+
+/// Every function called in every state of a Model Exchange instance where the standard
+/// forbids it: fmi2Error, a log line naming the function, nothing changed, and the instance
+/// still does what the standard allows next.
+#[test]
+fn forbidden_calls_are_refused_in_every_model_exchange_state() {
+    let api = Api::of("wmr_plant");
+    let input = plant_vr("u1");
+    let log = Log::default();
+    let mut checked = 0;
+    for st in [
+        Me::Instantiated,
+        Me::InitializationMode,
+        Me::EventMode,
+        Me::ContinuousTimeMode,
+        Me::Terminated,
+    ] {
+        let c = me_instance_in(&api, &log, st);
+        for (f, call) in calls() {
+            if allowed(f).contains(&st) {
+                continue;
+            }
+            let before = api
+                .serialized(c)
+                .expect("fmi2GetFMUstate works in every state");
+            let status = call(&api, c, input);
+            checked += 1;
+            assert_eq!(status, ERROR, "{f:?} in {st:?}");
+            let lines = log.take();
+            assert!(
+                lines
+                    .iter()
+                    .any(|l| l.contains(&format!("{}: illegal call", f.name()))),
+                "{f:?} in {st:?}: {lines:?}"
+            );
+            assert_eq!(
+                api.serialized(c).unwrap(),
+                before,
+                "{f:?} in {st:?} changed the instance"
+            );
+        }
+        let next = match st {
+            Me::Instantiated => unsafe { (api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0) },
+            Me::InitializationMode => unsafe { (api.exit_initialization_mode)(c) },
+            Me::EventMode => unsafe { (api.enter_continuous_time_mode)(c) },
+            Me::ContinuousTimeMode => unsafe { (api.enter_event_mode)(c) },
+            Me::Terminated => unsafe { (api.reset)(c) },
+        };
+        assert_eq!(next, OK, "next legal call after {st:?}");
+        unsafe { (api.free_instance)(c) };
+    }
+    assert!(checked >= 40, "only {checked} forbidden calls checked");
+}
+
+/// Only the plant offers Model Exchange; every FMU refuses the Model Exchange functions on a
+/// Co-Simulation instance, and the others refuse to be instantiated for Model Exchange.
+#[test]
+fn model_exchange_is_the_plants_and_refused_elsewhere() {
+    for id in IDS {
+        let api = Api::of(id);
+        let log = Log::default();
+        let cb = log.callbacks();
+        let me = api.new_instance_of(0, c"me", &cb, true);
+        let offers = description(id).model_exchange.is_some();
+        assert_eq!(!me.is_null(), offers, "{id}");
+        assert_eq!(offers, id == "wmr_plant", "{id}");
+        if me.is_null() {
+            let lines = log.take();
+            assert!(
+                lines
+                    .iter()
+                    .any(|l| l.contains("supports only fmi2CoSimulation")),
+                "{id}: {lines:?}"
+            );
+        } else {
+            unsafe { (api.free_instance)(me) };
+        }
+        let c = instance_in(&api, &log, St::StepComplete);
+        for (f, call) in calls() {
+            if f.interface() != Some(Interface::ModelExchange) {
+                continue;
+            }
+            assert_eq!(call(&api, c, 0), ERROR, "{id}: {f:?}");
+            let lines = log.take();
+            assert!(
+                lines.iter().any(|l| l.contains("a Model Exchange function, and this instance was instantiated for Co-Simulation")),
+                "{id}: {f:?}: {lines:?}"
+            );
+        }
+        unsafe { (api.free_instance)(c) };
+    }
+}
+
+/// Bad vectors and values are refused with the reason, and change nothing.
+#[test]
+fn bad_vectors_and_values_are_refused_and_change_nothing() {
+    let api = Api::of("wmr_plant");
+    let log = Log::default();
+    let c = me_instance_in(&api, &log, Me::ContinuousTimeMode);
+    let before = api.serialized(c).unwrap();
+    type Case<'a> = (&'a str, Box<dyn Fn() -> c_int + 'a>);
+    let cases: Vec<Case> = vec![
+        (
+            "nx = 4, and this FMU has 5 continuous states",
+            Box::new(|| {
+                let x = [0.0; 4];
+                unsafe { (api.set_continuous_states)(c, x.as_ptr(), 4) }
+            }),
+        ),
+        (
+            "x[3] (`v`) = NaN is not finite",
+            Box::new(|| {
+                let bad = [0.0, 0.0, 0.0, f64::NAN, 0.0];
+                unsafe { (api.set_continuous_states)(c, bad.as_ptr(), 5) }
+            }),
+        ),
+        (
+            "exceeds 1e9",
+            Box::new(|| {
+                let far = [0.0, 0.0, 0.0, 1e12, 0.0];
+                unsafe { (api.set_continuous_states)(c, far.as_ptr(), 5) }
+            }),
+        ),
+        (
+            "time = inf is not a finite number",
+            Box::new(|| unsafe { (api.set_time)(c, f64::INFINITY) }),
+        ),
+        (
+            "the vector (NULL or misaligned) is NULL",
+            Box::new(|| unsafe { (api.get_derivatives)(c, std::ptr::null_mut(), 5) }),
+        ),
+        (
+            "ni = 2, and this FMU has no event indicators",
+            Box::new(|| {
+                let mut z = [0.0; 2];
+                unsafe { (api.get_event_indicators)(c, z.as_mut_ptr(), 2) }
+            }),
+        ),
+        (
+            "not a continuous-time input",
+            Box::new(|| api.set(c, &[plant_vr("c_v")], &[1.0])),
+        ),
+        (
+            "cannot be set",
+            Box::new(|| api.set(c, &[plant_vr("der(x)")], &[1.0])),
+        ),
+    ];
+    for (want, call) in &cases {
+        assert_eq!(call(), ERROR, "{want}");
+        let lines = log.take();
+        assert!(lines.iter().any(|l| l.contains(want)), "{want}: {lines:?}");
+        assert_eq!(api.serialized(c).unwrap(), before, "{want}");
+    }
+    let mut x = [0.0; 5];
+    assert_eq!(
+        unsafe { (api.get_continuous_states)(c, x.as_mut_ptr(), 5) },
+        OK
+    );
+    assert_eq!(x, [0.1, 0.2, 0.0, 0.0, 0.0]);
+    unsafe { (api.free_instance)(c) };
+}
+
+/// An FMU state serialised by a Co-Simulation instance in StepComplete is refused by a Model
+/// Exchange instance (a state it does not have), which stays as it was.
+#[test]
+fn a_co_simulation_state_is_refused_by_a_model_exchange_instance() {
+    let api = Api::of("wmr_plant");
+    let log = Log::default();
+    let cs = instance_in(&api, &log, St::StepComplete);
+    let bytes = api.serialized(cs).unwrap();
+    let me = me_instance_in(&api, &log, Me::ContinuousTimeMode);
+    let before = api.serialized(me).unwrap();
+    let mut state = std::ptr::null_mut();
+    let read =
+        unsafe { (api.deserialize_fmu_state)(me, bytes.as_ptr().cast(), bytes.len(), &mut state) };
+    assert_eq!(read, ERROR);
+    let lines = log.take();
+    let want = "taken in state StepComplete, which a Model Exchange instance does not have";
+    assert!(lines.iter().any(|l| l.contains(want)), "{lines:?}");
+    assert_eq!(api.serialized(me).unwrap(), before);
+    unsafe {
+        (api.free_instance)(me);
+        (api.free_instance)(cs);
+    }
+}
