@@ -140,8 +140,8 @@ pub trait Model: Clone + Send + Sized + 'static {
     /// Whether the model also offers Model Exchange: the importer's solver integrates its
     /// continuous states, the states of its declared derivatives
     /// ([`fmu_decl::continuous_states`], which give the order of the state vector). Such a
-    /// model implements the four methods below; `calculate` writes the outputs from the
-    /// time and states they set.
+    /// model implements the methods below; `calculate` writes the outputs from the time and
+    /// states they set.
     const MODEL_EXCHANGE: bool = false;
 
     /// Model Exchange: the time the next evaluation is at.

@@ -3,11 +3,11 @@
 //! version, each row resting on its own standard's text (FMI 2.0.5 section 4.2.4, "State
 //! Machine of Calling Sequence from Master to Slave", and section 3.2.3 for Model Exchange; FMI
 //! 3.0.2 sections 2.3 and 4.2, restricted to the states an FMU without event mode, clocks or
-//! early return has). An instance of one interface never enters the other's states (StepComplete
-//! is Co-Simulation's, EventMode and ContinuousTimeMode are Model Exchange's), so one list per
-//! function serves both; a function of one interface called on an instance of the other is
-//! refused by [`Function::interface`] first. Where the two texts differ the row has two rules; where they
-//! agree it names one. What an error does to the state is [`Version::state_after_error`]. The
+//! early return has). An instance of one interface never enters the other's states
+//! (StepComplete is Co-Simulation's, EventMode and ContinuousTimeMode are Model Exchange's), so
+//! one list per function serves both; a function of one interface called on an instance of the
+//! other is refused by [`Function::interface`] first. Where the two texts differ the row has two
+//! rules; where they agree it names one. What an error does to the state is [`Version::state_after_error`]. The
 //! guard of every entry point and the hostile-importer tests read the same table.
 
 /// The interface an instance was instantiated for (FMI 2.0's fmuType).

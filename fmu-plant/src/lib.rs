@@ -36,7 +36,7 @@ pub struct PlantVars {
     pub omega: f64,
     #[var(flatten)]
     pub params: PlantParams,
-    /// Whether saturate clipped a voltage over the last step
+    /// Whether saturate clipped a voltage over the last step (Co-Simulation; false under Model Exchange)
     #[var(output)]
     pub saturated: bool,
     #[var(
