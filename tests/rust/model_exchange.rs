@@ -687,3 +687,50 @@ fn random_model_exchange_sequences_never_break_an_instance() {
         .run(&strategy, |ops| run_me_sequence(&api, &ops))
         .unwrap();
 }
+
+/// An FMU state serialised in Continuous-Time Mode, after the solver moved the states and the
+/// time, brings back exactly that instance: the same bytes, states, derivatives and mode.
+#[test]
+fn a_serialised_model_exchange_state_round_trips() {
+    let api = Api::of("wmr_plant");
+    let log = Log::default();
+    let c = me_instance_in(&api, &log, Me::ContinuousTimeMode);
+    let u = [plant_vr("u1"), plant_vr("u2")];
+    assert_eq!(api.set(c, &u, &[3.0, 2.0]), OK);
+    let x = [1.0, 2.0, 0.5, 0.4, 0.1];
+    unsafe {
+        assert_eq!((api.set_time)(c, 1.5), OK);
+        assert_eq!((api.set_continuous_states)(c, x.as_ptr(), 5), OK);
+    }
+    let derivatives = |c: Comp| {
+        let mut dx = [0.0; 5];
+        assert_eq!(unsafe { (api.get_derivatives)(c, dx.as_mut_ptr(), 5) }, OK);
+        dx
+    };
+    let (bytes, dx) = (api.serialized(c).unwrap(), derivatives(c));
+    // Move on, then come back through the bytes.
+    let y = [9.0, 9.0, 9.0, 9.0, 9.0];
+    unsafe {
+        assert_eq!((api.set_time)(c, 3.0), OK);
+        assert_eq!((api.set_continuous_states)(c, y.as_ptr(), 5), OK);
+        assert_eq!((api.enter_event_mode)(c), OK);
+    }
+    let mut state = std::ptr::null_mut();
+    unsafe {
+        let read = (api.deserialize_fmu_state)(c, bytes.as_ptr().cast(), bytes.len(), &mut state);
+        assert_eq!(read, OK, "{:?}", log.take());
+        assert_eq!((api.set_fmu_state)(c, state), OK);
+        assert_eq!((api.free_fmu_state)(c, &mut state), OK);
+    }
+    assert_eq!(api.serialized(c).unwrap(), bytes);
+    assert_eq!(derivatives(c), dx);
+    let mut back = [0.0; 5];
+    assert_eq!(
+        unsafe { (api.get_continuous_states)(c, back.as_mut_ptr(), 5) },
+        OK
+    );
+    assert_eq!(back, x);
+    // Back in Continuous-Time Mode: the solver's calls are allowed again.
+    assert_eq!(unsafe { (api.set_continuous_states)(c, x.as_ptr(), 5) }, OK);
+    unsafe { (api.free_instance)(c) };
+}
