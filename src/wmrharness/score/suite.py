@@ -6,11 +6,10 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from dataclasses import dataclass, field
 
 from ..cosim import MasterError
-from ..sweep.spec import Distribution, SpecError, literal, monte_carlo
+from ..sweep.spec import Distribution, SpecError, literal, monte_carlo, read_toml
 from ..system import System, system_path
 
 DEFAULT = os.path.join(os.path.dirname(__file__), "suite.toml")
@@ -163,12 +162,7 @@ def parse(data: dict, path: str = "<suite>") -> Suite:
 
 def load(path: str | None = None) -> Suite:
     path = path or DEFAULT
-    try:
-        with open(path, "rb") as f:
-            data = tomllib.load(f)
-    except (OSError, tomllib.TOMLDecodeError) as e:
-        raise SuiteError(f"{path}: {e}") from None
-    return parse(data, path)
+    return parse(read_toml(path, SuiteError), path)
 
 
 __all__ = ["Suite", "Scenario", "Run", "SuiteError", "Distribution", "load", "parse", "DEFAULT", "CONTROLLER"]

@@ -218,13 +218,18 @@ def parse(data: dict, path: str = "<spec>") -> Spec:
     return spec
 
 
-def load(path: str) -> Spec:
+def read_toml(path: str, error=None) -> dict:
+    """The tables of the TOML file at `path`; a file that cannot be read or parsed is an
+    `error` (SpecError by default) naming it."""
     try:
         with open(path, "rb") as f:
-            data = tomllib.load(f)
+            return tomllib.load(f)
     except (OSError, tomllib.TOMLDecodeError) as e:
-        raise SpecError(f"{path}: {e}") from None
-    return parse(data, path)
+        raise (error or SpecError)(f"{path}: {e}") from None
+
+
+def load(path: str) -> Spec:
+    return parse(read_toml(path), path)
 
 
 def check_parameters(spec: Spec, fmu_dir: str):
