@@ -25,6 +25,7 @@ pub mod declaration;
 pub mod error;
 pub mod exchange;
 pub mod fmu_state;
+pub mod guard;
 pub mod idle;
 pub mod instance;
 pub mod io;
