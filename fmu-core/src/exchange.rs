@@ -13,11 +13,6 @@ use crate::states::{FmiState, Function};
 use crate::status::Status;
 
 impl<M: Model> Instance<M> {
-    /// The number of continuous states (the length of every state vector of these calls).
-    pub fn continuous_state_count(&self) -> usize {
-        self.continuous.len()
-    }
-
     /// Err unless `n` (the C argument `arg`) is the number of continuous states.
     fn require_count(&mut self, f: Function, arg: &str, n: usize) -> Result<(), Status> {
         let want = self.continuous.len();

@@ -136,10 +136,6 @@ impl<M: Model> Instance<M> {
         self.version
     }
 
-    pub fn interface(&self) -> Interface {
-        self.interface
-    }
-
     /// True once a step diverged: the instance cannot go on with these parameters.
     pub fn terminated(&self) -> bool {
         self.terminated

@@ -10,18 +10,28 @@ fn instance(import: &Fmi2Import, name: &str) -> InstanceCS {
         .expect("instantiate")
 }
 
+/// The plant `p` of either interface initialised for 1 s under u1 = u2 = 1 V with mass `m`,
+/// the disturbance and Coulomb friction off.
+fn initialise_for_one_second(
+    p: &mut impl Common,
+    md: &model_description::ModelDescription,
+    m: f64,
+) {
+    p.setup_experiment(None, 0.0, Some(1.0)).unwrap();
+    let names = ["m", "c_c", "A_d", "u1", "u2"];
+    let vrs: Vec<u32> = names.iter().map(|n| vr(md, n)).collect();
+    p.set_real(&vrs, &[m, 0.0, 0.0, 1.0, 1.0]).unwrap();
+    Common::enter_initialization_mode(p).unwrap();
+    Common::exit_initialization_mode(p).unwrap();
+}
+
 /// The plant for 1 s under u1 = u2 = 1 V with mass `m`, the disturbance and Coulomb friction
 /// off (c_c = A_d = 0, viscous c_v kept): (x, v) at the end.
 fn plant_after_one_second(m: f64) -> [f64; 2] {
     let md = description("wmr_plant");
     let import: Fmi2Import = fmi::import::from_path(fmu_path("wmr_plant")).unwrap();
     let mut p = instance(&import, "plant");
-    p.setup_experiment(None, 0.0, Some(1.0)).unwrap();
-    let names = ["m", "c_c", "A_d", "u1", "u2"];
-    let vrs: Vec<u32> = names.iter().map(|n| vr(&md, n)).collect();
-    p.set_real(&vrs, &[m, 0.0, 0.0, 1.0, 1.0]).unwrap();
-    p.enter_initialization_mode().unwrap();
-    p.exit_initialization_mode().unwrap();
+    initialise_for_one_second(&mut p, &md, m);
     let mut x0 = [0.0; 2];
     p.get_real(&[vr(&md, "x"), vr(&md, "y")], &mut x0).unwrap();
     assert_eq!(x0, [0.1, 0.2], "the initial pose of section V");
@@ -58,12 +68,7 @@ fn plant_model_exchange_after_one_second(m: f64) -> [f64; 2] {
     let mut p = import
         .instantiate_me("plant", false, true)
         .expect("instantiate for ME");
-    p.setup_experiment(None, 0.0, Some(1.0)).unwrap();
-    let names = ["m", "c_c", "A_d", "u1", "u2"];
-    let vrs: Vec<u32> = names.iter().map(|n| vr(&md, n)).collect();
-    p.set_real(&vrs, &[m, 0.0, 0.0, 1.0, 1.0]).unwrap();
-    p.enter_initialization_mode().unwrap();
-    p.exit_initialization_mode().unwrap();
+    initialise_for_one_second(&mut p, &md, m);
     let mut flags = fmi::EventFlags::default();
     p.new_discrete_states(&mut flags).unwrap();
     assert!(!flags.discrete_states_need_update && !flags.terminate_simulation);
