@@ -14,7 +14,10 @@
 //! - `flatten`: the field is a nested `Declared` block whose variables follow in order;
 //! - `skip`: the field is no variable (it takes `Default::default()`).
 //!
-//! An array field `[T; N]` carries N attributes, one per element, in order.
+//! An array field `[T; N]` carries N attributes, one per element, in order, or one attribute
+//! with the key `each`: it declares every element, its `name`, `description` and `derivative`
+//! with `{}` standing for the element's 1-based index (`name = "theta[{}]"`); such an array
+//! needs a literal length.
 
 use proc_macro::TokenStream;
 use proc_macro2::{Span, TokenStream as Tokens};
@@ -30,7 +33,7 @@ pub fn derive_declared(input: TokenStream) -> TokenStream {
     }
 }
 
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct Spec {
     causality: Option<&'static str>,
     name: Option<LitStr>,
@@ -44,6 +47,7 @@ struct Spec {
     variability: Option<LitStr>,
     flatten: bool,
     skip: bool,
+    each: bool,
 }
 
 fn parse_spec(attr: &syn::Attribute) -> syn::Result<Spec> {
@@ -68,6 +72,7 @@ fn parse_spec(attr: &syn::Attribute) -> syn::Result<Spec> {
             }
             "flatten" => s.flatten = true,
             "skip" => s.skip = true,
+            "each" => s.each = true,
             "name" => s.name = Some(meta.value()?.parse()?),
             "unit" => s.unit = Some(meta.value()?.parse()?),
             "description" => s.description = Some(meta.value()?.parse()?),
@@ -210,6 +215,33 @@ fn start_of(s: &Spec, ty: &Type) -> Tokens {
     }
 }
 
+/// The specs of the `n` elements of an array declared by one `each` spec: `{}` in its name,
+/// description and derivative becomes the element's 1-based index.
+fn expand_each(s: &Spec, n: usize, span: Span) -> syn::Result<Vec<Spec>> {
+    let Some(name) = &s.name else {
+        return Err(syn::Error::new(span, "`each` needs a name with `{}`"));
+    };
+    if !name.value().contains("{}") {
+        return Err(syn::Error::new_spanned(
+            name,
+            "`each` needs `{}` in the name",
+        ));
+    }
+    let at = |l: &Option<LitStr>, j: usize| {
+        l.as_ref()
+            .map(|l| LitStr::new(&l.value().replace("{}", &(j + 1).to_string()), l.span()))
+    };
+    Ok((0..n)
+        .map(|j| Spec {
+            name: at(&s.name, j),
+            description: at(&s.description, j),
+            derivative: at(&s.derivative, j),
+            each: false,
+            ..s.clone()
+        })
+        .collect())
+}
+
 fn array_len(ty: &syn::TypeArray) -> syn::Result<usize> {
     match &ty.len {
         Expr::Lit(syn::ExprLit {
@@ -288,6 +320,16 @@ fn expand(input: &DeriveInput) -> syn::Result<Tokens> {
             names_fields.push(quote!(pub #f: <#ty as ::fmu_decl::Declared>::Names));
             names_values.push(quote!(#f: <#ty as ::fmu_decl::Declared>::NAMES));
         } else if let Type::Array(arr) = ty {
+            let specs = match specs.as_slice() {
+                [s] if s.each => expand_each(s, array_len(arr)?, span)?,
+                _ if specs.iter().any(|s| s.each) => {
+                    return Err(syn::Error::new(
+                        span,
+                        format!("`each` declares every element of `{fname}` in one attribute"),
+                    ));
+                }
+                _ => specs,
+            };
             let n = specs.len();
             let len_expr = &arr.len;
             asserts.push(quote!(const _: () = ::core::assert!((#len_expr) == #n, "an array variable needs one #[var(...)] per element");));

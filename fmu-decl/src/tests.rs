@@ -139,3 +139,46 @@ fn check_finds_broken_tables() {
     t[2].start = Some(OwnedValue::Real(-1.0));
     assert!(check_table(&t).unwrap_err().contains("outside its range"));
 }
+
+/// An array of states and one of their derivatives, each declared by one `each` attribute.
+#[derive(Debug, Clone, PartialEq, Declared)]
+struct Each {
+    #[var(
+        local,
+        each,
+        name = "q[{}]",
+        unit = "m",
+        description = "Position {} of the chain"
+    )]
+    q: [f64; 3],
+    #[var(
+        local,
+        each,
+        name = "der(q[{}])",
+        derivative = "q[{}]",
+        description = "Rate of position {}"
+    )]
+    dq: [f64; 3],
+}
+
+#[test]
+fn each_declares_every_element_with_its_index() {
+    let t = Each::table();
+    let names: Vec<_> = t.iter().map(|v| v.name).collect();
+    assert_eq!(
+        names,
+        [
+            "q[1]",
+            "q[2]",
+            "q[3]",
+            "der(q[1])",
+            "der(q[2])",
+            "der(q[3])"
+        ]
+    );
+    assert_eq!(t[2].description, "Position 3 of the chain");
+    assert_eq!((t[1].unit, t[4].derivative_of), (Some("m"), Some("q[2]")));
+    assert_eq!(Each::NAMES.dq[0], "der(q[1])");
+    check_table(t).unwrap();
+    assert_eq!(continuous_states(t).unwrap(), [(0, 3), (1, 4), (2, 5)]);
+}
