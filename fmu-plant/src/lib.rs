@@ -160,14 +160,12 @@ impl Model for WmrPlant {
     }
 
     fn health(&self) -> Result<(), String> {
-        if self.plant.state().iter().all(|v| v.abs() <= 1e9) {
-            Ok(())
-        } else {
-            Err(format!(
-                "the plant state {:?} is not finite or exceeds 1e9 in magnitude (diverged)",
+        self.plant.health().map_err(|why| {
+            format!(
+                "{why}: [x, y, phi, v, omega] = {:?}",
                 self.plant.state().as_slice()
-            ))
-        }
+            )
+        })
     }
 
     /// Time, [x, y, phi, v, omega], and whether the last step saturated.

@@ -97,3 +97,59 @@ pub fn run_points(
     }
     Ok(out)
 }
+
+/// The continuous-time loop the paper analyses: the plant (4) and the continuous-time
+/// controller ([`Controller::continuous`]) integrated together by RK4 at the fixed step `h`
+/// from t = 0 to `stop`, the voltages (34) evaluated for the pose at every stage (no hold);
+/// samples every step. `Err`: a parameter refused, or a state diverged.
+pub fn run_continuous(
+    plant: PlantParams,
+    controller: ControllerParams,
+    h: f64,
+    stop: f64,
+) -> Result<Vec<Sample>, String> {
+    use crate::controller::CONTINUOUS_LEN;
+    let mut plant = Plant::new(plant, 0.0).map_err(|e| e.to_string())?;
+    let input = controller.reference.sample(0.0, controller.robot.d);
+    let mut ctrl =
+        Controller::continuous(controller, 0.0, plant.pose(), input).map_err(|e| e.to_string())?;
+    const N: usize = 5 + CONTINUOUS_LEN;
+    let mut x = vec![0.0; N];
+    x[..5].copy_from_slice(plant.state().as_slice());
+    ctrl.write_continuous_states((&mut x[5..]).try_into().expect("controller states"));
+    let mut rk = crate::ode::Rk4::new(N);
+    let n = (stop / h).round() as usize;
+    let mut out = Vec::with_capacity(n + 1);
+    for k in 0..=n {
+        let t = k as f64 * h;
+        let sample = |x: &[f64], ctrl: &mut Controller| {
+            let pose = [x[0], x[1], x[2]];
+            ctrl.set_time(t);
+            ctrl.set_continuous_states(x[5..].try_into().expect("controller states"));
+            Sample {
+                t,
+                plant: [x[0], x[1], x[2], x[3], x[4]],
+                controller: ctrl.outputs(pose).0,
+            }
+        };
+        out.push(sample(&x, &mut ctrl));
+        if k == n {
+            break;
+        }
+        rk.step(t, &mut x, h, |t, x, dx| {
+            plant.set_time(t);
+            plant.set_state(crate::plant::State::from_column_slice(&x[..5]));
+            ctrl.set_time(t);
+            ctrl.set_continuous_states(x[5..].try_into().expect("controller states"));
+            plant.health()?;
+            ctrl.health()?;
+            let pose = plant.pose();
+            let u = ctrl.outputs(pose).0.u;
+            dx[..5].copy_from_slice(plant.rates(u).as_slice());
+            ctrl.derivatives(pose, (&mut dx[5..]).try_into().expect("controller states"));
+            Ok::<(), &'static str>(())
+        })
+        .map_err(|why| format!("step from t = {t}: {why}"))?;
+    }
+    Ok(out)
+}

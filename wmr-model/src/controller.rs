@@ -44,6 +44,9 @@ pub struct Controller {
     input: ReferenceSample,
     /// The last evaluation and the measurement and time it was made for.
     cache: Option<([f64; 3], f64, Evaluation, Sample)>,
+    /// The continuous-time controller ([`Controller::continuous`]): no sample is held and the
+    /// prefilter is its continuous limit.
+    continuous: bool,
 }
 
 impl Clone for Controller {
@@ -57,6 +60,7 @@ impl Clone for Controller {
             rules: self.rules,
             input: self.input,
             cache: self.cache,
+            continuous: self.continuous,
         }
     }
 
@@ -70,6 +74,7 @@ impl Clone for Controller {
         self.rules = src.rules;
         self.input = src.input;
         self.cache = src.cache;
+        self.continuous = src.continuous;
     }
 }
 
@@ -136,6 +141,7 @@ impl Controller {
             rules: RuleBase::new(p.theta0),
             input,
             cache: None,
+            continuous: false,
         };
         let trig = pose[2].sin_cos();
         let tilde = ctrl.observe(pose, trig).tilde;
@@ -305,7 +311,7 @@ impl Controller {
 
     fn compute(&mut self, measured: [f64; 3]) -> (Evaluation, Sample) {
         let p = self.p;
-        let prefiltered = (p.prefilter > 0.0).then(|| {
+        let prefiltered = (p.prefilter > 0.0 && !self.continuous).then(|| {
             let st = &self.state;
             prefilter::sample(
                 p.prefilter,
@@ -315,7 +321,12 @@ impl Controller {
                 measured,
             )
         });
-        let pose = prefiltered.map_or(measured, |f| f.pose);
+        let pose = match prefiltered {
+            Some(f) => f.pose,
+            // The continuous-time prefilter's output is its state.
+            None if p.prefilter > 0.0 => self.state.pf_pose,
+            None => measured,
+        };
         let trig_phi = pose[2].sin_cos();
         let obs = self.observe(pose, trig_phi);
         let kin = self.kinematic(pose, trig_phi);
@@ -381,7 +392,10 @@ impl Controller {
     }
 }
 
+mod continuous;
 mod update;
+
+pub use continuous::{CONTINUOUS_LEN, SMALL_STATES};
 
 #[cfg(test)]
 mod tests;

@@ -9,7 +9,8 @@
 //!   terminal sliding mode controller (29)-(34) with the variants of section V and Remark 4.
 //! * [`baseline`]: the textbook controller an engineer would write instead (kinematic
 //!   controller (16), a filtered differentiator, a PI loop per wheel), for comparisons.
-//! * [`closed_loop`]: the sampled-data loop of section V (zero-order hold both ways).
+//! * [`closed_loop`]: the sampled-data loop of section V (zero-order hold both ways), and the
+//!   continuous-time loop the paper analyses ([`ode`] integrates it).
 //! * [`metrics`]: the numbers a run is judged by, and the claims of section V.
 //! * [`trajectory`]: reference robots (13) driven by time-varying velocity profiles.
 //!
@@ -22,6 +23,7 @@ pub mod controller_params;
 pub mod controller_state;
 pub mod fuzzy;
 pub mod metrics;
+pub mod ode;
 pub mod params;
 pub mod plant;
 pub mod prefilter;

@@ -217,6 +217,16 @@ impl Plant {
     pub fn pose(&self) -> [f64; 3] {
         [self.state[0], self.state[1], self.state[2]]
     }
+
+    /// `Err` with a reason when a state is no longer finite or has left any physical range
+    /// (|value| > 1e9): the loop has diverged.
+    pub fn health(&self) -> Result<(), &'static str> {
+        if self.state.iter().all(|v| v.abs() <= 1e9) {
+            Ok(())
+        } else {
+            Err("a plant state is not finite or exceeds 1e9 in magnitude (diverged)")
+        }
+    }
 }
 
 #[cfg(test)]

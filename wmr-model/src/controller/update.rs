@@ -2,10 +2,42 @@
 //! (10) (or the high-gain observer), the adaptation law, the integral of (29), the adaptation
 //! (33) or Remark 4, the filter (57) and the prefilter, with the undo of a step that diverges.
 
-use super::{Controller, ObserverKind, OutputTiming, RobustTerm};
+use super::{Controller, ObserverKind, OutputTiming, RobustTerm, Sample};
 use crate::controller_params::Adaptation;
 use crate::controller_state::Evaluation;
 use crate::fuzzy::Law;
+
+/// The time derivatives of the controller's states at one evaluation (only those of the
+/// observer in use are set), and the adaptation law of its fuzzy parameters with the signals
+/// that drive it.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Rates {
+    pub pose_hat: [f64; 3],
+    pub z: [f64; 2],
+    pub hgo_p: [f64; 3],
+    pub hgo_q: [f64; 3],
+    pub integral: [f64; 2],
+    pub d2_hat: [f64; 2],
+    pub filt: [f64; 2],
+    pub law: Law,
+    pub drive: [f64; 2],
+}
+
+impl Default for Rates {
+    fn default() -> Self {
+        Self {
+            pose_hat: [0.0; 3],
+            z: [0.0; 2],
+            hgo_p: [0.0; 3],
+            hgo_q: [0.0; 3],
+            integral: [0.0; 2],
+            d2_hat: [0.0; 2],
+            filt: [0.0; 2],
+            law: Law::Eq19,
+            drive: [0.0; 2],
+        }
+    }
+}
 use crate::sign;
 
 impl Controller {
@@ -16,8 +48,10 @@ impl Controller {
     /// changes nothing that a later step or output uses: the cache it fills holds the same
     /// evaluation a step would compute, and the fuzzy parameters it brings up to date keep their
     /// values.
+    /// The continuous-time controller shows the evaluation for `pose`.
     pub fn outputs(&mut self, pose: [f64; 3]) -> (Evaluation, [f64; 2]) {
         match self.p.output_timing {
+            _ if self.continuous => (self.evaluate(pose), self.state.d2_hat),
             OutputTiming::Feedthrough => (self.evaluate(pose), self.state.d2_hat),
             OutputTiming::Delayed => {
                 let mut ev = self.state.held;
@@ -96,83 +130,112 @@ impl Controller {
             Some(u) if u != ev.u => [u[0] + u[1], u[0] - u[1]],
             _ => ev.big_u,
         };
+        // Remark 4's s_i' by the backward difference of s_i between the last two samples.
+        let dt = self.state.t - self.state.t_prev;
+        let s_dot = [0, 1].map(|i| {
+            if dt > 0.0 {
+                (ev.s[i] - self.state.s_prev[i]) / dt
+            } else {
+                0.0
+            }
+        });
+        let r = self.rates(&ev, &sample, big_u, s_dot);
         let p = self.p;
+        let st = &mut self.state;
+        if let Some(f) = sample.prefiltered {
+            st.pf_pose = f.pose;
+            st.pf_rate = f.rate;
+        }
+        let euler = |x: &mut [f64], dx: &[f64]| x.iter_mut().zip(dx).for_each(|(x, d)| *x += h * d);
+        match p.observer {
+            ObserverKind::AdaptiveFuzzy => {
+                euler(&mut st.pose_hat, &r.pose_hat);
+                euler(&mut st.z, &r.z);
+            }
+            ObserverKind::HighGain => {
+                euler(&mut st.hgo_p, &r.hgo_p);
+                euler(&mut st.hgo_q, &r.hgo_q);
+            }
+        }
+        // The adaptation law, with this sample's basis; the next evaluation applies it in its
+        // pass over the rules.
+        self.rules.schedule(r.law, h, p.mu, p.sigma, r.drive);
+        euler(&mut st.integral, &r.integral);
+        euler(&mut st.d2_hat, &r.d2_hat);
+        euler(&mut st.filt, &r.filt);
+        st.s_prev = ev.s;
+        st.t_prev = st.t;
+        st.t += h;
+        self.cache = None;
+        ev
+    }
+
+    /// The time derivatives of the observer, the integral of (29), d2hat_i and the filter (57)
+    /// at the evaluation `ev` of `sample`, with the voltages `big_u` = [U1, U2] applied and
+    /// `s_dot` the estimate of s_i' Remark 4 uses; and the adaptation law with what drives it.
+    /// The Euler update of a sample and Model Exchange's derivatives both come from here.
+    pub(super) fn rates(
+        &self,
+        ev: &Evaluation,
+        sample: &Sample,
+        big_u: [f64; 2],
+        s_dot: [f64; 2],
+    ) -> Rates {
+        let p = &self.p;
         let d = p.robot.d;
         let [x, y, phi] = sample.pose;
         let (sp, cp) = sample.phi;
         let [xt, yt, pt] = ev.tilde;
         let [vh, wh] = [ev.estimate[3], ev.estimate[4]];
         let (s3, c3) = sample.e3;
-        let st = &mut self.state;
-        if let Some(f) = sample.prefiltered {
-            st.pf_pose = f.pose;
-            st.pf_rate = f.rate;
-        }
+        let st = &self.state;
+        let mut r = Rates::default();
         match p.observer {
             ObserverKind::AdaptiveFuzzy => {
                 // Eq. (10) with phi_1, phi_2 of (18).
                 let phi1 = xt - (ev.e[0] + d - d * c3);
                 let phi2 = yt * d + pt - s3 / p.kinematic.k3;
-                let dx = vh * cp - wh * d * sp + p.l1 * xt * cp - p.l1 * yt * sp;
-                let dy = vh * sp + wh * d * cp + p.l1 * xt * sp + p.l1 * yt * cp;
-                let dphi = wh + p.l1 * pt;
-                let dz1 = ev.g_hat[0] + self.a11 * big_u[0] + p.l1 * p.l2 * xt + phi1;
-                let dz2 = ev.g_hat[1] + self.a21 * big_u[1] + p.l1 * p.l2 * pt + phi2;
-                st.pose_hat[0] += h * dx;
-                st.pose_hat[1] += h * dy;
-                st.pose_hat[2] += h * dphi;
-                st.z[0] += h * dz1;
-                st.z[1] += h * dz2;
+                r.pose_hat = [
+                    vh * cp - wh * d * sp + p.l1 * xt * cp - p.l1 * yt * sp,
+                    vh * sp + wh * d * cp + p.l1 * xt * sp + p.l1 * yt * cp,
+                    wh + p.l1 * pt,
+                ];
+                r.z = [
+                    ev.g_hat[0] + self.a11 * big_u[0] + p.l1 * p.l2 * xt + phi1,
+                    ev.g_hat[1] + self.a21 * big_u[1] + p.l1 * p.l2 * pt + phi2,
+                ];
             }
             ObserverKind::HighGain => {
                 let eps = p.hgo_eps;
                 for (c, meas) in [x, y, phi].into_iter().enumerate() {
                     let innov = meas - st.hgo_p[c];
-                    let dp = st.hgo_q[c] + 2.0 / eps * innov;
-                    let dq = innov / (eps * eps);
-                    st.hgo_p[c] += h * dp;
-                    st.hgo_q[c] += h * dq;
+                    r.hgo_p[c] = st.hgo_q[c] + 2.0 / eps * innov;
+                    r.hgo_q[c] = innov / (eps * eps);
                 }
             }
         }
-        // The adaptation law, with this sample's basis; the next evaluation applies it in its
-        // pass over the rules. Eq. (19) is driven by v_hat and omega_hat; the output-error law
-        // by x_tilde and phi_tilde, the errors the observer (10) is corrected with.
-        let (law, y) = match p.adaptation {
+        // Eq. (19) is driven by v_hat and omega_hat; the output-error law by x_tilde and
+        // phi_tilde, the errors the observer (10) is corrected with.
+        (r.law, r.drive) = match p.adaptation {
             Adaptation::PaperEq19 => (Law::Eq19, [vh, wh]),
             Adaptation::OutputError => (Law::SigmaModification, [xt, pt]),
         };
-        self.rules.schedule(law, h, p.mu, p.sigma, y);
-        for i in 0..2 {
+        for (i, s_dot) in s_dot.into_iter().enumerate() {
             // Integral of (29).
-            st.integral[i] += h * ev.e_pow[i];
+            r.integral[i] = ev.e_pow[i];
             // Adaptation (33) or Remark 4.
             let s = ev.s[i];
-            let dd = match p.robust_term {
+            r.d2_hat[i] = match p.robust_term {
                 RobustTerm::Sign => p.varsigma[i] * s.abs(),
-                RobustTerm::BoundaryLayer => {
-                    if st.d2_hat[i] > p.delta[i] {
-                        let dt = st.t - st.t_prev;
-                        let s_dot = if dt > 0.0 {
-                            (s - st.s_prev[i]) / dt
-                        } else {
-                            0.0
-                        };
-                        p.varsigma[i] * s.abs() * sign(s * s_dot)
-                    } else {
-                        p.varsigma[i] * p.delta[i]
-                    }
+                RobustTerm::BoundaryLayer if st.d2_hat[i] > p.delta[i] => {
+                    p.varsigma[i] * s.abs() * sign(s * s_dot)
                 }
+                RobustTerm::BoundaryLayer => p.varsigma[i] * p.delta[i],
             };
-            st.d2_hat[i] += h * dd;
             // Filter (57).
-            st.filt[i] += h * (ev.vel_c[i] - st.filt[i]) / p.alpha[i];
-            st.s_prev[i] = s;
+            r.filt[i] = (ev.vel_c[i] - st.filt[i]) / p.alpha[i];
         }
-        st.t_prev = st.t;
-        st.t += h;
-        self.cache = None;
-        ev
+        r
     }
 
     /// `Err` with a reason when a state is no longer finite or has left any physical range

@@ -86,16 +86,22 @@ pub enum Law {
     SigmaModification,
 }
 
-/// One pending forward-Euler step of the adaptation law for one fuzzy system, as
-/// theta <- theta keep + gain xi: gain = h mu y, and keep = 1 - gain sigma sign(y) (eq. 19) or
-/// 1 - h mu sigma (sigma-modification).
-fn update(law: Law, h: f64, mu: f64, sigma: f64, y: f64) -> (f64, f64) {
-    let gain = h * mu * y;
-    let keep = match law {
-        Law::Eq19 => 1.0 - gain * sigma * crate::sign(y),
-        Law::SigmaModification => 1.0 - h * mu * sigma,
+/// The adaptation `law` as theta' = gain xi - decay theta: (decay, gain), with gain = mu y and
+/// decay = gain sigma sign(y) (eq. 19) or mu sigma (sigma-modification).
+fn rate_terms(law: Law, mu: f64, sigma: f64, y: f64) -> (f64, f64) {
+    let gain = mu * y;
+    let decay = match law {
+        Law::Eq19 => gain * sigma * crate::sign(y),
+        Law::SigmaModification => mu * sigma,
     };
-    (keep, gain)
+    (decay, gain)
+}
+
+/// One pending forward-Euler step of the adaptation law for one fuzzy system over h, as
+/// theta <- theta keep + gain xi: keep = 1 - h decay, gain = h gain of [`rate_terms`].
+fn update(law: Law, h: f64, mu: f64, sigma: f64, y: f64) -> (f64, f64) {
+    let (decay, gain) = rate_terms(law, mu, sigma, y);
+    (1.0 - h * decay, h * gain)
 }
 
 /// The two fuzzy systems of (12): the parameters theta_1 (729 rules) and theta_2 (243 rules),
@@ -195,6 +201,33 @@ impl RuleBase {
                     Some(s) => t * s.keep[1] + s.gain[1] * xi,
                     None => t,
                 };
+            }
+        }
+    }
+
+    /// theta_1' and theta_2' of the adaptation `law` driven by `y`, in rule order, at the basis
+    /// of the last evaluation (the continuous-time form of [`RuleBase::schedule`]; no step may
+    /// be pending, as after an evaluation).
+    pub fn write_rates(
+        &self,
+        law: Law,
+        (mu, sigma, y): ([f64; 2], [f64; 2], [f64; 2]),
+        rate1: &mut [f64; RULES6],
+        rate2: &mut [f64; RULES5],
+    ) {
+        debug_assert!(
+            self.pending.is_none(),
+            "rates are taken after an evaluation"
+        );
+        let [(d1, g1), (d2, g2)] = [0, 1].map(|i| rate_terms(law, mu[i], sigma[i], y[i]));
+        for i in 0..RULES4 {
+            for l5 in 0..SETS {
+                let j = SETS * i + l5;
+                let xi = self.p4[i] * self.n5[l5];
+                for l6 in 0..SETS {
+                    rate1[SETS * j + l6] = g1 * (xi * self.n6[l6]) - d1 * self.theta1[l6][l5][i];
+                }
+                rate2[j] = g2 * xi - d2 * self.theta2[l5][i];
             }
         }
     }
