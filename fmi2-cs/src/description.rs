@@ -86,12 +86,15 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
             dependencies: None,
         })
         .collect();
-    // Section 2.2.8: the outputs and the state derivatives (all calculated here), in index
-    // order, may depend on every known in initialisation mode.
+    // Section 2.2.8: the outputs, the continuous states and the state derivatives (all
+    // calculated here), in index order, may depend on every known in initialisation mode.
+    let is_state = |i: usize| states.iter().any(|s| s.0 == i);
     let initial_unknowns: Vec<md::Unknown> = table
         .iter()
         .enumerate()
-        .filter(|(_, v)| v.causality == fmu_decl::Causality::Output || v.derivative_of.is_some())
+        .filter(|&(i, v)| {
+            v.causality == fmu_decl::Causality::Output || v.derivative_of.is_some() || is_state(i)
+        })
         .map(|(i, _)| md::Unknown {
             index: i as u32 + 1,
             dependencies: None,

@@ -16,13 +16,18 @@
 //! at the step's start so a master can retry with a shorter step.
 
 use fmu_core::{
-    Capabilities, DefaultExperiment, Model, ModelError, ModelInfo, StateReader, StateWriter,
-    StepError, StepReport,
+    Capabilities, DefaultExperiment, Environment, Interface, Model, ModelError, ModelInfo,
+    StateReader, StateWriter, StepError, StepReport,
 };
 use fmu_decl::{Declared, number};
 use wmr_model::controller::{
-    Controller, ControllerParams, ControllerState, ReferenceSample, STATE_LEN,
+    CONTINUOUS_LEN, Controller, ControllerParams, ControllerState, ReferenceSample, SMALL_STATES,
+    STATE_LEN,
 };
+use wmr_model::fuzzy::{RULES5, RULES6};
+
+// The declared state vector has the controller's layout.
+const _: () = assert!(SMALL_STATES == 23 && RULES6 == 729 && RULES5 == 243);
 
 /// Every variable of the controller (names are the interface contract).
 #[derive(Debug, Clone, Copy, PartialEq, Declared)]
@@ -118,6 +123,333 @@ pub struct ControllerVars {
     /// The reference robot's angular velocity omega_r (eq. 13), used with reference = 2
     #[var(input, unit = "rad/s", start = 1.0)]
     pub omega_ref: f64,
+    /// The continuous states besides the fuzzy parameters (`wmr_model::controller::SMALL_STATES`,
+    /// in its order): Model Exchange integrates them; in Co-Simulation they read the sampled
+    /// controller's states after the last step.
+    #[var(
+        local,
+        name = "observer.x_hat",
+        unit = "m",
+        description = "Adaptive fuzzy observer's x_hat (eq. 10)"
+    )]
+    #[var(
+        local,
+        name = "observer.y_hat",
+        unit = "m",
+        description = "Adaptive fuzzy observer's y_hat (eq. 10)"
+    )]
+    #[var(
+        local,
+        name = "observer.phi_hat",
+        unit = "rad",
+        description = "Adaptive fuzzy observer's phi_hat (eq. 10)"
+    )]
+    #[var(
+        local,
+        name = "observer.z1",
+        unit = "m/s",
+        description = "Adaptive fuzzy observer's z1, v_hat = z1 + l2 x_tilde (eq. 10)"
+    )]
+    #[var(
+        local,
+        name = "observer.z2",
+        unit = "rad/s",
+        description = "Adaptive fuzzy observer's z2, omega_hat = z2 + l2 phi_tilde (eq. 10)"
+    )]
+    #[var(
+        local,
+        name = "sliding.integral1",
+        description = "Integral of |e_theta1|^gamma1 sign(e_theta1) in s1 (eq. 29)"
+    )]
+    #[var(
+        local,
+        name = "sliding.integral2",
+        description = "Integral of |e_theta2|^gamma2 sign(e_theta2) in s2 (eq. 29)"
+    )]
+    #[var(
+        local,
+        name = "robust.d2_hat1",
+        description = "Adapted robust gain d2hat_1 (eq. 33)"
+    )]
+    #[var(
+        local,
+        name = "robust.d2_hat2",
+        description = "Adapted robust gain d2hat_2 (eq. 33)"
+    )]
+    #[var(
+        local,
+        name = "filter.v_f",
+        unit = "m/s",
+        description = "Filter (57) state following v_c"
+    )]
+    #[var(
+        local,
+        name = "filter.omega_f",
+        unit = "rad/s",
+        description = "Filter (57) state following omega_c"
+    )]
+    #[var(
+        local,
+        name = "hgo.p_x",
+        unit = "m",
+        description = "High-gain observer's estimate of x (observer = 2)"
+    )]
+    #[var(
+        local,
+        name = "hgo.p_y",
+        unit = "m",
+        description = "High-gain observer's estimate of y (observer = 2)"
+    )]
+    #[var(
+        local,
+        name = "hgo.p_phi",
+        unit = "rad",
+        description = "High-gain observer's estimate of phi (observer = 2)"
+    )]
+    #[var(
+        local,
+        name = "hgo.q_x",
+        unit = "m/s",
+        description = "High-gain observer's estimate of the rate of x (observer = 2)"
+    )]
+    #[var(
+        local,
+        name = "hgo.q_y",
+        unit = "m/s",
+        description = "High-gain observer's estimate of the rate of y (observer = 2)"
+    )]
+    #[var(
+        local,
+        name = "hgo.q_phi",
+        unit = "rad/s",
+        description = "High-gain observer's estimate of the rate of phi (observer = 2)"
+    )]
+    #[var(
+        local,
+        name = "prefilter.p_x",
+        unit = "m",
+        description = "Prefiltered x (prefilter > 0)"
+    )]
+    #[var(
+        local,
+        name = "prefilter.p_y",
+        unit = "m",
+        description = "Prefiltered y (prefilter > 0)"
+    )]
+    #[var(
+        local,
+        name = "prefilter.p_phi",
+        unit = "rad",
+        description = "Prefiltered phi (prefilter > 0)"
+    )]
+    #[var(
+        local,
+        name = "prefilter.q_x",
+        unit = "m/s",
+        description = "Prefilter's rate of x (prefilter > 0)"
+    )]
+    #[var(
+        local,
+        name = "prefilter.q_y",
+        unit = "m/s",
+        description = "Prefilter's rate of y (prefilter > 0)"
+    )]
+    #[var(
+        local,
+        name = "prefilter.q_phi",
+        unit = "rad/s",
+        description = "Prefilter's rate of phi (prefilter > 0)"
+    )]
+    pub states: [f64; 23],
+    #[var(
+        local,
+        each,
+        name = "fuzzy.theta1[{}]",
+        description = "Parameter {} of the fuzzy system g1_hat (eq. 12), adapted by eq. 19"
+    )]
+    pub theta1: [f64; 729],
+    #[var(
+        local,
+        each,
+        name = "fuzzy.theta2[{}]",
+        description = "Parameter {} of the fuzzy system g2_hat (eq. 12), adapted by eq. 19"
+    )]
+    pub theta2: [f64; 243],
+    /// The time derivatives of `states` (Model Exchange).
+    #[var(
+        local,
+        name = "der(observer.x_hat)",
+        unit = "m/s",
+        derivative = "observer.x_hat",
+        description = "Time derivative of observer.x_hat"
+    )]
+    #[var(
+        local,
+        name = "der(observer.y_hat)",
+        unit = "m/s",
+        derivative = "observer.y_hat",
+        description = "Time derivative of observer.y_hat"
+    )]
+    #[var(
+        local,
+        name = "der(observer.phi_hat)",
+        unit = "rad/s",
+        derivative = "observer.phi_hat",
+        description = "Time derivative of observer.phi_hat"
+    )]
+    #[var(
+        local,
+        name = "der(observer.z1)",
+        unit = "m/s2",
+        derivative = "observer.z1",
+        description = "Time derivative of observer.z1"
+    )]
+    #[var(
+        local,
+        name = "der(observer.z2)",
+        unit = "rad/s2",
+        derivative = "observer.z2",
+        description = "Time derivative of observer.z2"
+    )]
+    #[var(
+        local,
+        name = "der(sliding.integral1)",
+        derivative = "sliding.integral1",
+        description = "Time derivative of sliding.integral1"
+    )]
+    #[var(
+        local,
+        name = "der(sliding.integral2)",
+        derivative = "sliding.integral2",
+        description = "Time derivative of sliding.integral2"
+    )]
+    #[var(
+        local,
+        name = "der(robust.d2_hat1)",
+        derivative = "robust.d2_hat1",
+        description = "Time derivative of robust.d2_hat1"
+    )]
+    #[var(
+        local,
+        name = "der(robust.d2_hat2)",
+        derivative = "robust.d2_hat2",
+        description = "Time derivative of robust.d2_hat2"
+    )]
+    #[var(
+        local,
+        name = "der(filter.v_f)",
+        unit = "m/s2",
+        derivative = "filter.v_f",
+        description = "Time derivative of filter.v_f"
+    )]
+    #[var(
+        local,
+        name = "der(filter.omega_f)",
+        unit = "rad/s2",
+        derivative = "filter.omega_f",
+        description = "Time derivative of filter.omega_f"
+    )]
+    #[var(
+        local,
+        name = "der(hgo.p_x)",
+        unit = "m/s",
+        derivative = "hgo.p_x",
+        description = "Time derivative of hgo.p_x"
+    )]
+    #[var(
+        local,
+        name = "der(hgo.p_y)",
+        unit = "m/s",
+        derivative = "hgo.p_y",
+        description = "Time derivative of hgo.p_y"
+    )]
+    #[var(
+        local,
+        name = "der(hgo.p_phi)",
+        unit = "rad/s",
+        derivative = "hgo.p_phi",
+        description = "Time derivative of hgo.p_phi"
+    )]
+    #[var(
+        local,
+        name = "der(hgo.q_x)",
+        unit = "m/s2",
+        derivative = "hgo.q_x",
+        description = "Time derivative of hgo.q_x"
+    )]
+    #[var(
+        local,
+        name = "der(hgo.q_y)",
+        unit = "m/s2",
+        derivative = "hgo.q_y",
+        description = "Time derivative of hgo.q_y"
+    )]
+    #[var(
+        local,
+        name = "der(hgo.q_phi)",
+        unit = "rad/s2",
+        derivative = "hgo.q_phi",
+        description = "Time derivative of hgo.q_phi"
+    )]
+    #[var(
+        local,
+        name = "der(prefilter.p_x)",
+        unit = "m/s",
+        derivative = "prefilter.p_x",
+        description = "Time derivative of prefilter.p_x"
+    )]
+    #[var(
+        local,
+        name = "der(prefilter.p_y)",
+        unit = "m/s",
+        derivative = "prefilter.p_y",
+        description = "Time derivative of prefilter.p_y"
+    )]
+    #[var(
+        local,
+        name = "der(prefilter.p_phi)",
+        unit = "rad/s",
+        derivative = "prefilter.p_phi",
+        description = "Time derivative of prefilter.p_phi"
+    )]
+    #[var(
+        local,
+        name = "der(prefilter.q_x)",
+        unit = "m/s2",
+        derivative = "prefilter.q_x",
+        description = "Time derivative of prefilter.q_x"
+    )]
+    #[var(
+        local,
+        name = "der(prefilter.q_y)",
+        unit = "m/s2",
+        derivative = "prefilter.q_y",
+        description = "Time derivative of prefilter.q_y"
+    )]
+    #[var(
+        local,
+        name = "der(prefilter.q_phi)",
+        unit = "rad/s2",
+        derivative = "prefilter.q_phi",
+        description = "Time derivative of prefilter.q_phi"
+    )]
+    pub der_states: [f64; 23],
+    #[var(
+        local,
+        each,
+        name = "der(fuzzy.theta1[{}])",
+        derivative = "fuzzy.theta1[{}]",
+        description = "Time derivative of fuzzy.theta1[{}] (eq. 19)"
+    )]
+    pub der_theta1: [f64; 729],
+    #[var(
+        local,
+        each,
+        name = "der(fuzzy.theta2[{}])",
+        derivative = "fuzzy.theta2[{}]",
+        description = "Time derivative of fuzzy.theta2[{}] (eq. 19)"
+    )]
+    pub der_theta2: [f64; 243],
 }
 
 impl ControllerVars {
@@ -161,7 +493,8 @@ impl Model for WmrController {
     type Vars = ControllerVars;
     // 4: the held evaluation joined the controller state, the voltages last read left it.
     // 5: the reference inputs joined the variables.
-    const STATE_VERSION: u32 = 5;
+    // 6: the continuous states and their derivatives joined the variables.
+    const STATE_VERSION: u32 = 6;
     // do_step undoes a step that diverges itself (Controller::advance), so the layer does not
     // copy the ~10 KB of fuzzy parameters before every step.
     const RESTORES_FAILED_STEPS: bool = true;
@@ -171,8 +504,21 @@ impl Model for WmrController {
     }
 
     fn configure(vars: &ControllerVars, start_time: f64) -> Result<Self, ModelError> {
+        Self::configure_in(vars, start_time, &Environment::default())
+    }
+
+    /// The sampled controller for Co-Simulation, the continuous-time one for Model Exchange.
+    fn configure_in(
+        vars: &ControllerVars,
+        start_time: f64,
+        env: &Environment<'_>,
+    ) -> Result<Self, ModelError> {
         let pose = [vars.x, vars.y, vars.phi];
-        let ctrl = Controller::following(vars.params, start_time, pose, vars.reference_input())
+        let build = match env.interface {
+            Interface::CoSimulation => Controller::following,
+            Interface::ModelExchange => Controller::continuous,
+        };
+        let ctrl = build(vars.params, start_time, pose, vars.reference_input())
             .map_err(ModelError::new)?;
         Ok(Self {
             ctrl,
@@ -216,6 +562,36 @@ impl Model for WmrController {
             ));
         }
         Ok(report)
+    }
+
+    /// Model Exchange: the continuous-time controller of `wmr_model::controller::continuous`
+    /// (its states: `states`, `theta1`, `theta2`).
+    const MODEL_EXCHANGE: bool = true;
+
+    fn set_time(&mut self, t: f64) {
+        self.ctrl.set_time(t);
+    }
+
+    fn continuous_states(&self, x: &mut [f64]) {
+        let x: &mut [f64; CONTINUOUS_LEN] = x.try_into().expect("the declared state vector");
+        self.ctrl.write_continuous_states(x);
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) {
+        self.ctrl
+            .set_continuous_states(x.try_into().expect("the declared state vector"));
+    }
+
+    /// The derivatives for the present pose and reference inputs.
+    fn derivatives(&mut self, v: &mut ControllerVars) {
+        self.ctrl.set_reference_input(v.reference_input());
+        let mut dx = [0.0; CONTINUOUS_LEN];
+        self.ctrl.derivatives([v.x, v.y, v.phi], &mut dx);
+        let (small, theta) = dx.split_at(SMALL_STATES);
+        let (theta1, theta2) = theta.split_at(RULES6);
+        v.der_states.copy_from_slice(small);
+        v.der_theta1.copy_from_slice(theta1);
+        v.der_theta2.copy_from_slice(theta2);
     }
 
     fn health(&self) -> Result<(), String> {

@@ -57,6 +57,50 @@ pub fn shown(v: Value<'_>) -> String {
     v.to_owned().to_string()
 }
 
+/// A calculated value kept to be put back.
+#[derive(Debug, Clone)]
+pub(crate) enum Kept {
+    None,
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    /// Its buffer is reused: a String output allocates only when it outgrows it.
+    String(String),
+}
+
+/// Keeps the values of the variables `refs` of `vars` in `kept` (without allocating, but for a
+/// String longer than any kept before).
+pub(crate) fn keep<V: fmu_decl::Declared>(refs: &[usize], vars: &V, kept: &mut [Kept]) {
+    for (k, &i) in kept.iter_mut().zip(refs) {
+        match (vars.get(i), &mut *k) {
+            (Some(Value::String(s)), Kept::String(buf)) => {
+                buf.clear();
+                buf.push_str(s);
+            }
+            (Some(Value::String(s)), _) => *k = Kept::String(s.to_string()),
+            (Some(Value::Real(x)), _) => *k = Kept::Real(x),
+            (Some(Value::Integer(x)), _) => *k = Kept::Integer(x),
+            (Some(Value::Boolean(x)), _) => *k = Kept::Boolean(x),
+            (None, _) => *k = Kept::None,
+        }
+    }
+}
+
+/// Puts the values [`keep`] kept back into `vars`.
+pub(crate) fn put_back<V: fmu_decl::Declared>(refs: &[usize], vars: &mut V, kept: &[Kept]) {
+    for (k, &i) in kept.iter().zip(refs) {
+        let value = match k {
+            Kept::Real(x) => Value::Real(*x),
+            Kept::Integer(x) => Value::Integer(*x),
+            Kept::Boolean(x) => Value::Boolean(*x),
+            Kept::String(s) => Value::String(s),
+            Kept::None => continue,
+        };
+        vars.set(i, value)
+            .expect("a kept value has its variable's type");
+    }
+}
+
 /// The message for the first output of `vars` that is a non-finite Real, if any.
 pub(crate) fn non_finite_output<M: Model>(
     table: &[Variable],

@@ -179,7 +179,7 @@ impl<M: Model> Instance<M> {
     /// of a derivative); a value that is not finite is an Error naming it.
     pub(crate) fn refresh_derivatives(&mut self, f: Function) -> Result<(), Status> {
         self.refresh_outputs(f)?;
-        let Some(model) = self.model.as_deref() else {
+        let Some(model) = self.model.as_deref_mut() else {
             return Err(self.no_model(f));
         };
         model.derivatives(&mut self.vars);
@@ -190,6 +190,22 @@ impl<M: Model> Instance<M> {
                 let why = format!("`{}` = {v} is not finite", self.table[vr].name);
                 return Err(self.fail(Status::Error, self.name(f), &why));
             }
+        }
+        Ok(())
+    }
+
+    /// Writes the continuous states into their variables (for a read of one: in either
+    /// interface a state variable reads the model's state, not a copy calculate keeps).
+    pub(crate) fn refresh_states(&mut self, f: Function) -> Result<(), Status> {
+        self.refresh_outputs(f)?;
+        let Some(model) = self.model.as_deref() else {
+            return Err(self.no_model(f));
+        };
+        model.continuous_states(&mut self.scratch);
+        for (&x, &(s, _)) in self.scratch.iter().zip(self.continuous.iter()) {
+            self.vars
+                .set(s, Value::Real(x))
+                .expect("a continuous state is a declared Real");
         }
         Ok(())
     }

@@ -47,12 +47,16 @@ pub struct Instance<M: Model> {
     /// The model's variable table, indexed by value reference. Owned by the instance (not a
     /// static cache), so nothing of it outlives fmi2FreeInstance.
     pub(crate) table: Arc<[Variable]>,
-    /// The value references of the outputs and locals, checked after every calculation.
+    /// The value references of what [`Model::calculate`] writes (the outputs, and locals that
+    /// are neither a continuous state nor a derivative), checked after every calculation.
     pub(crate) outputs: Box<[usize]>,
+    /// For each value reference, 1 + its position in the state vector, or 0 for no state.
+    pub(crate) state_position: Box<[u32]>,
     /// Every variable's value (parameters and inputs as set, outputs as last calculated).
     pub(crate) vars: M::Vars,
-    /// Pre-allocated copy of `vars`, to undo a calculation whose outputs are not finite.
-    pub(crate) saved_vars: M::Vars,
+    /// Pre-allocated room for the values of `outputs`, to undo a calculation whose outputs are
+    /// not finite.
+    pub(crate) saved_outputs: Box<[crate::access::Kept]>,
     pub(crate) model: Option<Box<M>>,
     /// Pre-allocated copy of the model, so a failed step is rolled back without allocating.
     pub(crate) backup: Option<Box<M>>,
@@ -87,12 +91,21 @@ impl<M: Model> Instance<M> {
     pub fn new_for(version: Version, interface: Interface, log: Logger, guid: String) -> Self {
         let info = M::info();
         let table: Arc<[Variable]> = fmu_decl::build_table::<M::Vars>().into();
-        let outputs = (0..table.len())
-            .filter(|&i| table[i].is_calculated())
-            .collect();
         let continuous: Box<[(usize, usize)]> = fmu_decl::continuous_states(&table)
             .expect("the declaration is checked when the description is built")
             .into();
+        let mut state_position = vec![0u32; table.len()];
+        for (k, &(s, _)) in continuous.iter().enumerate() {
+            state_position[s] = k as u32 + 1;
+        }
+        let outputs: Box<[usize]> = (0..table.len())
+            .filter(|&i| table[i].is_calculated())
+            .filter(|&i| table[i].derivative_of.is_none())
+            .filter(|&i| {
+                table[i].causality == fmu_decl::Causality::Output || state_position[i] == 0
+            })
+            .collect();
+        let saved_outputs = vec![crate::access::Kept::None; outputs.len()].into();
         let scratch = vec![0.0; continuous.len()].into();
         let mut i = Self {
             log,
@@ -107,8 +120,9 @@ impl<M: Model> Instance<M> {
             time: 0.0,
             table,
             outputs,
+            state_position: state_position.into(),
             vars: M::Vars::default(),
-            saved_vars: M::Vars::default(),
+            saved_outputs,
             model: None,
             backup: None,
             outputs_dirty: true,
@@ -276,6 +290,7 @@ impl<M: Model> Instance<M> {
     pub(crate) fn environment(&self) -> crate::model::Environment<'_> {
         crate::model::Environment {
             resources: self.resources.as_deref(),
+            interface: self.interface,
         }
     }
 
@@ -384,12 +399,12 @@ impl<M: Model> Instance<M> {
                 "outputs are not available before initialisation",
             ));
         };
-        self.saved_vars.clone_from(&self.vars);
+        crate::access::keep(&self.outputs, &self.vars, &mut self.saved_outputs);
         model.calculate(&mut self.vars);
         if let Some(msg) =
             crate::access::non_finite_output::<M>(&self.table, &self.outputs, &self.vars)
         {
-            self.vars.clone_from(&self.saved_vars);
+            crate::access::put_back(&self.outputs, &mut self.vars, &self.saved_outputs);
             if let Some(previous) = previous {
                 self.model = previous;
             }

@@ -41,7 +41,7 @@ impl<M: Model> Instance<M> {
     fn prepare_get(&mut self, f: Function, kind: Kind, vrs: &[u32]) -> Result<(), Status> {
         self.require(f)?;
         let table = self.table.clone();
-        let (mut needs_outputs, mut needs_derivatives) = (false, false);
+        let (mut needs_outputs, mut needs_derivatives, mut needs_states) = (false, false, false);
         for &vr in vrs {
             let why = match row_of(vr, kind, &table) {
                 Ok(v) if self.state == FmiState::Instantiated && v.start.is_none() => {
@@ -50,6 +50,7 @@ impl<M: Model> Instance<M> {
                 Ok(v) => {
                     needs_outputs |= v.is_calculated();
                     needs_derivatives |= v.derivative_of.is_some();
+                    needs_states |= self.state_position[vr as usize] != 0;
                     continue;
                 }
                 Err(msg) => msg,
@@ -61,6 +62,9 @@ impl<M: Model> Instance<M> {
             self.refresh_derivatives(f)?;
         } else if needs_outputs {
             self.refresh_outputs(f)?;
+        }
+        if needs_states {
+            self.refresh_states(f)?;
         }
         Ok(())
     }

@@ -79,6 +79,9 @@ pub struct Environment<'a> {
     /// as a path (a `file:` URI), FMI 3.0's resourcePath; `None` if the importer gave none
     /// (or no local folder).
     pub resources: Option<&'a std::path::Path>,
+    /// The interface the instance was instantiated for: a model with Model Exchange may build
+    /// its continuous-time form there.
+    pub interface: crate::states::Interface,
 }
 
 /// A simulation model behind an FMI Co-Simulation interface.
@@ -149,7 +152,8 @@ pub trait Model: Clone + Send + Sized + 'static {
         let _ = t;
     }
 
-    /// Model Exchange: the continuous states into `x` (one per declared derivative, in order).
+    /// The continuous states into `x` (one per declared derivative, in order): what the state
+    /// variables read, in either interface, and Model Exchange's state vector.
     fn continuous_states(&self, x: &mut [f64]) {
         let _ = x;
     }
@@ -161,8 +165,9 @@ pub trait Model: Clone + Send + Sized + 'static {
     }
 
     /// Writes the declared derivatives into `vars` for the present time, states and inputs of
-    /// `vars`. Must not allocate.
-    fn derivatives(&self, vars: &mut Self::Vars) {
+    /// `vars` (after [`Model::calculate`] for the same; a model may reuse what it computed
+    /// there). Must not allocate.
+    fn derivatives(&mut self, vars: &mut Self::Vars) {
         let _ = vars;
     }
 

@@ -11,8 +11,9 @@
 //! guard of every entry point and the hostile-importer tests read the same table.
 
 /// The interface an instance was instantiated for (FMI 2.0's fmuType).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Interface {
+    #[default]
     CoSimulation,
     ModelExchange,
 }

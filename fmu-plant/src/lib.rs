@@ -155,7 +155,7 @@ impl Model for WmrPlant {
     }
 
     /// Eq. (1) and (4) for the present voltages (clipped when `saturate` is on).
-    fn derivatives(&self, vars: &mut PlantVars) {
+    fn derivatives(&mut self, vars: &mut PlantVars) {
         vars.der = self.plant.rates([vars.u1, vars.u2]).into();
     }
 

@@ -220,10 +220,11 @@ fn forbidden_calls_are_refused_in_every_model_exchange_state() {
     assert!(checked >= 40, "only {checked} forbidden calls checked");
 }
 
-/// Only the plant offers Model Exchange; every FMU refuses the Model Exchange functions on a
-/// Co-Simulation instance, and the others refuse to be instantiated for Model Exchange.
+/// The plant and the controller offer Model Exchange; every FMU refuses the Model Exchange
+/// functions on a Co-Simulation instance, and the others refuse to be instantiated for Model
+/// Exchange.
 #[test]
-fn model_exchange_is_the_plants_and_refused_elsewhere() {
+fn model_exchange_is_the_plants_and_the_controllers_and_refused_elsewhere() {
     for id in IDS {
         let api = Api::of(id);
         let log = Log::default();
@@ -231,7 +232,11 @@ fn model_exchange_is_the_plants_and_refused_elsewhere() {
         let me = api.new_instance_of(0, c"me", &cb, true);
         let offers = description(id).model_exchange.is_some();
         assert_eq!(!me.is_null(), offers, "{id}");
-        assert_eq!(offers, id == "wmr_plant", "{id}");
+        assert_eq!(
+            offers,
+            ["wmr_plant", "wmr_controller"].contains(&id),
+            "{id}"
+        );
         if me.is_null() {
             let lines = log.take();
             assert!(

@@ -12,6 +12,7 @@ use std::path::Path;
 pub mod batch;
 pub mod describe;
 mod fmu_log;
+pub mod model_exchange;
 mod output;
 pub mod pacing;
 pub mod plan;
@@ -135,16 +136,17 @@ pub fn resolve(
     Ok((b.component, var.value_reference, value))
 }
 
-/// One instance in a session.
-pub struct Member {
+/// One instance in a session: a Co-Simulation instance, or a Model Exchange one
+/// ([`model_exchange`]).
+pub struct Member<I = InstanceCS> {
     pub name: String,
-    pub inst: InstanceCS,
+    pub inst: I,
     /// Whether the last refused call of this instance returned fmi2Discard (the FMU could not
     /// go on, as opposed to fmi2Error).
     pub discarded: bool,
 }
 
-impl Member {
+impl<I> Member<I> {
     fn check<T>(&mut self, call: &str, r: Result<T, Fmi2Error>) -> Result<(), UsageError> {
         r.map(|_| ()).map_err(|e| {
             self.discarded = matches!(e, Fmi2Error::Discard);
@@ -194,32 +196,86 @@ fn err_of((_, e): (usize, UsageError)) -> UsageError {
     e
 }
 
+/// The wiring of `system` over `fmus`, reading the outputs `read` says, and those outputs'
+/// names per component.
+pub fn wiring(
+    system: &System,
+    fmus: &[Fmu],
+    read: Read,
+) -> Result<(Wiring, Vec<Vec<String>>), UsageError> {
+    let read: Vec<Vec<String>> = fmus
+        .iter()
+        .enumerate()
+        .map(|(i, f)| match read {
+            Read::All => f.outputs(),
+            Read::Connected => f
+                .outputs()
+                .into_iter()
+                .filter(|o| {
+                    let key = format!("{}.{o}", system.components[i].name);
+                    system.connections.iter().any(|c| c.from == key)
+                })
+                .collect(),
+        })
+        .collect();
+    let outputs = read
+        .iter()
+        .zip(fmus)
+        .map(|(names, f)| names.iter().map(|n| (n.clone(), f.vr(n))).collect())
+        .collect();
+    let wiring =
+        Wiring::new(system, outputs, |i, name| fmus[i].try_vr(name)).map_err(UsageError)?;
+    Ok((wiring, read))
+}
+
+/// Sets up the experiment of `members` (stop time `stop`), applies the `bindings`, and
+/// initialises with one Gauss-Seidel exchange over `wiring` in initialisation mode; the
+/// instances must be freshly instantiated or reset.
+pub fn initialize<I: Common>(
+    members: &mut [Member<I>],
+    wiring: &mut Wiring,
+    (system, fmus): (&System, &[Fmu]),
+    bindings: &[Binding],
+    stop: Option<f64>,
+) -> Result<(), UsageError>
+where
+    Member<I>: Slave<Error = UsageError>,
+{
+    let values = bindings
+        .iter()
+        .map(|b| resolve(system, fmus, b))
+        .collect::<Result<Vec<_>, _>>()?;
+    for m in members.iter_mut() {
+        let r = m.inst.setup_experiment(None, system.experiment.start, stop);
+        m.check("fmi2SetupExperiment", r)?;
+    }
+    for (i, vr, value) in values {
+        let m = &mut members[i];
+        let r = match value {
+            Value::Real(v) => m.inst.set_real(&[vr], &[v]),
+            Value::Integer(v) => m.inst.set_integer(&[vr], &[v]),
+            Value::Boolean(v) => m.inst.set_boolean(&[vr], &[v as i32]),
+            Value::String(v) => m.inst.set_string(&[vr], &[v]).map(|()| Fmi2Res::OK),
+        };
+        m.check("fmi2Set", r)?;
+    }
+    for m in members.iter_mut() {
+        let r = Common::enter_initialization_mode(&mut m.inst);
+        m.check("fmi2EnterInitializationMode", r)?;
+    }
+    wiring.exchange(members).map_err(err_of)?;
+    for m in members.iter_mut() {
+        let r = Common::exit_initialization_mode(&mut m.inst);
+        m.check("fmi2ExitInitializationMode", r)?;
+    }
+    Ok(())
+}
+
 impl Session {
     /// Instantiates every component and resolves the wiring, reading the outputs `read` says.
     pub fn new(system: &System, fmus: &[Fmu], read: Read) -> Result<Session, UsageError> {
         capture_fmu_log();
-        let read: Vec<Vec<String>> = fmus
-            .iter()
-            .enumerate()
-            .map(|(i, f)| match read {
-                Read::All => f.outputs(),
-                Read::Connected => f
-                    .outputs()
-                    .into_iter()
-                    .filter(|o| {
-                        let key = format!("{}.{o}", system.components[i].name);
-                        system.connections.iter().any(|c| c.from == key)
-                    })
-                    .collect(),
-            })
-            .collect();
-        let outputs = read
-            .iter()
-            .zip(fmus)
-            .map(|(names, f)| names.iter().map(|n| (n.clone(), f.vr(n))).collect())
-            .collect();
-        let wiring =
-            Wiring::new(system, outputs, |i, name| fmus[i].try_vr(name)).map_err(UsageError)?;
+        let (wiring, read) = wiring(system, fmus, read)?;
         let mut members = Vec::with_capacity(fmus.len());
         for (c, f) in system.components.iter().zip(fmus) {
             let inst = f
@@ -263,35 +319,14 @@ impl Session {
         bindings: &[Binding],
         stop: Option<f64>,
     ) -> Result<(), UsageError> {
-        let values = bindings
-            .iter()
-            .map(|b| resolve(system, fmus, b))
-            .collect::<Result<Vec<_>, _>>()?;
         self.time = system.experiment.start;
-        for m in &mut self.members {
-            let r = m.inst.setup_experiment(None, system.experiment.start, stop);
-            m.check("fmi2SetupExperiment", r)?;
-        }
-        for (i, vr, value) in values {
-            let m = &mut self.members[i];
-            let r = match value {
-                Value::Real(v) => m.inst.set_real(&[vr], &[v]),
-                Value::Integer(v) => m.inst.set_integer(&[vr], &[v]),
-                Value::Boolean(v) => m.inst.set_boolean(&[vr], &[v as i32]),
-                Value::String(v) => m.inst.set_string(&[vr], &[v]).map(|()| Fmi2Res::OK),
-            };
-            m.check("fmi2Set", r)?;
-        }
-        for m in &mut self.members {
-            let r = m.inst.enter_initialization_mode();
-            m.check("fmi2EnterInitializationMode", r)?;
-        }
-        self.exchange()?;
-        for m in &mut self.members {
-            let r = m.inst.exit_initialization_mode();
-            m.check("fmi2ExitInitializationMode", r)?;
-        }
-        Ok(())
+        initialize(
+            &mut self.members,
+            &mut self.wiring,
+            (system, fmus),
+            bindings,
+            stop,
+        )
     }
 
     /// fmi2Reset of every member: back to the state after instantiation, whatever state a

@@ -7,6 +7,7 @@
 //!                                            [--ssp target/fmu/wmr_closed_loop.ssp [--parameter-set ism]]
 //!                                            [--scheme gauss-seidel|jacobi|jacobi-reread]
 //!                                            [--realtime [--speed X] [--progress]]
+//!                                            [--interface cs|me]
 //!     wmr-cosim --batch [--system FILE | --ssp FILE] [--fmu-dir DIR]
 //!     wmr-cosim --plan [the options of a run]
 //!     wmr-cosim --describe [--system FILE | --ssp FILE]
@@ -19,6 +20,10 @@
 //! at once do); `jacobi-reread` then reads every output again. `--realtime` paces the
 //! communication points to wall-clock deadlines (`--speed` times real time) and reports the
 //! deadline misses and the lateness at the end (and every second with `--progress`).
+//!
+//! `--interface me` runs the system as one continuous-time model through every FMU's Model
+//! Exchange interface, integrated by RK4 at the fixed step `--step` (see `model_exchange.rs`);
+//! `cs` (Co-Simulation, the default) steps the FMUs.
 //!
 //! `--batch` answers run requests (JSON lines on standard input) over one set of instances,
 //! reset between runs: the engine of `python -m wmrharness sweep` (see `batch.rs`). `--plan`
@@ -60,6 +65,8 @@ struct Args {
     claims: bool,
     against: Option<String>,
     out_given: bool,
+    model_exchange: bool,
+    scheme_given: bool,
 }
 
 fn parse() -> Result<Args, UsageError> {
@@ -84,6 +91,8 @@ fn parse() -> Result<Args, UsageError> {
         claims: false,
         against: None,
         out_given: false,
+        model_exchange: false,
+        scheme_given: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -104,7 +113,7 @@ fn parse() -> Result<Args, UsageError> {
         }
         if flag == "-h" || flag == "--help" {
             println!(
-                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi|jacobi-reread] [--realtime [--speed X] [--progress]]\n       wmr-cosim --batch [--system FILE.toml | --ssp FILE.ssp] [--fmu-dir DIR]   (run requests as JSON lines on stdin)\n       wmr-cosim --plan [the options of a run]   (the run resolved as JSON, for the fmpy master)\n       wmr-cosim --describe [--system FILE.toml | --ssp FILE.ssp]   (the system as JSON)\n       wmr-cosim --metrics [--errors] [--against CONFIG] [--out DIR] < SIGNALS   (a run made elsewhere measured)\n       wmr-cosim --claims   (what section V reports, per configuration)"
+                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi|jacobi-reread] [--realtime [--speed X] [--progress]] [--interface cs|me]\n       wmr-cosim --batch [--system FILE.toml | --ssp FILE.ssp] [--fmu-dir DIR]   (run requests as JSON lines on stdin)\n       wmr-cosim --plan [the options of a run]   (the run resolved as JSON, for the fmpy master)\n       wmr-cosim --describe [--system FILE.toml | --ssp FILE.ssp]   (the system as JSON)\n       wmr-cosim --metrics [--errors] [--against CONFIG] [--out DIR] < SIGNALS   (a run made elsewhere measured)\n       wmr-cosim --claims   (what section V reports, per configuration)"
             );
             std::process::exit(0);
         }
@@ -129,7 +138,21 @@ fn parse() -> Result<Args, UsageError> {
             "--against" => a.against = Some(value()?),
             "--fmu-dir" => a.fmu_dir = value()?.into(),
             "--system" => a.system = Some(value()?.into()),
-            "--scheme" => a.scheme = value()?.parse().map_err(UsageError)?,
+            "--scheme" => {
+                a.scheme = value()?.parse().map_err(UsageError)?;
+                a.scheme_given = true;
+            }
+            "--interface" => {
+                a.model_exchange = match value()?.as_str() {
+                    "cs" => false,
+                    "me" => true,
+                    other => {
+                        return Err(UsageError(format!(
+                            "--interface {other:?}: cs (Co-Simulation) or me (Model Exchange)"
+                        )));
+                    }
+                }
+            }
             "--speed" => {
                 a.speed = number(value()?, "--speed")?;
                 if !(a.speed.is_finite() && a.speed > 0.0) {
@@ -201,6 +224,24 @@ fn main_() -> Result<(), UsageError> {
         return Ok(());
     }
     let fmus = Fmu::open_all(system, &fmu_dir)?;
+    if a.model_exchange {
+        let other = [
+            (a.plan, "--plan"),
+            (a.batch, "--batch"),
+            (a.realtime, "--realtime"),
+            (a.scheme_given, "--scheme"),
+        ];
+        if let Some((_, flag)) = other.iter().find(|(on, _)| *on) {
+            return Err(UsageError(format!(
+                "{flag} is for Co-Simulation runs; --interface me integrates every FMU's states together (no scheme, no pacing)"
+            )));
+        }
+        let started = Instant::now();
+        let trace =
+            wmr_cosim::model_exchange::run(system, &fmus, a.stop, a.step, &a.config, &a.sets)?;
+        let wall = started.elapsed().as_secs_f64();
+        return report(&trace, &a, None, wall);
+    }
     if a.plan {
         let p = wmr_cosim::plan::plan(system, &fmus, a.stop, a.step, a.scheme, &a.config, &a.sets)?;
         println!("{p}");
@@ -221,10 +262,20 @@ fn main_() -> Result<(), UsageError> {
         system, &fmus, a.stop, a.step, a.scheme, &a.config, &a.sets, pacer,
     )?;
     let wall = started.elapsed().as_secs_f64();
-    let m = write_run(&trace, &a.out, a.against.as_deref())?.metrics;
+    report(&trace, &a, pacer.as_ref(), wall)
+}
+
+/// Writes the run to `--out` and prints its metrics and the wall time (and the pacer's summary).
+fn report(
+    trace: &wmr_cosim::Trace,
+    a: &Args,
+    pacer: Option<&wmr_cosim::pacing::Pacer>,
+    wall: f64,
+) -> Result<(), UsageError> {
+    let m = write_run(trace, &a.out, a.against.as_deref())?.metrics;
     println!("{}", serde_json::to_string_pretty(&m).unwrap());
     let simulated = trace.t.last().copied().unwrap_or(0.0);
-    if let Some(p) = &pacer {
+    if let Some(p) = pacer {
         eprintln!("{}", p.summary(simulated - trace.t[0]));
     }
     eprintln!(
