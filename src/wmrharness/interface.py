@@ -3,6 +3,7 @@ comes from the variable declarations), so the page cannot drift from the binarie
 from __future__ import annotations
 
 import os
+import re
 
 from fmpy import read_model_description
 
@@ -17,22 +18,49 @@ def _start(v) -> str:
     return str(v.start)
 
 
+_ELEMENT = re.compile(r"^(.*)\[(\d+)\](.*)$")
+
+
+def _runs(variables):
+    """The variables in order, each run of array elements `a[1]`, `a[2]`, ... `a[n]` (n > 3)
+    as one (name `a[1..n]`, first element) pair, every other variable as (its name, itself)."""
+    out, i = [], 0
+    while i < len(variables):
+        m = _ELEMENT.match(variables[i].name)
+        j = i + 1
+        if m and m.group(2) == "1":
+            while j < len(variables):
+                n = _ELEMENT.match(variables[j].name)
+                if not (n and n.group(1, 3) == m.group(1, 3) and int(n.group(2)) == j - i + 1):
+                    break
+                j += 1
+        if j - i > 3:
+            out.append((f"{m.group(1)}[1..{j - i}]{m.group(3)}", variables[i]))
+        else:
+            out.extend((v.name, v) for v in variables[i:j])
+        i = j
+    return out
+
+
 def table(path: str) -> str:
     md = read_model_description(path)
     ident = md.coSimulation.modelIdentifier
     kinds = "Co-Simulation" + (" and Model Exchange" if md.modelExchange else "")
-    states = [d.variable.derivative.name for d in md.derivatives]
+    states = [name for name, _ in _runs([d.variable.derivative for d in md.derivatives])]
+    count = f"{len(md.derivatives)} continuous states" if len(md.derivatives) > len(states) else "continuous states"
     lines = [
         f"### `{ident}` (model name `{md.modelName}`)",
         "",
-        f"FMI 2.0 {kinds}" + (f"; continuous states {', '.join(f'`{s}`' for s in states)}." if md.modelExchange else "."),
+        f"FMI 2.0 {kinds}" + (f"; {count} {', '.join(f'`{s}`' for s in states)}." if md.modelExchange else "."),
         "",
         "| name | causality | type | unit | default | meaning |",
         "|---|---|---|---|---|---|",
     ]
-    for v in md.modelVariables:
+    for name, v in _runs(md.modelVariables):
         meaning = (v.description or "").replace("|", "\\|")
-        lines.append(f"| `{v.name}` | {v.causality} | {v.type} | {v.unit or ''} | {_start(v)} | {meaning} |")
+        if name != v.name:  # a run of elements: its first element's meaning, for element i
+            meaning = re.sub(r"\b1\b", "i", meaning.replace("[1]", "[i]"), count=1)
+        lines.append(f"| `{name}` | {v.causality} | {v.type} | {v.unit or ''} | {_start(v)} | {meaning} |")
     return "\n".join(lines)
 
 
