@@ -186,6 +186,84 @@ pub fn hot_path_allocations<M: Model>(
     }
 }
 
+/// Instantiates `M` for Model Exchange, initialises it with `inputs` (value reference, value)
+/// and enters Continuous-Time Mode; then `rounds` evaluations as a solver makes them
+/// (fmi2SetTime, fmi2SetContinuousStates, fmi2GetDerivatives, the states moved on by an Euler
+/// step of `h`), all but the first counted. Returns the allocations counted and the final
+/// states. Panics if a call fails.
+pub fn model_exchange_allocations<M: Model>(
+    inputs: &[(u32, f64)],
+    h: f64,
+    rounds: usize,
+) -> (usize, Vec<f64>) {
+    use crate::exchange as me;
+    let cb = silent_callbacks();
+    let (_, guid) = crate::description::model_description_xml::<M>().unwrap();
+    let guid = std::ffi::CString::new(guid).unwrap();
+    let nx = fmu_decl::continuous_states(M::Vars::table()).unwrap().len();
+    let (in_vr, in_val): (Vec<u32>, Vec<f64>) = inputs.iter().copied().unzip();
+    let (mut x, mut dx) = (vec![0.0; nx], vec![0.0; nx]);
+    unsafe {
+        let c = ffi::instantiate::<M>(
+            c"alloc-test".as_ptr(),
+            0,
+            guid.as_ptr(),
+            std::ptr::null(),
+            &cb,
+            0,
+            0,
+        );
+        assert!(!c.is_null());
+        let ok = |s: c_int, what: &str| assert_eq!(s, 0, "{what} failed");
+        ok(
+            ffi::setup_experiment::<M>(c, 0, 0.0, 0.0, 0, 0.0),
+            "fmi2SetupExperiment",
+        );
+        ok(
+            ffi::set::<M, f64>(c, in_vr.as_ptr(), in_vr.len(), in_val.as_ptr()),
+            "fmi2SetReal",
+        );
+        ok(
+            ffi::enter_initialization_mode::<M>(c),
+            "fmi2EnterInitializationMode",
+        );
+        ok(
+            ffi::exit_initialization_mode::<M>(c),
+            "fmi2ExitInitializationMode",
+        );
+        ok(
+            me::enter_continuous_time_mode::<M>(c),
+            "fmi2EnterContinuousTimeMode",
+        );
+        ok(
+            me::get_continuous_states::<M>(c, x.as_mut_ptr(), nx),
+            "fmi2GetContinuousStates",
+        );
+        let mut round = |k: usize, x: &mut [f64], dx: &mut [f64]| {
+            ok(me::set_time::<M>(c, k as f64 * h), "fmi2SetTime");
+            ok(
+                me::set_continuous_states::<M>(c, x.as_ptr(), nx),
+                "fmi2SetContinuousStates",
+            );
+            ok(
+                me::get_derivatives::<M>(c, dx.as_mut_ptr(), nx),
+                "fmi2GetDerivatives",
+            );
+            for (xi, di) in x.iter_mut().zip(dx.iter()) {
+                *xi += di * h;
+            }
+        };
+        round(0, &mut x, &mut dx);
+        let n = count_allocations(|| {
+            for k in 1..rounds {
+                round(k, &mut x, &mut dx);
+            }
+        });
+        ffi::free_instance::<M>(c);
+        (n, x)
+    }
+}
+
 /// Checks that the modelDescription.xml inside the release-built `.fmu` at `packed` is the one
 /// this (test) build generates for `M`, byte for byte, with the same GUID: the description is a
 /// function of the declaration alone, whatever the build.

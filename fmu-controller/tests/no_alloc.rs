@@ -25,3 +25,18 @@ fn hot_path_allocates_nothing() {
         );
     }
 }
+
+/// Model Exchange: fmi2SetTime, fmi2SetContinuousStates and fmi2GetDerivatives over the 995
+/// continuous states, the calls a solver makes per evaluation, allocate nothing either.
+#[test]
+fn model_exchange_evaluations_allocate_nothing() {
+    let v = vr::<WmrController>;
+    let pose = [(v("x"), 0.1), (v("y"), 0.2), (v("phi"), 0.0)];
+    let (n, x) = fmi2_cs::testing::model_exchange_allocations::<WmrController>(&pose, 1e-3, 2_000);
+    assert_eq!(n, 0, "{n} allocations in 2,000 evaluations");
+    assert!(
+        x.iter().all(|v| v.is_finite()) && x[7] > 0.0,
+        "d2hat_1 grew: {}",
+        x[7]
+    );
+}

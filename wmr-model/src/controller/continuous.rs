@@ -122,10 +122,18 @@ impl Controller {
 
     /// The time derivatives of the continuous states at the present time and states for the
     /// measurement `pose`, in the order of [`Controller::write_continuous_states`]; the states
-    /// of the observer not in use (and of the prefilter when it is off) have derivative 0.
+    /// of the observer not in use (and of the prefilter when it is off) have derivative 0. Of
+    /// the sampled controller: the right-hand sides its next Euler update takes (for the
+    /// voltages of `pose`).
     pub fn derivatives(&mut self, pose: [f64; 3], dx: &mut [f64; CONTINUOUS_LEN]) {
         let (ev, sample) = self.evaluated(pose);
-        let r = self.rates(&ev, &sample, ev.big_u, [0.0; 2]);
+        // s_i' enters Remark 4's adaptation only, which the continuous-time form refuses.
+        let s_dot = if self.continuous {
+            [0.0; 2]
+        } else {
+            self.sampled_s_dot(ev.s)
+        };
+        let r = self.rates(&ev, &sample, ev.big_u, s_dot);
         let p = &self.p;
         let mut pf = ([0.0; 3], [0.0; 3]);
         if p.prefilter > 0.0 {

@@ -130,16 +130,7 @@ impl Controller {
             Some(u) if u != ev.u => [u[0] + u[1], u[0] - u[1]],
             _ => ev.big_u,
         };
-        // Remark 4's s_i' by the backward difference of s_i between the last two samples.
-        let dt = self.state.t - self.state.t_prev;
-        let s_dot = [0, 1].map(|i| {
-            if dt > 0.0 {
-                (ev.s[i] - self.state.s_prev[i]) / dt
-            } else {
-                0.0
-            }
-        });
-        let r = self.rates(&ev, &sample, big_u, s_dot);
+        let r = self.rates(&ev, &sample, big_u, self.sampled_s_dot(ev.s));
         let p = self.p;
         let st = &mut self.state;
         if let Some(f) = sample.prefiltered {
@@ -168,6 +159,19 @@ impl Controller {
         st.t += h;
         self.cache = None;
         ev
+    }
+
+    /// Remark 4's s_i' for the sliding variables `s` of the present sample: the backward
+    /// difference of s_i between the last two samples (0 at the first).
+    pub(super) fn sampled_s_dot(&self, s: [f64; 2]) -> [f64; 2] {
+        let dt = self.state.t - self.state.t_prev;
+        [0, 1].map(|i| {
+            if dt > 0.0 {
+                (s[i] - self.state.s_prev[i]) / dt
+            } else {
+                0.0
+            }
+        })
     }
 
     /// The time derivatives of the observer, the integral of (29), d2hat_i and the filter (57)
