@@ -239,7 +239,7 @@ pub fn model_exchange_allocations<M: Model>(
             me::get_continuous_states::<M>(c, x.as_mut_ptr(), nx),
             "fmi2GetContinuousStates",
         );
-        let mut round = |k: usize, x: &mut [f64], dx: &mut [f64]| {
+        let round = |k: usize, x: &mut [f64], dx: &mut [f64]| {
             ok(me::set_time::<M>(c, k as f64 * h), "fmi2SetTime");
             ok(
                 me::set_continuous_states::<M>(c, x.as_ptr(), nx),
