@@ -5,12 +5,85 @@
 //! `fmi2GetDerivatives` and `fmi2GetReal` of `der(x)` give the same bits. Every value is
 //! checked before anything changes: a refused call leaves the instance as it was.
 
-use fmu_decl::{Declared, Value};
+use fmu_decl::Declared;
 
 use crate::instance::Instance;
 use crate::model::Model;
 use crate::states::{FmiState, Function};
 use crate::status::Status;
+
+/// The run of continuous variables from pair `k` on: the value reference `pick(pairs[k])` and
+/// how many of the following pairs continue it in the same field of `vars` (a state vector and
+/// its derivatives are declared as arrays, so a few runs cover them).
+fn run_at<V: Declared>(
+    vars: &V,
+    pairs: &[(usize, usize)],
+    pick: fn(&(usize, usize)) -> usize,
+    k: usize,
+) -> (usize, usize) {
+    let first = pick(&pairs[k]);
+    let held = vars
+        .reals(first)
+        .expect("a continuous state or derivative is a declared Real")
+        .len();
+    let mut n = 1;
+    while k + n < pairs.len() && n < held && pick(&pairs[k + n]) == first + n {
+        n += 1;
+    }
+    (first, n)
+}
+
+/// The Reals of `vars` at `pick(pairs[k])` into `out[k]`.
+fn gather<V: Declared>(
+    vars: &V,
+    pairs: &[(usize, usize)],
+    pick: fn(&(usize, usize)) -> usize,
+    out: &mut [f64],
+) {
+    let mut k = 0;
+    while k < pairs.len() {
+        let (vr, n) = run_at(vars, pairs, pick, k);
+        out[k..k + n].copy_from_slice(&vars.reals(vr).expect("a declared Real")[..n]);
+        k += n;
+    }
+}
+
+/// `x[k]` into the Reals of `vars` at `pick(pairs[k])`.
+fn scatter<V: Declared>(
+    vars: &mut V,
+    pairs: &[(usize, usize)],
+    pick: fn(&(usize, usize)) -> usize,
+    x: &[f64],
+) {
+    let mut k = 0;
+    while k < pairs.len() {
+        let (vr, n) = run_at(vars, pairs, pick, k);
+        vars.reals_mut(vr).expect("a declared Real")[..n].copy_from_slice(&x[k..k + n]);
+        k += n;
+    }
+}
+
+/// The first of the Reals of `vars` at `pick(pairs[k])` that is not finite: its value
+/// reference and value.
+fn first_non_finite<V: Declared>(
+    vars: &V,
+    pairs: &[(usize, usize)],
+    pick: fn(&(usize, usize)) -> usize,
+) -> Option<(usize, f64)> {
+    let mut k = 0;
+    while k < pairs.len() {
+        let (vr, n) = run_at(vars, pairs, pick, k);
+        let run = &vars.reals(vr).expect("a declared Real")[..n];
+        if let Some(j) = run.iter().position(|v| !v.is_finite()) {
+            return Some((vr + j, run[j]));
+        }
+        k += n;
+    }
+    None
+}
+
+const STATE: fn(&(usize, usize)) -> usize = |p| p.0;
+const DERIVATIVE: fn(&(usize, usize)) -> usize = |p| p.1;
 
 impl<M: Model> Instance<M> {
     /// Err unless `n` (the C argument `arg`) is the number of continuous states.
@@ -166,12 +239,7 @@ impl<M: Model> Instance<M> {
         {
             return s;
         }
-        for (d, &(_, vr)) in dx.iter_mut().zip(self.continuous.iter()) {
-            *d = match self.vars.get(vr) {
-                Some(Value::Real(v)) => v,
-                _ => unreachable!("a derivative is a declared Real"),
-            };
-        }
+        gather(&self.vars, &self.continuous, DERIVATIVE, dx);
         Status::Ok
     }
 
@@ -183,13 +251,9 @@ impl<M: Model> Instance<M> {
             return Err(self.no_model(f));
         };
         model.derivatives(&mut self.vars);
-        for &(_, vr) in self.continuous.iter() {
-            if let Some(Value::Real(v)) = self.vars.get(vr)
-                && !v.is_finite()
-            {
-                let why = format!("`{}` = {v} is not finite", self.table[vr].name);
-                return Err(self.fail(Status::Error, self.name(f), &why));
-            }
+        if let Some((vr, v)) = first_non_finite(&self.vars, &self.continuous, DERIVATIVE) {
+            let why = format!("`{}` = {v} is not finite", self.table[vr].name);
+            return Err(self.fail(Status::Error, self.name(f), &why));
         }
         Ok(())
     }
@@ -202,11 +266,7 @@ impl<M: Model> Instance<M> {
             return Err(self.no_model(f));
         };
         model.continuous_states(&mut self.scratch);
-        for (&x, &(s, _)) in self.scratch.iter().zip(self.continuous.iter()) {
-            self.vars
-                .set(s, Value::Real(x))
-                .expect("a continuous state is a declared Real");
-        }
+        scatter(&mut self.vars, &self.continuous, STATE, &self.scratch);
         Ok(())
     }
 

@@ -273,6 +273,8 @@ fn expand(input: &DeriveInput) -> syn::Result<Tokens> {
     let mut rows = Vec::new();
     let mut get_arms = Vec::new();
     let mut set_arms = Vec::new();
+    let mut reals_arms = Vec::new();
+    let mut reals_mut_arms = Vec::new();
     let mut defaults = Vec::new();
     let mut names_fields = Vec::new();
     let mut names_values = Vec::new();
@@ -315,6 +317,11 @@ fn expand(input: &DeriveInput) -> syn::Result<Tokens> {
             get_arms.push(quote!(i @ #lo..#hi => ::fmu_decl::Declared::get(&self.#f, i - #lo),));
             set_arms.push(
                 quote!(i @ #lo..#hi => ::fmu_decl::Declared::set(&mut self.#f, i - #lo, value),),
+            );
+            reals_arms
+                .push(quote!(i @ #lo..#hi => ::fmu_decl::Declared::reals(&self.#f, i - #lo),));
+            reals_mut_arms.push(
+                quote!(i @ #lo..#hi => ::fmu_decl::Declared::reals_mut(&mut self.#f, i - #lo),),
             );
             defaults.push(quote!(#f: ::core::default::Default::default()));
             names_fields.push(quote!(pub #f: <#ty as ::fmu_decl::Declared>::Names));
@@ -360,6 +367,11 @@ fn expand(input: &DeriveInput) -> syn::Result<Tokens> {
             set_arms.push(
                 quote!(i @ #lo..#hi => ::fmu_decl::Field::set(&mut self.#f[i - #lo], value),),
             );
+            reals_arms
+                .push(quote!(i @ #lo..#hi => ::fmu_decl::Field::as_reals(&self.#f[i - #lo..]),));
+            reals_mut_arms.push(
+                quote!(i @ #lo..#hi => ::fmu_decl::Field::as_reals_mut(&mut self.#f[i - #lo..]),),
+            );
             defaults.push(quote!(#f: [#(#starts),*]));
             names_fields.push(quote!(pub #f: [&'static str; #n]));
             names_values.push(quote!(#f: [#(#element_names),*]));
@@ -377,6 +389,12 @@ fn expand(input: &DeriveInput) -> syn::Result<Tokens> {
                 quote!(#lo => ::core::option::Option::Some(::fmu_decl::Field::get(&self.#f)),),
             );
             set_arms.push(quote!(#lo => ::fmu_decl::Field::set(&mut self.#f, value),));
+            reals_arms.push(
+                quote!(#lo => ::fmu_decl::Field::as_reals(::core::slice::from_ref(&self.#f)),),
+            );
+            reals_mut_arms.push(
+                quote!(#lo => ::fmu_decl::Field::as_reals_mut(::core::slice::from_mut(&mut self.#f)),),
+            );
             defaults.push({
                 let st = start_of(s, ty);
                 quote!(#f: #st)
@@ -449,6 +467,26 @@ fn expand(input: &DeriveInput) -> syn::Result<Tokens> {
                 match index {
                     #(#set_arms)*
                     _ => ::core::result::Result::Err(::std::format!("no variable with index {index}")),
+                }
+            }
+
+            #[inline]
+            fn reals(&self, index: usize) -> ::core::option::Option<&[f64]> {
+                #(#consts)*
+                #[allow(unreachable_patterns)]
+                match index {
+                    #(#reals_arms)*
+                    _ => ::core::option::Option::None,
+                }
+            }
+
+            #[inline]
+            fn reals_mut(&mut self, index: usize) -> ::core::option::Option<&mut [f64]> {
+                #(#consts)*
+                #[allow(unreachable_patterns)]
+                match index {
+                    #(#reals_mut_arms)*
+                    _ => ::core::option::Option::None,
                 }
             }
 

@@ -262,6 +262,24 @@ pub trait Field {
     fn get(&self) -> Value<'_>;
     /// Writes `v`; an error (a value of another type, an invalid enum code) changes nothing.
     fn set(&mut self, v: Value<'_>) -> Result<(), String>;
+
+    /// `s` as Reals, for a Real field (`None` for every other type).
+    fn as_reals(s: &[Self]) -> Option<&[f64]>
+    where
+        Self: Sized,
+    {
+        let _ = s;
+        None
+    }
+
+    /// `s` as writable Reals, for a Real field.
+    fn as_reals_mut(s: &mut [Self]) -> Option<&mut [f64]>
+    where
+        Self: Sized,
+    {
+        let _ = s;
+        None
+    }
 }
 
 fn mismatch(want: Kind, got: &Value<'_>) -> String {
@@ -285,6 +303,12 @@ impl Field for f64 {
             }
             other => Err(mismatch(Kind::Real, &other)),
         }
+    }
+    fn as_reals(s: &[f64]) -> Option<&[f64]> {
+        Some(s)
+    }
+    fn as_reals_mut(s: &mut [f64]) -> Option<&mut [f64]> {
+        Some(s)
     }
 }
 
@@ -399,6 +423,13 @@ pub trait Declared: Clone + Default + Sized + 'static {
     /// Writes variable `index`; an error (unknown index, another type, an invalid enum code)
     /// names what was wrong and changes nothing.
     fn set(&mut self, index: usize, value: Value<'_>) -> Result<(), String>;
+
+    /// The Real variables that one field holds from variable `index` on (the rest of an
+    /// `f64` array, or one `f64`), to copy runs of them at once; `None` if `index` is no Real.
+    fn reals(&self, index: usize) -> Option<&[f64]>;
+
+    /// [`Declared::reals`], writable.
+    fn reals_mut(&mut self, index: usize) -> Option<&mut [f64]>;
 
     /// The full table, start values included, built once per type.
     fn table() -> &'static [Variable];

@@ -182,3 +182,32 @@ fn each_declares_every_element_with_its_index() {
     check_table(t).unwrap();
     assert_eq!(continuous_states(t).unwrap(), [(0, 3), (1, 4), (2, 5)]);
 }
+
+#[test]
+fn reals_are_the_rest_of_one_real_field() {
+    let mut e = Each {
+        q: [1.0, 2.0, 3.0],
+        dq: [4.0, 5.0, 6.0],
+    };
+    assert_eq!(
+        e.reals(1),
+        Some(&[2.0, 3.0][..]),
+        "the rest of `q`, not into `dq`"
+    );
+    assert_eq!(e.reals(3), Some(&[4.0, 5.0, 6.0][..]));
+    assert_eq!(e.reals(6), None);
+    e.reals_mut(4).unwrap()[1] = 9.0;
+    assert_eq!(e.dq, [4.0, 5.0, 9.0]);
+    let o = Outer::default();
+    assert_eq!(o.reals(0), Some(&[0.0][..]), "a scalar Real");
+    assert_eq!(
+        o.reals(3),
+        Some(&[1.0, 3.0][..]),
+        "inside a flattened block"
+    );
+    assert_eq!(
+        (o.reals(5), o.reals(6), o.reals(7)),
+        (None, None, None),
+        "Integer, Boolean, String"
+    );
+}

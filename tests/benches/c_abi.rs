@@ -1,8 +1,9 @@
 //! Through the exported C functions of the built `.fmu` files (dlopened, as an importer does):
 //! fmi2DoStep of the plant and of the controller at 1 ms, and the controller's exchange
 //! (fmi2SetReal of the pose + fmi2GetReal of the voltages, which computes them), and the
-//! plant's Model Exchange evaluation (fmi2SetTime + fmi2SetContinuousStates +
-//! fmi2GetDerivatives, what a solver calls per right-hand side).
+//! plant's and the controller's Model Exchange evaluation (fmi2SetTime +
+//! fmi2SetContinuousStates + fmi2GetDerivatives, what a solver calls per right-hand side; the
+//! controller's with the pose set and the voltages read as a master's exchange does).
 //! `./scripts/build-fmus && cargo bench -p wmr-fmu-tests`
 use std::hint::black_box;
 use std::time::Duration;
@@ -80,10 +81,41 @@ fn benches(c: &mut Criterion) {
             })
         },
     );
+    let kme = ctrl.new_instance_of(0, c"controller-me", &cb, false);
+    ctrl.enter_init(kme);
+    assert_eq!(ctrl.set(kme, &pose_c, &[0.1, 0.2, 0.0]), OK);
+    unsafe {
+        assert_eq!((ctrl.exit_initialization_mode)(kme), OK);
+        assert_eq!((ctrl.enter_continuous_time_mode)(kme), OK);
+    }
+    let nx = 995;
+    let (mut xc, mut dxc) = (vec![0.0; nx], vec![0.0; nx]);
+    assert_eq!(
+        unsafe { (ctrl.get_continuous_states)(kme, xc.as_mut_ptr(), nx) },
+        OK
+    );
+    t = 0.0;
+    c.bench_function(
+        "c-abi/controller ME fmi2SetTime + SetContinuousStates + SetReal(pose) + GetReal(u1, u2) + GetDerivatives",
+        |b| {
+            b.iter(|| unsafe {
+                assert_eq!((ctrl.set_time)(kme, t), OK);
+                assert_eq!(
+                    (ctrl.set_continuous_states)(kme, black_box(xc.as_ptr()), nx),
+                    OK
+                );
+                assert_eq!((ctrl.set_real)(kme, pose_c.as_ptr(), 3, pose.as_ptr()), OK);
+                assert_eq!((ctrl.get_real)(kme, u_c.as_ptr(), 2, u.as_mut_ptr()), OK);
+                assert_eq!((ctrl.get_derivatives)(kme, dxc.as_mut_ptr(), nx), OK);
+                t += 1e-4;
+            })
+        },
+    );
     unsafe {
         (plant.free_instance)(p);
         (plant.free_instance)(me);
         (ctrl.free_instance)(k);
+        (ctrl.free_instance)(kme);
     }
 }
 

@@ -146,7 +146,7 @@ fn calls() -> Vec<(Function, Call)> {
     ]
 }
 
-/// A fresh Model Exchange instance of the plant driven legally into `st`.
+/// A fresh Model Exchange instance of the FMU of `api` driven legally into `st`.
 fn me_instance_in(api: &Api, log: &Log, st: Me) -> Comp {
     let cb = log.callbacks();
     let c = api.new_instance_of(0, c"me", &cb, false);
@@ -370,6 +370,96 @@ fn a_co_simulation_state_is_refused_by_a_model_exchange_instance() {
         (api.free_instance)(me);
         (api.free_instance)(cs);
     }
+}
+
+/// The controller's 995 continuous states through the raw ABI: they round trip through an FMU
+/// state and its serialised form, a state that is not finite is refused naming it, and the
+/// derivatives are the bits fmi2GetReal reads from `der(...)`.
+#[test]
+fn the_controllers_states_round_trip_and_a_bad_one_is_named() {
+    let api = Api::of("wmr_controller");
+    let md = description("wmr_controller");
+    let nx = md
+        .model_structure
+        .derivatives
+        .as_ref()
+        .unwrap()
+        .unknowns
+        .len();
+    assert_eq!(nx, 995);
+    let log = Log::default();
+    let c = me_instance_in(&api, &log, Me::ContinuousTimeMode);
+    let (mut x, mut dx) = (vec![0.0; nx], vec![0.0; nx]);
+    assert_eq!(
+        unsafe { (api.get_continuous_states)(c, x.as_mut_ptr(), nx) },
+        OK
+    );
+    let mut saved = std::ptr::null_mut();
+    assert_eq!(api.get_state(c, &mut saved), OK);
+    let moved: Vec<f64> = x
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v + 1e-3 * i as f64)
+        .collect();
+    assert_eq!(
+        unsafe { (api.set_continuous_states)(c, moved.as_ptr(), nx) },
+        OK
+    );
+    let bytes = api.serialized(c).unwrap();
+    assert_eq!(api.set_state(c, saved), OK);
+    let mut back = vec![0.0; nx];
+    assert_eq!(
+        unsafe { (api.get_continuous_states)(c, back.as_mut_ptr(), nx) },
+        OK
+    );
+    assert_eq!(back, x, "fmi2SetFMUstate brings the states back");
+    let mut restored = std::ptr::null_mut();
+    let read = unsafe {
+        (api.deserialize_fmu_state)(c, bytes.as_ptr().cast(), bytes.len(), &mut restored)
+    };
+    assert_eq!(read, OK);
+    assert_eq!(api.set_state(c, restored), OK);
+    assert_eq!(
+        unsafe { (api.get_continuous_states)(c, back.as_mut_ptr(), nx) },
+        OK
+    );
+    assert_eq!(back, moved, "the serialised state holds the moved states");
+    // The derivatives, and the same bits through fmi2GetReal of der(...).
+    assert_eq!(unsafe { (api.get_derivatives)(c, dx.as_mut_ptr(), nx) }, OK);
+    let ders: Vec<Vr> = md
+        .model_structure
+        .derivatives
+        .as_ref()
+        .unwrap()
+        .unknowns
+        .iter()
+        .map(|u| md.model_variables.variables[u.index as usize - 1].value_reference)
+        .collect();
+    let (status, read) = api.get_reals(c, &ders);
+    assert_eq!((status, read), (OK, dx.clone()));
+    let mut bad = moved.clone();
+    bad[500] = f64::NAN;
+    log.take();
+    assert_eq!(
+        unsafe { (api.set_continuous_states)(c, bad.as_ptr(), nx) },
+        ERROR
+    );
+    let lines = log.take();
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.contains("x[500] (`fuzzy.theta1[478]`) = NaN is not finite")),
+        "{lines:?}"
+    );
+    assert_eq!(
+        unsafe { (api.get_continuous_states)(c, back.as_mut_ptr(), nx) },
+        OK
+    );
+    assert_eq!(back, moved, "a refused vector changes nothing");
+    for mut s in [saved, restored] {
+        assert_eq!(api.free_state(c, &mut s), OK);
+    }
+    unsafe { (api.free_instance)(c) };
 }
 
 /// The calls a hostile Model Exchange importer makes, with hostile arguments.

@@ -1,5 +1,5 @@
 //! The raw C ABI through libloading, for what an importer library cannot express: wrong GUID,
-//! wrong fmuType, NULL callbacks, wrong call order, unknown value references, NaN inputs, NULL
+//! an fmuType the FMU lacks, NULL callbacks, wrong call order, unknown value references, NaN inputs, NULL
 //! arrays. Every rejected call returns fmi2Error, logs a line naming the problem, and changes
 //! nothing.
 use std::ffi::{CStr, c_char};
@@ -40,7 +40,9 @@ fn hostile_calls_are_refused_with_a_named_reason_and_change_nothing() {
             .iter()
             .any(|l| l.contains("GUID") && l.contains("does not match"))
     );
-    assert!(inst(Some(c"c"), 0, &fmu.guid, &cb).is_null());
+    // fmuType = 0 (Model Exchange) of an FMU that has Co-Simulation only: the sensor.
+    let sensor = Api::of("wmr_sensor");
+    assert!(sensor.new_instance_of(0, c"c", &cb, false).is_null());
     assert!(log.take().iter().any(|l| l.contains("fmuType = 0")));
     assert!(inst(None, 1, &fmu.guid, &cb).is_null());
     assert!(inst(Some(c""), 1, &fmu.guid, &cb).is_null());

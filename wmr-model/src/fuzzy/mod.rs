@@ -178,7 +178,10 @@ impl RuleBase {
                 r.theta2[l5][i] = theta2[j];
             }
         }
-        r.bound = r.max_abs();
+        r.bound = theta1
+            .iter()
+            .chain(theta2)
+            .fold(0.0, |m, t| max_or_nan(m, t.abs()));
         r
     }
 
