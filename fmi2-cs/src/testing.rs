@@ -101,6 +101,51 @@ pub fn vr<M: Model>(name: &str) -> u32 {
     M::Vars::index_of(name).unwrap_or_else(|| panic!("no variable `{name}`")) as u32
 }
 
+/// An instance of `M` for `fmu_type` (0 Model Exchange, 1 Co-Simulation) with `parameters`
+/// (value reference, value) set before the experiment and `inputs` in initialisation mode,
+/// initialised. Panics if a call fails.
+fn initialised<M: Model>(
+    fmu_type: c_int,
+    cb: &CallbackFunctions,
+    parameters: &[(u32, f64)],
+    inputs: &[(u32, f64)],
+) -> crate::types::Fmi2Component {
+    let (_, guid) = crate::description::model_description_xml::<M>().unwrap();
+    let guid = std::ffi::CString::new(guid).unwrap();
+    let ok = |s: c_int, what: &str| assert_eq!(s, 0, "{what} failed");
+    unsafe {
+        let c = ffi::instantiate::<M>(
+            c"alloc-test".as_ptr(),
+            fmu_type,
+            guid.as_ptr(),
+            std::ptr::null(),
+            cb,
+            0,
+            0,
+        );
+        assert!(!c.is_null());
+        for (vr, v) in parameters {
+            ok(ffi::set::<M, f64>(c, vr, 1, v), "setting a parameter");
+        }
+        ok(
+            ffi::setup_experiment::<M>(c, 0, 0.0, 0.0, 0, 0.0),
+            "fmi2SetupExperiment",
+        );
+        ok(
+            ffi::enter_initialization_mode::<M>(c),
+            "fmi2EnterInitializationMode",
+        );
+        for (vr, v) in inputs {
+            ok(ffi::set::<M, f64>(c, vr, 1, v), "fmi2SetReal");
+        }
+        ok(
+            ffi::exit_initialization_mode::<M>(c),
+            "fmi2ExitInitializationMode",
+        );
+        c
+    }
+}
+
 /// Instantiates `M`, applies `parameters` (value reference, value), initialises with `inputs`,
 /// steps `warmup` times, then returns the allocations made by `steps` rounds of
 /// fmi2SetReal(inputs) + fmi2GetReal(every Real) + fmi2DoStep(h). Panics if a call fails
@@ -113,8 +158,6 @@ pub fn hot_path_allocations<M: Model>(
     steps: usize,
 ) -> usize {
     let cb = silent_callbacks();
-    let (_, guid) = crate::description::model_description_xml::<M>().unwrap();
-    let guid = std::ffi::CString::new(guid).unwrap();
     let table = M::Vars::table();
     let all: Vec<u32> = (0..table.len() as u32)
         .filter(|&i| table[i as usize].kind == Kind::Real)
@@ -126,37 +169,9 @@ pub fn hot_path_allocations<M: Model>(
     );
     let (in_vr, in_val): (Vec<u32>, Vec<f64>) = inputs.iter().copied().unzip();
     let mut out = vec![0.0; all.len()];
+    let c = initialised::<M>(1, &cb, parameters, inputs);
+    let ok = |s: c_int, what: &str| assert_eq!(s, 0, "{what} failed");
     unsafe {
-        let c = ffi::instantiate::<M>(
-            c"alloc-test".as_ptr(),
-            1,
-            guid.as_ptr(),
-            std::ptr::null(),
-            &cb,
-            0,
-            0,
-        );
-        assert!(!c.is_null());
-        let ok = |s: c_int, what: &str| assert_eq!(s, 0, "{what} failed");
-        for (vr, v) in parameters {
-            ok(ffi::set::<M, f64>(c, vr, 1, v), "setting a parameter");
-        }
-        ok(
-            ffi::setup_experiment::<M>(c, 0, 0.0, 0.0, 0, 0.0),
-            "fmi2SetupExperiment",
-        );
-        ok(
-            ffi::enter_initialization_mode::<M>(c),
-            "fmi2EnterInitializationMode",
-        );
-        ok(
-            ffi::set::<M, f64>(c, in_vr.as_ptr(), in_vr.len(), in_val.as_ptr()),
-            "fmi2SetReal",
-        );
-        ok(
-            ffi::exit_initialization_mode::<M>(c),
-            "fmi2ExitInitializationMode",
-        );
         let mut t = 0.0;
         let mut round = |t: &mut f64| {
             ok(
@@ -198,39 +213,11 @@ pub fn model_exchange_allocations<M: Model>(
 ) -> (usize, Vec<f64>) {
     use crate::exchange as me;
     let cb = silent_callbacks();
-    let (_, guid) = crate::description::model_description_xml::<M>().unwrap();
-    let guid = std::ffi::CString::new(guid).unwrap();
     let nx = fmu_decl::continuous_states(M::Vars::table()).unwrap().len();
-    let (in_vr, in_val): (Vec<u32>, Vec<f64>) = inputs.iter().copied().unzip();
     let (mut x, mut dx) = (vec![0.0; nx], vec![0.0; nx]);
+    let c = initialised::<M>(0, &cb, &[], inputs);
+    let ok = |s: c_int, what: &str| assert_eq!(s, 0, "{what} failed");
     unsafe {
-        let c = ffi::instantiate::<M>(
-            c"alloc-test".as_ptr(),
-            0,
-            guid.as_ptr(),
-            std::ptr::null(),
-            &cb,
-            0,
-            0,
-        );
-        assert!(!c.is_null());
-        let ok = |s: c_int, what: &str| assert_eq!(s, 0, "{what} failed");
-        ok(
-            ffi::setup_experiment::<M>(c, 0, 0.0, 0.0, 0, 0.0),
-            "fmi2SetupExperiment",
-        );
-        ok(
-            ffi::set::<M, f64>(c, in_vr.as_ptr(), in_vr.len(), in_val.as_ptr()),
-            "fmi2SetReal",
-        );
-        ok(
-            ffi::enter_initialization_mode::<M>(c),
-            "fmi2EnterInitializationMode",
-        );
-        ok(
-            ffi::exit_initialization_mode::<M>(c),
-            "fmi2ExitInitializationMode",
-        );
         ok(
             me::enter_continuous_time_mode::<M>(c),
             "fmi2EnterContinuousTimeMode",

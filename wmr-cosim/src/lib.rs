@@ -155,7 +155,25 @@ impl<I> Member<I> {
     }
 }
 
-impl Slave for Member {
+/// How an instance steps: a Co-Simulation one does; a Model Exchange one has no step
+/// (`None`).
+pub trait Stepping {
+    fn step(&mut self, t: f64, h: f64) -> Option<Result<Fmi2Res, Fmi2Error>>;
+}
+
+impl Stepping for InstanceCS {
+    fn step(&mut self, t: f64, h: f64) -> Option<Result<Fmi2Res, Fmi2Error>> {
+        Some(self.do_step(t, h, true))
+    }
+}
+
+impl Stepping for fmi::fmi2::instance::InstanceME {
+    fn step(&mut self, _t: f64, _h: f64) -> Option<Result<Fmi2Res, Fmi2Error>> {
+        None
+    }
+}
+
+impl<I: Common + Stepping> Slave for Member<I> {
     type Error = UsageError;
     fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), UsageError> {
         let r = self.inst.get_real(vrs, out);
@@ -166,8 +184,13 @@ impl Slave for Member {
         self.check("fmi2SetReal", r)
     }
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), UsageError> {
-        let r = self.inst.do_step(t, h, true);
-        self.check("fmi2DoStep", r)
+        match self.inst.step(t, h) {
+            Some(r) => self.check("fmi2DoStep", r),
+            None => Err(UsageError(format!(
+                "{}: a Model Exchange instance has no fmi2DoStep",
+                self.name
+            ))),
+        }
     }
 }
 
@@ -231,16 +254,13 @@ pub fn wiring(
 /// Sets up the experiment of `members` (stop time `stop`), applies the `bindings`, and
 /// initialises with one Gauss-Seidel exchange over `wiring` in initialisation mode; the
 /// instances must be freshly instantiated or reset.
-pub fn initialize<I: Common>(
+pub fn initialize<I: Common + Stepping>(
     members: &mut [Member<I>],
     wiring: &mut Wiring,
     (system, fmus): (&System, &[Fmu]),
     bindings: &[Binding],
     stop: Option<f64>,
-) -> Result<(), UsageError>
-where
-    Member<I>: Slave<Error = UsageError>,
-{
+) -> Result<(), UsageError> {
     let values = bindings
         .iter()
         .map(|b| resolve(system, fmus, b))

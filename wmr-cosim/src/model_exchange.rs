@@ -15,29 +15,11 @@
 use fmi::EventFlags;
 use fmi::fmi2::instance::{Common, InstanceME, ModelExchange};
 use wmr_model::ode::Rk4;
-use wmr_system::{Call, Scheme, Slave, System, Wiring};
+use wmr_system::{Call, Scheme, System, Wiring};
 
 use crate::{
     Fmu, Member, Read, Trace, UsageError, capture_fmu_log, err_of, fmi_error, signal_names,
 };
-
-impl Slave for Member<InstanceME> {
-    type Error = UsageError;
-    fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), UsageError> {
-        let r = self.inst.get_real(vrs, out);
-        self.check("fmi2GetReal", r)
-    }
-    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), UsageError> {
-        let r = self.inst.set_real(vrs, values);
-        self.check("fmi2SetReal", r)
-    }
-    fn do_step(&mut self, _t: f64, _h: f64) -> Result<(), UsageError> {
-        Err(UsageError(format!(
-            "{}: a Model Exchange instance has no fmi2DoStep",
-            self.name
-        )))
-    }
-}
 
 /// The instances of a Model Exchange run, their wiring, and where each one's states sit in
 /// the state vector.

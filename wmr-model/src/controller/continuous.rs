@@ -70,23 +70,8 @@ impl Controller {
 
     /// The continuous states in the order [`CONTINUOUS_LEN`] describes.
     pub fn write_continuous_states(&self, x: &mut [f64; CONTINUOUS_LEN]) {
-        let s = &self.state;
-        let small = [
-            &s.pose_hat[..],
-            &s.z,
-            &s.integral,
-            &s.d2_hat,
-            &s.filt,
-            &s.hgo_p,
-            &s.hgo_q,
-            &s.pf_pose,
-            &s.pf_rate,
-        ];
-        let mut k = 0;
-        for part in small {
-            x[k..k + part.len()].copy_from_slice(part);
-            k += part.len();
-        }
+        let mut state = self.state;
+        pack(&mut state, x);
         let (head, theta2) = x.split_at_mut(THETA2.start);
         self.rules.write_theta(
             (&mut head[THETA1]).try_into().expect("729 values"),
@@ -96,19 +81,8 @@ impl Controller {
 
     /// Sets the continuous states from `x` (the order of [`Controller::write_continuous_states`]).
     pub fn set_continuous_states(&mut self, x: &[f64; CONTINUOUS_LEN]) {
-        let s = &mut self.state;
         let mut k = 0;
-        for part in [
-            &mut s.pose_hat[..],
-            &mut s.z,
-            &mut s.integral,
-            &mut s.d2_hat,
-            &mut s.filt,
-            &mut s.hgo_p,
-            &mut s.hgo_q,
-            &mut s.pf_pose,
-            &mut s.pf_rate,
-        ] {
+        for part in small_states(&mut self.state) {
             let n = part.len();
             part.copy_from_slice(&x[k..k + n]);
             k += n;
@@ -135,35 +109,22 @@ impl Controller {
         };
         let r = self.rates(&ev, &sample, ev.big_u, s_dot);
         let p = &self.p;
-        let mut pf = ([0.0; 3], [0.0; 3]);
+        // The rates, in a state of their own, laid out as the states are.
+        let mut d = super::ControllerState::zeroed();
+        match p.observer {
+            ObserverKind::AdaptiveFuzzy => (d.pose_hat, d.z) = (r.pose_hat, r.z),
+            ObserverKind::HighGain => (d.hgo_p, d.hgo_q) = (r.hgo_p, r.hgo_q),
+        }
+        (d.integral, d.d2_hat, d.filt) = (r.integral, r.d2_hat, r.filt);
         if p.prefilter > 0.0 {
             let w = p.prefilter;
             for (c, meas) in pose.into_iter().enumerate() {
                 let innov = meas - self.state.pf_pose[c];
-                pf.0[c] = self.state.pf_rate[c] + 2.0 * w * innov;
-                pf.1[c] = w * w * innov;
+                d.pf_pose[c] = self.state.pf_rate[c] + 2.0 * w * innov;
+                d.pf_rate[c] = w * w * innov;
             }
         }
-        let (observer, hgo) = match p.observer {
-            ObserverKind::AdaptiveFuzzy => ((r.pose_hat, r.z), ([0.0; 3], [0.0; 3])),
-            ObserverKind::HighGain => (([0.0; 3], [0.0; 2]), (r.hgo_p, r.hgo_q)),
-        };
-        let small = [
-            &observer.0[..],
-            &observer.1,
-            &r.integral,
-            &r.d2_hat,
-            &r.filt,
-            &hgo.0,
-            &hgo.1,
-            &pf.0,
-            &pf.1,
-        ];
-        let mut k = 0;
-        for part in small {
-            dx[k..k + part.len()].copy_from_slice(part);
-            k += part.len();
-        }
+        pack(&mut d, dx);
         let (head, theta2) = dx.split_at_mut(THETA2.start);
         self.rules.write_rates(
             r.law,
@@ -172,6 +133,32 @@ impl Controller {
             theta2.try_into().expect("243 values"),
         );
     }
+}
+
+/// The continuous states of `s` besides the fuzzy parameters, in the order of the state vector
+/// ([`SMALL_STATES`]): the one place that order is written.
+fn small_states(s: &mut super::ControllerState) -> [&mut [f64]; 9] {
+    [
+        &mut s.pose_hat,
+        &mut s.z,
+        &mut s.integral,
+        &mut s.d2_hat,
+        &mut s.filt,
+        &mut s.hgo_p,
+        &mut s.hgo_q,
+        &mut s.pf_pose,
+        &mut s.pf_rate,
+    ]
+}
+
+/// [`small_states`] of `s` into the front of `x`.
+fn pack(s: &mut super::ControllerState, x: &mut [f64]) {
+    let mut k = 0;
+    for part in small_states(s) {
+        x[k..k + part.len()].copy_from_slice(part);
+        k += part.len();
+    }
+    debug_assert_eq!(k, SMALL_STATES);
 }
 
 #[cfg(test)]
