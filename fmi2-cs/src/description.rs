@@ -64,11 +64,18 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
     check_table::<M>(table)?;
     let info: &ModelInfo = M::info();
     let states = fmu_decl::continuous_states(table)?;
-    let state_of = |d: usize| states.iter().find(|s| s.1 == d).map(|s| s.0 as u32 + 1);
+    // Per variable: the 1-based index of the state it is the derivative of, and whether it is a
+    // state.
+    let mut state_of = vec![None; table.len()];
+    let mut is_state = vec![false; table.len()];
+    for &(x, d) in &states {
+        state_of[d] = Some(x as u32 + 1);
+        is_state[x] = true;
+    }
     let variables = table
         .iter()
         .enumerate()
-        .map(|(i, v)| scalar(v, i as u32, state_of(i)))
+        .map(|(i, v)| scalar(v, i as u32, state_of[i]))
         .collect();
     let outputs: Vec<md::Unknown> = output_dependencies(table)?
         .into_iter()
@@ -88,12 +95,11 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
         .collect();
     // Section 2.2.8: the outputs, the continuous states and the state derivatives (all
     // calculated here), in index order, may depend on every known in initialisation mode.
-    let is_state = |i: usize| states.iter().any(|s| s.0 == i);
     let initial_unknowns: Vec<md::Unknown> = table
         .iter()
         .enumerate()
         .filter(|&(i, v)| {
-            v.causality == fmu_decl::Causality::Output || v.derivative_of.is_some() || is_state(i)
+            v.causality == fmu_decl::Causality::Output || v.derivative_of.is_some() || is_state[i]
         })
         .map(|(i, _)| md::Unknown {
             index: i as u32 + 1,

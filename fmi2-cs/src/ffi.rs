@@ -122,8 +122,10 @@ pub unsafe fn instantiate<M: Model>(
                 ));
             }
         };
-        let expected = match crate::description::model_description_xml::<M>() {
-            Ok((_, g)) => g,
+        let expected = match fmu_core::declaration::cached_token::<M>(Version::Fmi2, || {
+            crate::description::model_description_xml::<M>().map(|(_, g)| g)
+        }) {
+            Ok(g) => g,
             Err(e) => return refuse(format!("internal: cannot build the model description: {e}")),
         };
         match unsafe { cstr(guid) } {

@@ -489,3 +489,34 @@ fn a_file_uri_is_read_as_its_local_folder() {
         assert_eq!(local_folder(bad), None, "{bad}");
     }
 }
+
+/// The token an instantiation checks is computed once per model and version, then kept.
+#[test]
+fn the_instantiation_token_is_computed_once_per_model_and_version() {
+    use fmu_core::declaration::cached_token;
+    use fmu_core::states::Version;
+    let (_, guid) = crate::description::model_description_xml::<Toy>().unwrap();
+    // The first call may compute it (or another test's instantiation did); later ones do not.
+    assert_eq!(cached_token::<Toy>(Version::Fmi2, || Ok(guid.clone())).unwrap(), guid);
+    let mut calls = 0;
+    for _ in 0..3 {
+        let got = cached_token::<Toy>(Version::Fmi2, || {
+            calls += 1;
+            Ok(guid.clone())
+        });
+        assert_eq!(got.unwrap(), guid);
+    }
+    assert_eq!(calls, 0, "kept after the first");
+    // Another version is another token; an error is handed on and not kept.
+    let other = cached_token::<Toy>(Version::Fmi3, || Err("no description".into()));
+    assert_eq!(other.unwrap_err(), "no description");
+    let v3 = "{00000000-0000-0000-0000-000000000003}".to_string();
+    assert_eq!(
+        cached_token::<Toy>(Version::Fmi3, || Ok(v3.clone())).unwrap(),
+        v3
+    );
+    assert_eq!(
+        cached_token::<Toy>(Version::Fmi2, || unreachable!()).unwrap(),
+        guid
+    );
+}

@@ -120,8 +120,10 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
                 "{n_required_intermediate} requiredIntermediateVariables, but this FMU provides no intermediate update"
             ));
         }
-        let expected = match model_description_xml::<M>() {
-            Ok((_, t)) => t,
+        let expected = match fmu_core::declaration::cached_token::<M>(Version::Fmi3, || {
+            model_description_xml::<M>().map(|(_, t)| t)
+        }) {
+            Ok(t) => t,
             Err(e) => return refuse(format!("internal: cannot build the model description: {e}")),
         };
         match unsafe { cstr(token) } {

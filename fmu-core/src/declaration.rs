@@ -106,3 +106,40 @@ pub fn output_dependencies(table: &[Variable]) -> Result<Vec<(usize, Vec<usize>)
         })
         .collect()
 }
+
+/// The GUID (FMI 2.0) or instantiation token (FMI 3.0) of model `M` in version `version`,
+/// computed by `compute` (from the whole description) the first time a process asks, then
+/// kept: an instantiation checks it, and a description of thousands of variables takes
+/// milliseconds to build. Kept without a heap allocation (a token is 38 bytes: `{` a UUID `}`),
+/// so nothing is left behind when the library is unloaded; a token of another length, or more
+/// models in one process than there are slots (tests), is computed every time.
+pub fn cached_token<M: Model>(
+    version: crate::states::Version,
+    compute: impl FnOnce() -> Result<String, String>,
+) -> Result<String, String> {
+    use std::any::TypeId;
+    use std::sync::Mutex;
+    const SLOTS: usize = 16;
+    type Slot = Option<(TypeId, crate::states::Version, [u8; 38])>;
+    static CACHE: Mutex<[Slot; SLOTS]> = Mutex::new([None; SLOTS]);
+    let key = TypeId::of::<M>();
+    let found = |cache: &[Slot; SLOTS]| {
+        cache
+            .iter()
+            .flatten()
+            .find(|(k, v, _)| *k == key && *v == version)
+            .map(|(_, _, t)| {
+                String::from_utf8(t.to_vec()).expect("a kept token is the UTF-8 it was")
+            })
+    };
+    if let Some(t) = CACHE.lock().ok().and_then(|c| found(&c)) {
+        return Ok(t);
+    }
+    let token = compute()?;
+    if let (Ok(bytes), Ok(mut cache)) = (<[u8; 38]>::try_from(token.as_bytes()), CACHE.lock())
+        && let Some(free) = cache.iter_mut().find(|s| s.is_none())
+    {
+        *free = Some((key, version, bytes));
+    }
+    Ok(token)
+}

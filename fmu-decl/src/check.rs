@@ -53,6 +53,12 @@ pub fn check_table(table: &[Variable]) -> Result<(), String> {
 /// naming, once, a Real continuous output or local that is no derivative itself.
 pub fn continuous_states(table: &[Variable]) -> Result<Vec<(usize, usize)>, String> {
     let mut out: Vec<(usize, usize)> = Vec::new();
+    // By name, once: a model may declare hundreds of states.
+    let mut index = std::collections::HashMap::new();
+    if table.iter().any(|v| v.derivative_of.is_some()) {
+        index.extend(table.iter().enumerate().map(|(i, w)| (w.name, i)));
+    }
+    let mut seen = std::collections::HashSet::new();
     for (d, v) in table.iter().enumerate() {
         let Some(state) = v.derivative_of else {
             continue;
@@ -60,7 +66,7 @@ pub fn continuous_states(table: &[Variable]) -> Result<Vec<(usize, usize)>, Stri
         if v.kind != Kind::Real || v.causality != Causality::Local {
             return Err(format!("`{}`: a derivative is a Real local", v.name));
         }
-        let Some(s) = table.iter().position(|w| w.name == state) else {
+        let Some(&s) = index.get(state) else {
             return Err(format!(
                 "`{}` is the derivative of `{state}`, which is not declared",
                 v.name
@@ -77,7 +83,7 @@ pub fn continuous_states(table: &[Variable]) -> Result<Vec<(usize, usize)>, Stri
                 v.name
             ));
         }
-        if out.iter().any(|&(o, _)| o == s) {
+        if !seen.insert(s) {
             return Err(format!("`{state}` has two derivatives"));
         }
         out.push((s, d));
