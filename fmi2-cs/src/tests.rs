@@ -497,7 +497,10 @@ fn the_instantiation_token_is_computed_once_per_model_and_version() {
     use fmu_core::states::Version;
     let (_, guid) = crate::description::model_description_xml::<Toy>().unwrap();
     // The first call may compute it (or another test's instantiation did); later ones do not.
-    assert_eq!(cached_token::<Toy>(Version::Fmi2, || Ok(guid.clone())).unwrap(), guid);
+    assert_eq!(
+        cached_token::<Toy>(Version::Fmi2, || Ok(guid.clone())).unwrap(),
+        guid
+    );
     let mut calls = 0;
     for _ in 0..3 {
         let got = cached_token::<Toy>(Version::Fmi2, || {

@@ -90,6 +90,29 @@ fn what_the_master_cannot_run_is_refused_naming_it() {
     // Remark 4's boundary layer has no continuous form: the controller refuses it.
     let e = me_loop(1e-3, &["controller.robust_term=2"]).unwrap_err();
     assert!(e.contains("robust_term"), "{e}");
+    // The controller first: its pose would be set after its voltages were read, and they
+    // depend on it (direct feedthrough): the exchange would hand the plant stale voltages.
+    let text = std::fs::read_to_string(format!(
+        "{}/../systems/wmr_closed_loop.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let (head, rest) = text.split_once("[[component]]").unwrap();
+    let (plant, controller) = rest.split_once("[[component]]").unwrap();
+    let (controller, tail) = controller.split_once("[[connection]]").unwrap();
+    let swapped =
+        format!("{head}[[component]]{controller}[[component]]{plant}[[connection]]{tail}");
+    let reordered = System::from_toml(&swapped).unwrap();
+    assert_eq!(reordered.components[0].name, "controller");
+    let e = model_exchange::run(&reordered, &fmus_of(&reordered), 1.0, 1e-3, "proposed", &[])
+        .unwrap_err();
+    assert!(
+        e.0.contains(
+            "controller's output u1 depends on its input x, which is set after controller is read"
+        ),
+        "{}",
+        e.0
+    );
     // A diverging run stops where it happened, naming the time and the FMU's reason.
     let e = me_loop(1e-3, &["controller.l1=1e9"]).unwrap_err();
     assert!(e.contains("in the step from t = 0: controller"), "{e}");
