@@ -1,5 +1,6 @@
 //! `wmr_controller.fmu`: the adaptive fuzzy output-feedback controller of Peng & Shi (observer
-//! (10), (18), (19), kinematic controller (16), ITSMC (29)-(34)) as an FMI 2.0 Co-Simulation FMU.
+//! (10), (18), (19), kinematic controller (16), ITSMC (29)-(34)) as an FMI 2.0 Co-Simulation and
+//! Model Exchange FMU (and an FMI 3.0 Co-Simulation one).
 //! Its variables are declared once, in [`ControllerVars`]: the measured pose and the outputs
 //! here, the parameters in `wmr_model`'s [`ControllerParams`].
 //!
@@ -14,6 +15,10 @@
 //! docs/paper-notes.md); steps at or beyond the forward-Euler stability limit (2 alpha_i, 2 / l1,
 //! and 2 hgo_eps with the high-gain observer) are not taken: fmi2Discard, and the instance stays
 //! at the step's start so a master can retry with a shorter step.
+//!
+//! Model Exchange is the continuous-time controller of `wmr_model::controller::continuous`: its
+//! 995 continuous states (`states`, `theta1`, `theta2`) and their derivatives are declared here,
+//! the voltages are the evaluation for the pose set now, and `robust_term` = 2 is refused.
 
 use fmu_core::{
     Capabilities, DefaultExperiment, Environment, Interface, Model, ModelError, ModelInfo,

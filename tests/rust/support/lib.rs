@@ -61,9 +61,20 @@ pub fn fmus_of(system: &wmr_system::System) -> Vec<wmr_cosim::Fmu> {
         .collect()
 }
 
-/// The model description inside a `.fmu`, read with this project's own reader.
+/// The model description inside a `.fmu`, read with this project's own reader (once per
+/// process and FMU: the controller's has 2079 variables, and the tests ask for it often).
 pub fn description(id: &str) -> ModelDescription {
-    ModelDescription::from_xml(&model_description::xml_in_fmu(&fmu_path(id)).unwrap()).unwrap()
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    static READ: OnceLock<Mutex<HashMap<PathBuf, ModelDescription>>> = OnceLock::new();
+    let read = READ.get_or_init(Default::default);
+    let path = fmu_path(id);
+    if let Some(md) = read.lock().unwrap().get(&path) {
+        return md.clone();
+    }
+    let md = ModelDescription::from_xml(&model_description::xml_in_fmu(&path).unwrap()).unwrap();
+    read.lock().unwrap().insert(path, md.clone());
+    md
 }
 
 /// Value reference of the variable `name`.
