@@ -14,6 +14,7 @@ from fmpy.fmi2 import FMU2Model
 from fmpy.validation import validate_fmu
 
 from conftest import CONTROLLER, ROOT
+from wmrharness import master
 
 MD = read_model_description(CONTROLLER)
 STATES = [d.variable.derivative.name for d in MD.derivatives]
@@ -65,12 +66,19 @@ def test_cvode_on_the_model_exchange_build_is_the_limit_of_the_co_simulation_bui
     assert errors[1] < 1e-4 and 5 < errors[0] / errors[1] < 20, errors
 
 
-@pytest.fixture
-def model(tmp_path):
+def logged_instance(tmp_path, log):
+    """A Model Exchange instance of the controller whose log lines go to `log` (through the
+    harness's logger: fmpy's default one is redirected once any callbacks get its proxy)."""
     fmu = FMU2Model(guid=MD.guid, unzipDirectory=extract(CONTROLLER, str(tmp_path)),
                     modelIdentifier="wmr_controller", instanceName="me")
+    fmu.instantiate(callbacks=master._callbacks("me", log), loggingOn=True)
+    return fmu
+
+
+@pytest.fixture
+def model(tmp_path):
+    fmu = logged_instance(tmp_path, [])
     fmu.vr = {v.name: v.valueReference for v in MD.modelVariables}
-    fmu.instantiate(loggingOn=True)
     fmu.setupExperiment(startTime=0.0)
     fmu.setReal([fmu.vr[k] for k in POSE], list(POSE.values()))
     fmu.enterInitializationMode()
@@ -104,8 +112,13 @@ def test_the_state_variables_and_derivatives_read_what_the_vectors_hold(model):
     assert model.completedIntegratorStep() == (False, False)
 
 
-def test_refused_states_name_the_state_and_change_nothing(model, capfd):
-    capfd.readouterr()
+def test_refused_states_name_the_state_and_change_nothing(tmp_path):
+    log = []
+    model = logged_instance(tmp_path, log)
+    model.setupExperiment(startTime=0.0)
+    model.enterInitializationMode()
+    model.exitInitializationMode()
+    model.enterContinuousTimeMode()
     x = vec()
     model.getContinuousStates(x, NX)
     bad = vec()
@@ -121,21 +134,21 @@ def test_refused_states_name_the_state_and_change_nothing(model, capfd):
     after = vec()
     model.getContinuousStates(after, NX)
     assert list(after) == list(x)
-    log = capfd.readouterr().out
-    assert "`fuzzy.theta2[7]`) = NaN is not finite" in log and "exceeds 1e9" in log, log
+    text = "\n".join(m for _, m in log)
+    assert "`fuzzy.theta2[7]`) = NaN is not finite" in text and "exceeds 1e9" in text, text
+    model.freeInstance()
 
 
-def test_the_boundary_layer_of_remark_4_is_refused_under_model_exchange(tmp_path, capfd):
-    fmu = FMU2Model(guid=MD.guid, unzipDirectory=extract(CONTROLLER, str(tmp_path)),
-                    modelIdentifier="wmr_controller", instanceName="me")
-    fmu.instantiate(loggingOn=True)
+def test_the_boundary_layer_of_remark_4_is_refused_under_model_exchange(tmp_path):
+    log = []
+    fmu = logged_instance(tmp_path, log)
     fmu.setupExperiment(startTime=0.0)
     fmu.setInteger([next(v.valueReference for v in MD.modelVariables if v.name == "robust_term")], [2])
     fmu.enterInitializationMode()
     with pytest.raises(FMICallException):
         fmu.exitInitializationMode()
     fmu.freeInstance()
-    assert "robust_term" in capfd.readouterr().out
+    assert any("robust_term" in m for _, m in log), log
 
 
 def me_run(*args):
