@@ -50,8 +50,8 @@ pub struct Instance<M: Model> {
     /// The value references of what [`Model::calculate`] writes (the outputs, and locals that
     /// are neither a continuous state nor a derivative), checked after every calculation.
     pub(crate) outputs: Box<[usize]>,
-    /// For each value reference, 1 + its position in the state vector, or 0 for no state.
-    pub(crate) state_position: Box<[u32]>,
+    /// For each value reference, whether it is a continuous state.
+    pub(crate) is_state: Box<[bool]>,
     /// Every variable's value (parameters and inputs as set, outputs as last calculated).
     pub(crate) vars: M::Vars,
     /// Pre-allocated room for the values of `outputs`, to undo a calculation whose outputs are
@@ -94,16 +94,14 @@ impl<M: Model> Instance<M> {
         let continuous: Box<[(usize, usize)]> = fmu_decl::continuous_states(&table)
             .expect("the declaration is checked when the description is built")
             .into();
-        let mut state_position = vec![0u32; table.len()];
-        for (k, &(s, _)) in continuous.iter().enumerate() {
-            state_position[s] = k as u32 + 1;
+        let mut is_state = vec![false; table.len()];
+        for &(s, _) in continuous.iter() {
+            is_state[s] = true;
         }
         let outputs: Box<[usize]> = (0..table.len())
             .filter(|&i| table[i].is_calculated())
             .filter(|&i| table[i].derivative_of.is_none())
-            .filter(|&i| {
-                table[i].causality == fmu_decl::Causality::Output || state_position[i] == 0
-            })
+            .filter(|&i| table[i].causality == fmu_decl::Causality::Output || !is_state[i])
             .collect();
         let saved_outputs = vec![crate::access::Kept::None; outputs.len()].into();
         let scratch = vec![0.0; continuous.len()].into();
@@ -120,7 +118,7 @@ impl<M: Model> Instance<M> {
             time: 0.0,
             table,
             outputs,
-            state_position: state_position.into(),
+            is_state: is_state.into(),
             vars: M::Vars::default(),
             saved_outputs,
             model: None,

@@ -50,7 +50,7 @@ impl<M: Model> Instance<M> {
                 Ok(v) => {
                     needs_outputs |= v.is_calculated();
                     needs_derivatives |= v.derivative_of.is_some();
-                    needs_states |= self.state_position[vr as usize] != 0;
+                    needs_states |= self.is_state[vr as usize];
                     continue;
                 }
                 Err(msg) => msg,

@@ -118,34 +118,33 @@ pub fn run_continuous(
     x[..5].copy_from_slice(plant.state().as_slice());
     ctrl.write_continuous_states((&mut x[5..]).try_into().expect("controller states"));
     let mut rk = crate::ode::Rk4::new(N);
+    // Both models at time `t` with the states `x`: the pose, and the voltages (34) for it.
+    let load = |plant: &mut Plant, ctrl: &mut Controller, t: f64, x: &[f64]| {
+        plant.set_time(t);
+        plant.set_state(crate::plant::State::from_column_slice(&x[..5]));
+        ctrl.set_time(t);
+        ctrl.set_continuous_states(x[5..].try_into().expect("controller states"));
+        let pose = plant.pose();
+        (pose, ctrl.outputs(pose).0)
+    };
     let n = (stop / h).round() as usize;
     let mut out = Vec::with_capacity(n + 1);
     for k in 0..=n {
         let t = k as f64 * h;
-        let sample = |x: &[f64], ctrl: &mut Controller| {
-            let pose = [x[0], x[1], x[2]];
-            ctrl.set_time(t);
-            ctrl.set_continuous_states(x[5..].try_into().expect("controller states"));
-            Sample {
-                t,
-                plant: [x[0], x[1], x[2], x[3], x[4]],
-                controller: ctrl.outputs(pose).0,
-            }
-        };
-        out.push(sample(&x, &mut ctrl));
+        let (_, controller) = load(&mut plant, &mut ctrl, t, &x);
+        out.push(Sample {
+            t,
+            plant: [x[0], x[1], x[2], x[3], x[4]],
+            controller,
+        });
         if k == n {
             break;
         }
         rk.step(t, &mut x, h, |t, x, dx| {
-            plant.set_time(t);
-            plant.set_state(crate::plant::State::from_column_slice(&x[..5]));
-            ctrl.set_time(t);
-            ctrl.set_continuous_states(x[5..].try_into().expect("controller states"));
+            let (pose, ev) = load(&mut plant, &mut ctrl, t, x);
             plant.health()?;
             ctrl.health()?;
-            let pose = plant.pose();
-            let u = ctrl.outputs(pose).0.u;
-            dx[..5].copy_from_slice(plant.rates(u).as_slice());
+            dx[..5].copy_from_slice(plant.rates(ev.u).as_slice());
             ctrl.derivatives(pose, (&mut dx[5..]).try_into().expect("controller states"));
             Ok::<(), &'static str>(())
         })
