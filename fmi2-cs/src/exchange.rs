@@ -1,20 +1,17 @@
-//! The C boundary of Model Exchange (FMI 2.0 section 3.2): the generic bodies of its ten
-//! functions, each a checked call of the core's [`Instance`] (fmu-core's `exchange`), inside
-//! the panic barrier like every other entry point.
+//! The C boundary of Model Exchange (FMI 2.0 section 3.2): the bodies of the two functions with
+//! FMI 2.0's own argument types (fmi2EventInfo, fmi2Boolean), each a checked call of the core's
+//! [`Instance`] inside the panic barrier. The other eight are the core's, shared with FMI 3.0
+//! (`fmu_core::exchange_boundary`).
 
 #![allow(clippy::missing_safety_doc)]
 
 use std::ffi::c_int;
 
-use fmu_core::boundary::{null_arg, slice, slice_mut, with};
+use fmu_core::Model;
+use fmu_core::boundary::{null_arg, with};
 use fmu_core::states::Function;
-use fmu_core::{Instance, Model};
 
 use crate::types::*;
-
-pub unsafe fn enter_event_mode<M: Model>(c: Fmi2Component) -> c_int {
-    unsafe { with::<M>(c, Function::EnterEventMode, Instance::enter_event_mode) }
-}
 
 /// fmi2NewDiscreteStates: the event iteration ends at once (no discrete states, no time
 /// events); `info` is written only on success.
@@ -32,16 +29,6 @@ pub unsafe fn new_discrete_states<M: Model>(c: Fmi2Component, info: *mut EventIn
             }
             s
         })
-    }
-}
-
-pub unsafe fn enter_continuous_time_mode<M: Model>(c: Fmi2Component) -> c_int {
-    unsafe {
-        with::<M>(
-            c,
-            Function::EnterContinuousTimeMode,
-            Instance::enter_continuous_time_mode,
-        )
     }
 }
 
@@ -65,82 +52,6 @@ pub unsafe fn completed_integrator_step<M: Model>(
                 (*event, *stop) = (FMI2_FALSE, FMI2_FALSE);
             }
             s
-        })
-    }
-}
-
-pub unsafe fn set_time<M: Model>(c: Fmi2Component, t: f64) -> c_int {
-    unsafe { with::<M>(c, Function::SetTime, |inst| inst.set_time(t)) }
-}
-
-pub unsafe fn set_continuous_states<M: Model>(c: Fmi2Component, x: *const f64, n: usize) -> c_int {
-    const F: Function = Function::SetContinuousStates;
-    unsafe {
-        with::<M>(c, F, |inst| match slice(x, n) {
-            Some(x) => inst.set_continuous_states(x),
-            None => null_arg(inst, F, "x (NULL or misaligned)"),
-        })
-    }
-}
-
-/// fmi2GetContinuousStates, fmi2GetDerivatives and fmi2GetNominalsOfContinuousStates: a
-/// vector of the continuous states' length written by `get`.
-unsafe fn vector<M: Model>(
-    c: Fmi2Component,
-    f: Function,
-    out: *mut f64,
-    n: usize,
-    get: fn(&mut Instance<M>, &mut [f64]) -> Status,
-) -> c_int {
-    unsafe {
-        with::<M>(c, f, |inst| match slice_mut(out, n) {
-            Some(out) => get(inst, out),
-            None => null_arg(inst, f, "the vector (NULL or misaligned)"),
-        })
-    }
-}
-
-pub unsafe fn get_continuous_states<M: Model>(c: Fmi2Component, x: *mut f64, n: usize) -> c_int {
-    unsafe {
-        vector::<M>(
-            c,
-            Function::GetContinuousStates,
-            x,
-            n,
-            Instance::get_continuous_states,
-        )
-    }
-}
-
-pub unsafe fn get_derivatives<M: Model>(c: Fmi2Component, dx: *mut f64, n: usize) -> c_int {
-    unsafe {
-        vector::<M>(
-            c,
-            Function::GetDerivatives,
-            dx,
-            n,
-            Instance::get_derivatives,
-        )
-    }
-}
-
-pub unsafe fn get_nominals<M: Model>(c: Fmi2Component, x: *mut f64, n: usize) -> c_int {
-    unsafe {
-        vector::<M>(
-            c,
-            Function::GetNominalsOfContinuousStates,
-            x,
-            n,
-            Instance::get_nominals,
-        )
-    }
-}
-
-/// fmi2GetEventIndicators: there are none, so only ni = 0 is right (the array is not read).
-pub unsafe fn get_event_indicators<M: Model>(c: Fmi2Component, _z: *mut f64, n: usize) -> c_int {
-    unsafe {
-        with::<M>(c, Function::GetEventIndicators, |inst| {
-            inst.get_event_indicators(n)
         })
     }
 }

@@ -11,6 +11,7 @@ macro_rules! export_fmi2 {
             use std::ffi::{c_char, c_int, c_void};
             use $crate::exchange as me;
             use $crate::ffi;
+            use $crate::fmu_core::exchange_boundary as shared;
             use $crate::types::*;
             type M = $model;
 
@@ -326,7 +327,7 @@ macro_rules! export_fmi2 {
             // Model Exchange (FMI 2.0 section 3.2.1): refused unless instantiated for it.
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2EnterEventMode(c: Fmi2Component) -> c_int {
-                unsafe { me::enter_event_mode::<M>(c) }
+                unsafe { shared::enter_event_mode::<M>(c) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2NewDiscreteStates(
@@ -337,7 +338,7 @@ macro_rules! export_fmi2 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: Fmi2Component) -> c_int {
-                unsafe { me::enter_continuous_time_mode::<M>(c) }
+                unsafe { shared::enter_continuous_time_mode::<M>(c) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
@@ -357,7 +358,7 @@ macro_rules! export_fmi2 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetTime(c: Fmi2Component, t: f64) -> c_int {
-                unsafe { me::set_time::<M>(c, t) }
+                unsafe { shared::set_time::<M>(c, t) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetContinuousStates(
@@ -365,7 +366,7 @@ macro_rules! export_fmi2 {
                 x: *const f64,
                 n: usize,
             ) -> c_int {
-                unsafe { me::set_continuous_states::<M>(c, x, n) }
+                unsafe { shared::set_continuous_states::<M>(c, x, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetEventIndicators(
@@ -373,7 +374,7 @@ macro_rules! export_fmi2 {
                 z: *mut f64,
                 n: usize,
             ) -> c_int {
-                unsafe { me::get_event_indicators::<M>(c, z, n) }
+                unsafe { shared::get_event_indicators::<M>(c, z, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetContinuousStates(
@@ -381,7 +382,7 @@ macro_rules! export_fmi2 {
                 x: *mut f64,
                 n: usize,
             ) -> c_int {
-                unsafe { me::get_continuous_states::<M>(c, x, n) }
+                unsafe { shared::get_continuous_states::<M>(c, x, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetDerivatives(
@@ -389,7 +390,7 @@ macro_rules! export_fmi2 {
                 dx: *mut f64,
                 n: usize,
             ) -> c_int {
-                unsafe { me::get_derivatives::<M>(c, dx, n) }
+                unsafe { shared::get_derivatives::<M>(c, dx, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
@@ -397,7 +398,7 @@ macro_rules! export_fmi2 {
                 x: *mut f64,
                 n: usize,
             ) -> c_int {
-                unsafe { me::get_nominals::<M>(c, x, n) }
+                unsafe { shared::get_nominals::<M>(c, x, n) }
             }
         }
     };

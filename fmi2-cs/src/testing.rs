@@ -211,7 +211,7 @@ pub fn model_exchange_allocations<M: Model>(
     h: f64,
     rounds: usize,
 ) -> (usize, Vec<f64>) {
-    use crate::exchange as me;
+    use fmu_core::exchange_boundary as me;
     let cb = silent_callbacks();
     let nx = fmu_decl::continuous_states(M::Vars::table()).unwrap().len();
     let (mut x, mut dx) = (vec![0.0; nx], vec![0.0; nx]);

@@ -3,7 +3,10 @@
 //! units, bounds, starts and dependencies, plus the independent variable `time` FMI 3.0
 //! requires, at the value reference after the declared ones. A Float64 variable's unit is given
 //! through a `Float64Type` of that unit named after it (`declaredType`), as the Reference FMUs
-//! do, rather than as a `unit` attribute on the variable.
+//! do, rather than as a `unit` attribute on the variable. A model with Model Exchange has its
+//! `<ModelExchange>` element beside `<CoSimulation>`, each derivative names its state's value
+//! reference (`derivative`), and `ModelStructure` lists the derivatives in the order of the
+//! state vector (`ContinuousStateDerivative`).
 
 use fmu_core::declaration::{
     check_table, default_experiment, initial, log_categories, output_dependencies, unit_definitions,
@@ -22,7 +25,9 @@ fn number(x: f64) -> String {
     format!("{x:?}")
 }
 
-fn var(v: &Variable, vr: u32) -> md::Variable {
+/// The element of `v` (value reference `vr`); `state` the value reference of the state `v` is
+/// the derivative of.
+fn var(v: &Variable, vr: u32, state: Option<u32>) -> md::Variable {
     let mut out = md::Var {
         name: v.name.to_string(),
         value_reference: vr,
@@ -37,6 +42,7 @@ fn var(v: &Variable, vr: u32) -> md::Variable {
             out.declared_type = v.unit.map(str::to_string);
             out.min = v.min.map(number);
             out.max = v.max.map(number);
+            out.derivative = state;
         }
         Kind::Integer => {
             out.min = v.min.map(|m| (m as i32).to_string());
@@ -71,6 +77,15 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
     let table = &fmu_decl::build_table::<M::Vars>();
     check_table::<M>(table)?;
     let info: &ModelInfo = M::info();
+    let states = fmu_decl::continuous_states(table)?;
+    // Per variable: the value reference of the state it is the derivative of, and whether it
+    // is a state.
+    let mut state_of = vec![None; table.len()];
+    let mut is_state = vec![false; table.len()];
+    for &(x, d) in &states {
+        state_of[d] = Some(x as u32);
+        is_state[x] = true;
+    }
     let units = unit_definitions(info, table);
     let seconds = units
         .as_ref()
@@ -84,20 +99,46 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
         declared_type: seconds.then(|| "s".to_string()),
         ..md::Var::default()
     })];
-    variables.extend(table.iter().enumerate().map(|(i, v)| var(v, i as u32)));
-    let mut outputs = Vec::new();
-    let mut initial_unknowns = Vec::new();
+    variables.extend(
+        table
+            .iter()
+            .enumerate()
+            .map(|(i, v)| var(v, i as u32, state_of[i])),
+    );
     // Value references are positions in the table.
-    for (i, deps) in output_dependencies(table)? {
-        outputs.push(md::Unknown {
+    let outputs = output_dependencies(table)?
+        .into_iter()
+        .map(|(i, deps)| md::Unknown {
             value_reference: i as u32,
             dependencies: Some(deps.iter().map(|&d| d as u32).collect()),
-        });
-        initial_unknowns.push(md::Unknown {
+        })
+        .collect();
+    // FMI 3.0 section 2.4 (ModelStructure): the derivatives in the order of the state vector, each depending on every
+    // known (the attribute left out); without Model Exchange there are none to list (a
+    // Co-Simulation importer ignores them without directional derivatives anyway).
+    let continuous_state_derivatives = states
+        .iter()
+        .filter(|_| M::MODEL_EXCHANGE)
+        .map(|&(_, d)| md::Unknown {
+            value_reference: d as u32,
+            dependencies: None,
+        })
+        .collect();
+    // The outputs, and with Model Exchange the continuous states and their derivatives (all
+    // calculated here), once each in value-reference order, may depend on every known in
+    // Initialization Mode.
+    let initial_unknowns = table
+        .iter()
+        .enumerate()
+        .filter(|&(i, v)| {
+            v.causality == fmu_decl::Causality::Output
+                || (M::MODEL_EXCHANGE && (is_state[i] || state_of[i].is_some()))
+        })
+        .map(|(i, _)| md::Unknown {
             value_reference: i as u32,
             dependencies: None,
-        });
-    }
+        })
+        .collect();
     let caps = info.capabilities;
     let d = md::ModelDescription {
         fmi_version: "3.0".into(),
@@ -107,6 +148,17 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
         version: Some(info.version.into()),
         generation_tool: Some(format!("fmi3-cs {}", env!("CARGO_PKG_VERSION"))),
         variable_naming_convention: "flat".into(),
+        model_exchange: M::MODEL_EXCHANGE.then(|| md::ModelExchange {
+            model_identifier: info.model_identifier.into(),
+            needs_execution_tool: false,
+            can_be_instantiated_only_once_per_process: false,
+            can_get_and_set_fmu_state: caps.get_set_state,
+            can_serialize_fmu_state: caps.serialize_state,
+            provides_directional_derivatives: false,
+            provides_adjoint_derivatives: false,
+            needs_completed_integrator_step: false,
+            provides_evaluate_discrete_states: false,
+        }),
         co_simulation: md::CoSimulation {
             model_identifier: info.model_identifier.into(),
             needs_execution_tool: false,
@@ -139,6 +191,7 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
         model_variables: md::ModelVariables { variables },
         model_structure: md::ModelStructure {
             outputs,
+            continuous_state_derivatives,
             initial_unknowns,
         },
     };

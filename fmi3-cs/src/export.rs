@@ -1,7 +1,8 @@
 //! [`export_fmi3!`](crate::export_fmi3): the `#[no_mangle] extern "C"` symbols of FMI 3.0 for one model type.
-//! Every function of `fmi3Functions.h` is exported: the Co-Simulation subset over the shared
-//! instance, the FMU-state functions of the core, and the rest (Model Exchange, Scheduled
-//! Execution, event mode, clocks, configuration mode, derivatives) as fmi3Error with the reason.
+//! Every function of `fmi3Functions.h` is exported: Co-Simulation and (for a model that has it)
+//! Model Exchange over the shared instance, the FMU-state functions of the core, and the rest
+//! (Scheduled Execution, Co-Simulation's event mode, clocks, configuration mode, directional
+//! and adjoint derivatives) as fmi3Error with the reason.
 
 /// Emits all FMI 3.0 functions for one [`fmu_core::Model`] type. Invoke once, in the `cdylib`
 /// crate of the FMU, beside `fmi2_cs::export_fmi2!`: one library then serves both versions.
@@ -12,7 +13,8 @@ macro_rules! export_fmi3 {
             #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
             use super::*;
             use std::ffi::{c_char, c_int, c_void};
-            use $crate::ffi::{self, Fmi3Bool, Fmi3Instance, Fmi3ValueReference};
+            use $crate::exchange as me;
+            use $crate::ffi::{self, Fmi3Bool, Fmi3Instance, Fmi3ValueReference, Instantiation};
             use $crate::fmu_core::boundary as core;
             use $crate::fmu_core::fmu_state;
             use $crate::fmu_core::logger::LogMessage3;
@@ -36,36 +38,33 @@ macro_rules! export_fmi3 {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3InstantiateModelExchange(
                 name: *const c_char,
-                _token: *const c_char,
-                _res: *const c_char,
+                token: *const c_char,
+                resource_path: *const c_char,
                 _visible: bool,
-                log: bool,
+                logging_on: bool,
                 env: *mut c_void,
                 logger: Option<LogMessage3>,
             ) -> Fmi3Instance {
-                unsafe { ffi::instantiate_other::<M>("ModelExchange", name, log, env, logger) }
+                let a = Instantiation { name, token, resource_path, logging_on, env, logger };
+                unsafe { ffi::instantiate_model_exchange::<M>(a) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
                 name: *const c_char,
                 token: *const c_char,
-                res: *const c_char,
-                visible: bool,
-                log: bool,
+                resource_path: *const c_char,
+                _visible: bool,
+                logging_on: bool,
                 event_mode_used: bool,
-                early_return_allowed: bool,
-                required: Vr,
+                _early_return_allowed: bool,
+                _required: Vr,
                 n_required: usize,
                 env: *mut c_void,
                 logger: Option<LogMessage3>,
                 _intermediate_update: *const c_void,
             ) -> Fmi3Instance {
-                unsafe {
-                    ffi::instantiate_co_simulation::<M>(
-                        name, token, res, visible, log, event_mode_used, early_return_allowed,
-                        required, n_required, env, logger,
-                    )
-                }
+                let a = Instantiation { name, token, resource_path, logging_on, env, logger };
+                unsafe { ffi::instantiate_co_simulation::<M>(a, event_mode_used, n_required) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
@@ -256,7 +255,7 @@ macro_rules! export_fmi3 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3EnterEventMode(c: Fmi3Instance) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3EnterEventMode", "this FMU has no event mode (hasEventMode = false)") }
+                unsafe { me::enter_event_mode::<M>(c) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetClock(c: Fmi3Instance, _vr: Vr, _n: usize, _v: *mut bool) -> c_int {
@@ -324,59 +323,59 @@ macro_rules! export_fmi3 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(c: Fmi3Instance) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3EvaluateDiscreteStates", "this FMU has no event mode (hasEventMode = false)") }
+                unsafe { ffi::unsupported::<M>(c, "fmi3EvaluateDiscreteStates", "not provided (providesEvaluateDiscreteStates = false)") }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3UpdateDiscreteStates(c: Fmi3Instance, _a: *mut bool, _b: *mut bool, _nominals: *mut bool, _d: *mut bool, _e: *mut bool, _t: *mut f64) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3UpdateDiscreteStates", "this FMU has no event mode (hasEventMode = false)") }
+            pub unsafe extern "C" fn fmi3UpdateDiscreteStates(c: Fmi3Instance, update: *mut bool, terminate: *mut bool, nominals: *mut bool, values: *mut bool, next_defined: *mut bool, next: *mut f64) -> c_int {
+                unsafe { me::update_discrete_states::<M>(c, update, terminate, nominals, values, next_defined, next) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(c: Fmi3Instance) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3EnterContinuousTimeMode", "this FMU provides Co-Simulation only, not Model Exchange") }
+                unsafe { me::enter_continuous_time_mode::<M>(c) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3CompletedIntegratorStep(c: Fmi3Instance, _no_prior: bool, _enter: *mut bool, _term: *mut bool) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3CompletedIntegratorStep", "this FMU provides Co-Simulation only, not Model Exchange") }
+            pub unsafe extern "C" fn fmi3CompletedIntegratorStep(c: Fmi3Instance, no_prior: bool, enter: *mut bool, term: *mut bool) -> c_int {
+                unsafe { me::completed_integrator_step::<M>(c, no_prior, enter, term) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetTime(c: Fmi3Instance, _t: f64) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3SetTime", "this FMU provides Co-Simulation only, not Model Exchange") }
+            pub unsafe extern "C" fn fmi3SetTime(c: Fmi3Instance, t: f64) -> c_int {
+                unsafe { me::set_time::<M>(c, t) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetContinuousStates(c: Fmi3Instance, _x: *const f64, _n: usize) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3SetContinuousStates", "this FMU provides Co-Simulation only, not Model Exchange") }
+            pub unsafe extern "C" fn fmi3SetContinuousStates(c: Fmi3Instance, x: *const f64, n: usize) -> c_int {
+                unsafe { me::set_continuous_states::<M>(c, x, n) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(c: Fmi3Instance, _dx: *mut f64, _n: usize) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3GetContinuousStateDerivatives", "this FMU provides Co-Simulation only, not Model Exchange") }
+            pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(c: Fmi3Instance, dx: *mut f64, n: usize) -> c_int {
+                unsafe { me::get_derivatives::<M>(c, dx, n) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetEventIndicators(c: Fmi3Instance, _z: *mut f64, _n: usize) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3GetEventIndicators", "this FMU provides Co-Simulation only, not Model Exchange") }
+            pub unsafe extern "C" fn fmi3GetEventIndicators(c: Fmi3Instance, z: *mut f64, n: usize) -> c_int {
+                unsafe { me::get_event_indicators::<M>(c, z, n) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetContinuousStates(c: Fmi3Instance, _x: *mut f64, _n: usize) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3GetContinuousStates", "this FMU provides Co-Simulation only, not Model Exchange") }
+            pub unsafe extern "C" fn fmi3GetContinuousStates(c: Fmi3Instance, x: *mut f64, n: usize) -> c_int {
+                unsafe { me::get_continuous_states::<M>(c, x, n) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(c: Fmi3Instance, _x: *mut f64, _n: usize) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3GetNominalsOfContinuousStates", "this FMU provides Co-Simulation only, not Model Exchange") }
+            pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(c: Fmi3Instance, x: *mut f64, n: usize) -> c_int {
+                unsafe { me::get_nominals::<M>(c, x, n) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(c: Fmi3Instance, _n: *mut usize) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3GetNumberOfEventIndicators", "this FMU provides Co-Simulation only, not Model Exchange") }
+            pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(c: Fmi3Instance, n: *mut usize) -> c_int {
+                unsafe { me::get_number_of::<M>(c, Function::GetNumberOfEventIndicators, n) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(c: Fmi3Instance, _n: *mut usize) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3GetNumberOfContinuousStates", "this FMU provides Co-Simulation only, not Model Exchange") }
+            pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(c: Fmi3Instance, n: *mut usize) -> c_int {
+                unsafe { me::get_number_of::<M>(c, Function::GetNumberOfContinuousStates, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3EnterStepMode(c: Fmi3Instance) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3EnterStepMode", "not needed: without event mode the instance is in Step Mode from fmi3ExitInitializationMode on") }
+                unsafe { me::co_simulation_only::<M>(c, "fmi3EnterStepMode", "not needed: without event mode the instance is in Step Mode from fmi3ExitInitializationMode on") }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetOutputDerivatives(c: Fmi3Instance, _vr: Vr, _n: usize, _o: *const i32, _v: *mut f64, _nv: usize) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3GetOutputDerivatives", "not provided (maxOutputDerivativeOrder = 0)") }
+                unsafe { me::co_simulation_only::<M>(c, "fmi3GetOutputDerivatives", "not provided (maxOutputDerivativeOrder = 0)") }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3ActivateModelPartition(c: Fmi3Instance, _clock: Fmi3ValueReference, _t: f64) -> c_int {

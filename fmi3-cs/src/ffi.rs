@@ -2,11 +2,12 @@
 //! [`Instance`] the FMI 2.0 functions drive (created with [`Version::Fmi3`], so messages name
 //! FMI 3.0 functions and the FMI 3.0 column of the state table applies), and [`crate::export_fmi3!`]
 //! that emits them. The FMU-state functions have the same shape in both versions and are the
-//! core's.
+//! core's; the Model Exchange ones are in [`crate::exchange`].
 //!
 //! # Safety
 //! Each function takes the arguments the FMI 3.0 standard defines for its `fmi3*` namesake: an
-//! instance returned by this model's fmi3InstantiateCoSimulation and arrays of the stated
+//! instance returned by this model's fmi3InstantiateCoSimulation or
+//! fmi3InstantiateModelExchange and arrays of the stated
 //! lengths. NULL arrays of non-zero length are refused. Every body runs inside the panic
 //! barrier of the core.
 
@@ -18,7 +19,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use fmu_core::access::CValue;
 use fmu_core::boundary::{cstr, into_component, null_arg, slice, slice_mut, with, with_named};
 use fmu_core::logger::{LogMessage3, LogSink, Logger};
-use fmu_core::states::{FmiState, Function, Version};
+use fmu_core::states::{FmiState, Function, Interface, Version};
 use fmu_core::{Instance, Model, Status};
 use fmu_decl::{Kind, Value};
 
@@ -53,8 +54,8 @@ pub fn get_version() -> *const c_char {
     c"3.0".as_ptr()
 }
 
-/// fmi3InstantiateModelExchange and fmi3InstantiateScheduledExecution: this FMU offers
-/// Co-Simulation only. The reason goes to `logger` if the importer gave one and `logging_on`.
+/// fmi3InstantiateScheduledExecution, and fmi3InstantiateModelExchange of a model without Model
+/// Exchange: refused. The reason goes to `logger` if the importer gave one and `logging_on`.
 pub unsafe fn instantiate_other<M: Model>(
     interface: &str,
     name: *const c_char,
@@ -64,8 +65,13 @@ pub unsafe fn instantiate_other<M: Model>(
 ) -> Fmi3Instance {
     let body = || {
         let shown = unsafe { cstr(name) }.unwrap_or("");
+        let offered = if M::MODEL_EXCHANGE {
+            "Model Exchange and Co-Simulation only (use fmi3InstantiateModelExchange or fmi3InstantiateCoSimulation)"
+        } else {
+            "Co-Simulation only (use fmi3InstantiateCoSimulation)"
+        };
         let msg = format!(
-            "fmi3Instantiate{interface}: {} provides Co-Simulation only (use fmi3InstantiateCoSimulation)",
+            "fmi3Instantiate{interface}: {} provides {offered}",
             M::info().model_identifier
         );
         if let Some(logger) = logger {
@@ -77,48 +83,47 @@ pub unsafe fn instantiate_other<M: Model>(
     std::ptr::null_mut()
 }
 
-pub unsafe fn instantiate_co_simulation<M: Model>(
-    name: *const c_char,
-    token: *const c_char,
-    resource_path: *const c_char,
-    _visible: bool,
-    logging_on: bool,
-    event_mode_used: bool,
-    _early_return_allowed: bool,
-    _required_intermediate: *const Fmi3ValueReference,
-    n_required_intermediate: usize,
-    env: *mut c_void,
-    logger: Option<LogMessage3>,
+/// The arguments fmi3InstantiateModelExchange and fmi3InstantiateCoSimulation share.
+pub struct Instantiation {
+    pub name: *const c_char,
+    pub token: *const c_char,
+    pub resource_path: *const c_char,
+    pub logging_on: bool,
+    pub env: *mut c_void,
+    pub logger: Option<LogMessage3>,
+}
+
+/// An instance of `interface` for the importer's arguments, or NULL with the reason logged:
+/// `refusal` is what the interface's own arguments ask that this FMU cannot give.
+unsafe fn instantiate<M: Model>(
+    interface: Interface,
+    a: Instantiation,
+    refusal: Option<String>,
 ) -> Fmi3Instance {
-    const F: &str = "fmi3InstantiateCoSimulation";
+    let f = match interface {
+        Interface::CoSimulation => "fmi3InstantiateCoSimulation",
+        Interface::ModelExchange => "fmi3InstantiateModelExchange",
+    };
     let body = || -> Fmi3Instance {
-        let shown = unsafe { cstr(name) }.unwrap_or("");
-        let sink = match logger {
-            Some(logger) => LogSink::C3 { logger, env },
+        let shown = unsafe { cstr(a.name) }.unwrap_or("");
+        let sink = match a.logger {
+            Some(logger) => LogSink::C3 { logger, env: a.env },
             // FMI 3.0 allows no logger: messages then go nowhere.
             None => LogSink::Rust(Box::new(|_, _, _| {})),
         };
-        let mut log = Logger::new(Version::Fmi3, sink, shown, logging_on);
+        let mut log = Logger::new(Version::Fmi3, sink, shown, a.logging_on);
         let mut refuse = |msg: String| {
-            log.log(Status::Error, &format!("{F}: {msg}"));
+            log.log(Status::Error, &format!("{f}: {msg}"));
             std::ptr::null_mut()
         };
-        if name.is_null() || shown.trim().is_empty() {
+        if a.name.is_null() || shown.trim().is_empty() {
             return refuse(
                 "instanceName is NULL, not UTF-8, or has no character other than white space"
                     .into(),
             );
         }
-        if event_mode_used {
-            return refuse(
-                "eventModeUsed = true, but this FMU has no event mode (hasEventMode = false)"
-                    .into(),
-            );
-        }
-        if n_required_intermediate > 0 {
-            return refuse(format!(
-                "{n_required_intermediate} requiredIntermediateVariables, but this FMU provides no intermediate update"
-            ));
+        if let Some(why) = refusal {
+            return refuse(why);
         }
         let expected = match fmu_core::declaration::cached_token::<M>(Version::Fmi3, || {
             model_description_xml::<M>().map(|(_, t)| t)
@@ -126,7 +131,7 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
             Ok(t) => t,
             Err(e) => return refuse(format!("internal: cannot build the model description: {e}")),
         };
-        match unsafe { cstr(token) } {
+        match unsafe { cstr(a.token) } {
             Some(t) if t == expected => {}
             Some(t) => {
                 return refuse(format!(
@@ -136,11 +141,11 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
             }
             None => return refuse("instantiationToken is NULL or not UTF-8".into()),
         }
-        let mut inst = Instance::<M>::new_in(Version::Fmi3, log, expected);
+        let mut inst = Instance::<M>::new_for(Version::Fmi3, interface, log, expected);
         // FMI 3.0 section 2.3.1: resourcePath is the absolute file path of the resources
         // folder, with a trailing separator; NULL if the importer has none.
         if !M::info().resources.is_empty() {
-            match unsafe { cstr(resource_path) } {
+            match unsafe { cstr(a.resource_path) } {
                 Some(p) if !p.is_empty() => {
                     inst.event(&format!("resource location {p}"));
                     inst.set_resources(Some(std::path::PathBuf::from(p)));
@@ -153,6 +158,32 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
         into_component(inst)
     };
     catch_unwind(AssertUnwindSafe(body)).unwrap_or(std::ptr::null_mut())
+}
+
+pub unsafe fn instantiate_co_simulation<M: Model>(
+    a: Instantiation,
+    event_mode_used: bool,
+    n_required_intermediate: usize,
+) -> Fmi3Instance {
+    let refusal = if event_mode_used {
+        Some("eventModeUsed = true, but this FMU has no event mode (hasEventMode = false)".into())
+    } else if n_required_intermediate > 0 {
+        Some(format!(
+            "{n_required_intermediate} requiredIntermediateVariables, but this FMU provides no intermediate update"
+        ))
+    } else {
+        None
+    };
+    unsafe { instantiate::<M>(Interface::CoSimulation, a, refusal) }
+}
+
+pub unsafe fn instantiate_model_exchange<M: Model>(a: Instantiation) -> Fmi3Instance {
+    if !M::MODEL_EXCHANGE {
+        return unsafe {
+            instantiate_other::<M>("ModelExchange", a.name, a.logging_on, a.env, a.logger)
+        };
+    }
+    unsafe { instantiate::<M>(Interface::ModelExchange, a, None) }
 }
 
 pub unsafe fn enter_initialization_mode<M: Model>(
@@ -388,16 +419,14 @@ pub unsafe fn no_such_type<M: Model>(
 
 /// A function this FMU does not provide: fmi3Error with the reason, in any state.
 pub unsafe fn unsupported<M: Model>(c: Fmi3Instance, name: &'static str, why: &str) -> c_int {
-    unsafe {
-        with_named::<M>(
-            c,
-            |_| name,
-            |inst| {
-                if inst.state() == FmiState::Fatal {
-                    return inst.require_in(&[], name).err().unwrap_or(Status::Error);
-                }
-                inst.fail(Status::Error, name, why)
-            },
-        )
+    unsafe { with_named::<M>(c, |_| name, |inst| not_provided(inst, name, why)) }
+}
+
+/// The refusal of a function `name` this instance does not provide: Error with `why` (in Fatal,
+/// the reason that only fmi3FreeInstance goes on).
+pub fn not_provided<M: Model>(inst: &mut Instance<M>, name: &str, why: &str) -> Status {
+    if inst.state() == FmiState::Fatal {
+        return inst.require_in(&[], name).err().unwrap_or(Status::Error);
     }
+    inst.fail(Status::Error, name, why)
 }

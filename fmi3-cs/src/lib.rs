@@ -1,4 +1,5 @@
-//! The FMI 3.0 Co-Simulation layer over [`fmu_core`].
+//! The FMI 3.0 layer over [`fmu_core`]: Co-Simulation, and Model Exchange for a model that has
+//! it.
 //!
 //! The [`fmu_core::Model`] a model implements is exported as FMI 3.0 by invoking
 //! [`export_fmi3!`] beside `fmi2_cs::export_fmi2!` in its `cdylib` crate: one library then has
@@ -7,16 +8,19 @@
 //! instance and its life cycle, the one state table (with an FMI 3.0 column), the checks of
 //! every value reference, type and value, snapshots and their serialisation, rollback of a
 //! failed step, the logger and the panic barrier. This crate adds what FMI 3.0 says
-//! differently: the C signatures ([`ffi`], [`export`]), the FMI 3.0 description
+//! differently: the C signatures ([`ffi`], [`export`], [`exchange`]), the FMI 3.0 description
 //! ([`description`], with the independent variable `time`), and the archive layout ([`pack`]).
 //!
-//! What an FMU of this layer declares in FMI 3.0: Co-Simulation only, no event mode, no early
+//! What an FMU of this layer declares in FMI 3.0: Co-Simulation (and Model Exchange where
+//! [`fmu_core::Model::MODEL_EXCHANGE`]: no event indicators, no step events,
+//! `needsCompletedIntegratorStep = false`), no Co-Simulation event mode, no early
 //! return (a step always completes or is discarded whole: the models step in one call and have
 //! nothing to report mid-step), no intermediate update, no clocks, no structural parameters,
 //! variable communication steps and FMU states as the model's capabilities say, no
 //! `fixedInternalStepSize` (the plant subdivides its step internally).
 
 pub mod description;
+pub mod exchange;
 pub mod export;
 pub mod ffi;
 pub mod pack;

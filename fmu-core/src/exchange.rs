@@ -1,15 +1,18 @@
-//! Model Exchange (FMI 2.0 section 3) of an instance: the importer's solver owns the time and
-//! the continuous states, sets them, and reads the derivatives. The continuous states are the
-//! states of the model's declared derivatives, in declaration order ([`Instance::continuous`]);
-//! a derivative is read from the declared variable the model writes it to, so
-//! `fmi2GetDerivatives` and `fmi2GetReal` of `der(x)` give the same bits. Every value is
-//! checked before anything changes: a refused call leaves the instance as it was.
+//! Model Exchange (FMI 2.0 section 3, FMI 3.0 section 3) of an instance: the importer's solver
+//! owns the time and the continuous states, sets them, and reads the derivatives. The
+//! continuous states are the states of the model's declared derivatives, in declaration order
+//! ([`Instance::continuous`]); a derivative is read from the declared variable the model writes
+//! it to, so `fmi2GetDerivatives` and `fmi2GetReal` of `der(x)` give the same bits. Every value
+//! is checked before anything changes: a refused call leaves the instance as it was. Where the
+//! two versions' texts differ (which states fmi3SetTime may go back to, fmi3Discard for states
+//! the model rejects, continuous states set by fmi3SetFloat64), the instance's version decides.
 
 use fmu_decl::Declared;
 
+use crate::access::CValue;
 use crate::instance::Instance;
 use crate::model::Model;
-use crate::states::{FmiState, Function};
+use crate::states::{FmiState, Function, Version};
 use crate::status::Status;
 
 /// The run of continuous variables from pair `k` on: the value reference `pick(pairs[k])` and
@@ -86,20 +89,25 @@ const STATE: fn(&(usize, usize)) -> usize = |p| p.0;
 const DERIVATIVE: fn(&(usize, usize)) -> usize = |p| p.1;
 
 impl<M: Model> Instance<M> {
-    /// Err unless `n` (the C argument `arg`) is the number of continuous states.
-    fn require_count(&mut self, f: Function, arg: &str, n: usize) -> Result<(), Status> {
+    /// Err unless `n` (the C argument giving a state vector's length) is the number of
+    /// continuous states.
+    fn require_count(&mut self, f: Function, n: usize) -> Result<(), Status> {
         let want = self.continuous.len();
         if n == want {
             return Ok(());
         }
+        let arg = match self.version {
+            Version::Fmi2 => "nx",
+            Version::Fmi3 => "nContinuousStates",
+        };
         let why = format!("{arg} = {n}, and this FMU has {want} continuous states");
         Err(self.fail(Status::Error, self.name(f), &why))
     }
 
     /// The state machine's check, the vector's length, and the injected fault of `f`.
-    fn prepare(&mut self, f: Function, arg: &str, n: usize) -> Result<(), Status> {
+    fn prepare(&mut self, f: Function, n: usize) -> Result<(), Status> {
         self.require(f)?;
-        self.require_count(f, arg, n)?;
+        self.require_count(f, n)?;
         self.maybe_panic(f);
         Ok(())
     }
@@ -113,14 +121,20 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
-    /// fmi2EnterEventMode.
+    /// fmi2EnterEventMode, fmi3EnterEventMode: from here on fmi3SetTime may not go back before
+    /// the event.
     pub fn enter_event_mode(&mut self) -> Status {
-        self.switch(Function::EnterEventMode, FmiState::EventMode)
+        let s = self.switch(Function::EnterEventMode, FmiState::EventMode);
+        if s == Status::Ok {
+            self.earliest_time = self.earliest_time.max(self.time);
+            self.completed_step = None;
+        }
+        s
     }
 
-    /// fmi2NewDiscreteStates: this FMU has no discrete states and no time events, so the event
-    /// iteration ends at once (the layer reports newDiscreteStatesNeeded = false and no next
-    /// event time).
+    /// fmi2NewDiscreteStates, fmi3UpdateDiscreteStates: this FMU has no discrete states and no
+    /// time events, so the event iteration ends at once (the layer reports that no update is
+    /// needed, nothing changed and no next event time).
     pub fn new_discrete_states(&mut self) -> Status {
         match self.require(Function::NewDiscreteStates) {
             Ok(()) => Status::Ok,
@@ -153,10 +167,15 @@ impl<M: Model> Instance<M> {
             return self.fail(Status::Error, self.name(F), &why);
         }
         self.last_successful_time = self.time;
+        if let Some(previous) = self.completed_step.replace(self.time) {
+            self.earliest_time = self.earliest_time.max(previous);
+        }
         Status::Ok
     }
 
-    /// fmi2SetTime.
+    /// fmi2SetTime, fmi3SetTime. FMI 3.0 (section 3.2.1) bounds how far back it may go: not
+    /// before the start time, the time of the second-last fmi3CompletedIntegratorStep or that of
+    /// the last fmi3EnterEventMode ([`Instance::earliest_time`]); FMI 2.0 states no bound.
     pub fn set_time(&mut self, t: f64) -> Status {
         const F: Function = Function::SetTime;
         if let Err(s) = self.require(F) {
@@ -169,6 +188,17 @@ impl<M: Model> Instance<M> {
                 &format!("time = {t} is not a finite number"),
             );
         }
+        if self.version == Version::Fmi3 && t < self.earliest_time {
+            let n = fmu_decl::number;
+            let why = format!(
+                "time = {} is before {}, the latest of the start time, the second-last {} and the last {} (FMI 3.0 section 3.2.1)",
+                n(t),
+                n(self.earliest_time),
+                self.name(Function::CompletedIntegratorStep),
+                self.name(Function::EnterEventMode)
+            );
+            return self.fail(Status::Error, self.name(F), &why);
+        }
         self.maybe_panic(F);
         let Some(model) = self.model.as_mut() else {
             return self.no_model(F);
@@ -179,11 +209,13 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
-    /// fmi2SetContinuousStates: every value finite, and the model healthy with them; otherwise
-    /// Error naming the state, and the states stay as they were.
+    /// fmi2SetContinuousStates, fmi3SetContinuousStates: every value finite, and the model
+    /// healthy with them; otherwise the states stay as they were, with Error naming the state
+    /// that is not finite, or the status [`Version::rejected_evaluation`] says naming why the
+    /// model rejects them.
     pub fn set_continuous_states(&mut self, x: &[f64]) -> Status {
         const F: Function = Function::SetContinuousStates;
-        if let Err(s) = self.prepare(F, "nx", x.len()) {
+        if let Err(s) = self.prepare(F, x.len()) {
             return s;
         }
         if let Some((k, v)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
@@ -194,16 +226,46 @@ impl<M: Model> Instance<M> {
                 &format!("x[{k}] (`{name}`) = {v} is not finite"),
             );
         }
+        self.load_states(F, x)
+    }
+
+    /// fmi3SetFloat64 of continuous states (FMI 3.0 allows it in Event and Continuous-Time
+    /// Mode): the model's state vector with the states among `vrs` replaced by their checked
+    /// `vals`, taken or refused as a whole, as fmi3SetContinuousStates takes one.
+    pub(crate) fn set_some_states<T: CValue>(
+        &mut self,
+        f: Function,
+        vrs: &[u32],
+        vals: &[T],
+    ) -> Status {
+        let Some(model) = self.model.as_deref() else {
+            return self.no_model(f);
+        };
+        let mut x = std::mem::take(&mut self.next_states);
+        model.continuous_states(&mut x);
+        for (&vr, &v) in vrs.iter().zip(vals) {
+            let value = v.to_value().ok().and_then(|v| v.as_f64());
+            if let (Some(k), Some(value)) = (self.state_position[vr as usize], value) {
+                x[k] = value;
+            }
+        }
+        let s = self.load_states(f, &x);
+        self.next_states = x;
+        s
+    }
+
+    /// The finite state vector `x` into the model, kept only if the model stays healthy.
+    fn load_states(&mut self, f: Function, x: &[f64]) -> Status {
         let Some(model) = self.model.as_mut() else {
-            return self.no_model(F);
+            return self.no_model(f);
         };
         model.continuous_states(&mut self.scratch);
         model.set_continuous_states(x);
         if let Err(why) = model.health() {
             model.set_continuous_states(&self.scratch);
             return self.fail(
-                Status::Error,
-                self.name(F),
+                self.version.rejected_evaluation(),
+                self.name(f),
                 &format!("the states are refused: {why}"),
             );
         }
@@ -216,7 +278,7 @@ impl<M: Model> Instance<M> {
     pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Status {
         const F: Function = Function::GetContinuousStates;
         if let Err(s) = self
-            .prepare(F, "nx", x.len())
+            .prepare(F, x.len())
             .and_then(|()| self.refresh_outputs(F))
         {
             return s;
@@ -230,11 +292,12 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// fmi2GetDerivatives: the declared derivatives at the present time, states and inputs.
+    /// fmi2GetDerivatives, fmi3GetContinuousStateDerivatives: the declared derivatives at the
+    /// present time, states and inputs.
     pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Status {
         const F: Function = Function::GetDerivatives;
         if let Err(s) = self
-            .prepare(F, "nx", dx.len())
+            .prepare(F, dx.len())
             .and_then(|()| self.refresh_derivatives(F))
         {
             return s;
@@ -244,7 +307,8 @@ impl<M: Model> Instance<M> {
     }
 
     /// Writes the declared derivatives into the variables (for fmi2GetDerivatives and a read
-    /// of a derivative); a value that is not finite is an Error naming it.
+    /// of a derivative); a value that is not finite is refused naming it, with the status
+    /// [`Version::rejected_evaluation`] gives.
     pub(crate) fn refresh_derivatives(&mut self, f: Function) -> Result<(), Status> {
         self.refresh_outputs(f)?;
         let Some(model) = self.model.as_deref_mut() else {
@@ -253,7 +317,8 @@ impl<M: Model> Instance<M> {
         model.derivatives(&mut self.vars);
         if let Some((vr, v)) = first_non_finite(&self.vars, &self.continuous, DERIVATIVE) {
             let why = format!("`{}` = {v} is not finite", self.table[vr].name);
-            return Err(self.fail(Status::Error, self.name(f), &why));
+            let status = self.version.rejected_evaluation();
+            return Err(self.fail(status, self.name(f), &why));
         }
         Ok(())
     }
@@ -270,7 +335,8 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    /// fmi2GetEventIndicators: this FMU declares none (numberOfEventIndicators = 0).
+    /// fmi2GetEventIndicators, fmi3GetEventIndicators: this FMU declares none
+    /// (numberOfEventIndicators = 0, no `EventIndicator` element).
     pub fn get_event_indicators(&mut self, n: usize) -> Status {
         const F: Function = Function::GetEventIndicators;
         if let Err(s) = self.require(F) {
@@ -280,18 +346,34 @@ impl<M: Model> Instance<M> {
             return self.fail(
                 Status::Error,
                 self.name(F),
-                &format!("ni = {n}, and this FMU has no event indicators"),
+                &format!(
+                    "{} = {n}, and this FMU has no event indicators",
+                    match self.version {
+                        Version::Fmi2 => "ni",
+                        Version::Fmi3 => "nEventIndicators",
+                    }
+                ),
             );
         }
         Status::Ok
     }
 
-    /// fmi2GetNominalsOfContinuousStates.
+    /// fmi2GetNominalsOfContinuousStates, fmi3GetNominalsOfContinuousStates.
     pub fn get_nominals(&mut self, n: &mut [f64]) -> Status {
-        if let Err(s) = self.prepare(Function::GetNominalsOfContinuousStates, "nx", n.len()) {
+        if let Err(s) = self.prepare(Function::GetNominalsOfContinuousStates, n.len()) {
             return s;
         }
         M::nominals(&self.vars, n);
         Status::Ok
+    }
+
+    /// fmi3GetNumberOfContinuousStates, fmi3GetNumberOfEventIndicators: the counts the model
+    /// description gives (this FMU has no structural parameters that could change them).
+    pub fn get_number_of(&mut self, f: Function) -> Result<usize, Status> {
+        self.require(f)?;
+        Ok(match f {
+            Function::GetNumberOfContinuousStates => self.continuous.len(),
+            _ => 0,
+        })
     }
 }

@@ -39,6 +39,14 @@ pub struct Instance<M: Model> {
     pub(crate) continuous: Box<[(usize, usize)]>,
     /// Pre-allocated room for one state vector (to put back states the model refuses).
     pub(crate) scratch: Box<[f64]>,
+    /// Pre-allocated room for the state vector an fmi3SetFloat64 of some of its elements makes.
+    pub(crate) next_states: Box<[f64]>,
+    /// Model Exchange: the earliest time fmi3SetTime may go to (FMI 3.0 section 3.2.1: the start
+    /// time, the time of the second-last fmi3CompletedIntegratorStep, the time of the last
+    /// fmi3EnterEventMode, whichever is latest).
+    pub(crate) earliest_time: f64,
+    /// Model Exchange: the time of the last completed integrator step since the last event.
+    pub(crate) completed_step: Option<f64>,
     pub(crate) state: FmiState,
     pub(crate) guid: String,
     pub(crate) start_time: f64,
@@ -50,8 +58,8 @@ pub struct Instance<M: Model> {
     /// The value references of what [`Model::calculate`] writes (the outputs, and locals that
     /// are neither a continuous state nor a derivative), checked after every calculation.
     pub(crate) outputs: Box<[usize]>,
-    /// For each value reference, whether it is a continuous state.
-    pub(crate) is_state: Box<[bool]>,
+    /// For each value reference, its position in the state vector if it is a continuous state.
+    pub(crate) state_position: Box<[Option<usize>]>,
     /// Every variable's value (parameters and inputs as set, outputs as last calculated).
     pub(crate) vars: M::Vars,
     /// Pre-allocated room for the values of `outputs`, to undo a calculation whose outputs are
@@ -94,23 +102,29 @@ impl<M: Model> Instance<M> {
         let continuous: Box<[(usize, usize)]> = fmu_decl::continuous_states(&table)
             .expect("the declaration is checked when the description is built")
             .into();
-        let mut is_state = vec![false; table.len()];
-        for &(s, _) in continuous.iter() {
-            is_state[s] = true;
+        let mut state_position = vec![None; table.len()];
+        for (k, &(s, _)) in continuous.iter().enumerate() {
+            state_position[s] = Some(k);
         }
         let outputs: Box<[usize]> = (0..table.len())
             .filter(|&i| table[i].is_calculated())
             .filter(|&i| table[i].derivative_of.is_none())
-            .filter(|&i| table[i].causality == fmu_decl::Causality::Output || !is_state[i])
+            .filter(|&i| {
+                table[i].causality == fmu_decl::Causality::Output || state_position[i].is_none()
+            })
             .collect();
         let saved_outputs = vec![crate::access::Kept::None; outputs.len()].into();
         let scratch = vec![0.0; continuous.len()].into();
+        let next_states = vec![0.0; continuous.len()].into();
         let mut i = Self {
             log,
             version,
             interface,
             continuous,
             scratch,
+            next_states,
+            earliest_time: 0.0,
+            completed_step: None,
             state: Instantiated,
             guid,
             start_time: 0.0,
@@ -118,7 +132,7 @@ impl<M: Model> Instance<M> {
             time: 0.0,
             table,
             outputs,
-            is_state: is_state.into(),
+            state_position: state_position.into(),
             vars: M::Vars::default(),
             saved_outputs,
             model: None,
@@ -146,6 +160,11 @@ impl<M: Model> Instance<M> {
 
     pub fn version(&self) -> Version {
         self.version
+    }
+
+    /// The interface the instance was instantiated for.
+    pub fn interface(&self) -> Interface {
+        self.interface
     }
 
     /// True once a step diverged: the instance cannot go on with these parameters.
@@ -340,6 +359,8 @@ impl<M: Model> Instance<M> {
         self.state = self.interface.initialized();
         self.time = self.start_time;
         self.last_successful_time = self.start_time;
+        self.earliest_time = self.start_time;
+        self.completed_step = None;
         self.terminated = false;
         self.fixed_step = None;
         self.event("initialized");
@@ -368,6 +389,8 @@ impl<M: Model> Instance<M> {
         self.time = 0.0;
         self.terminated = false;
         self.last_successful_time = 0.0;
+        self.earliest_time = 0.0;
+        self.completed_step = None;
         self.fixed_step = None;
         self.outputs_dirty = true;
         self.config_dirty = true;

@@ -9,7 +9,7 @@ use fmu_decl::{Causality, Declared, Kind, Value, Variability, Variable};
 use crate::access::CValue;
 use crate::instance::Instance;
 use crate::model::Model;
-use crate::states::{FmiState, Function};
+use crate::states::{FmiState, Function, Version};
 use crate::status::Status;
 
 /// The row of value reference `vr` if it is a variable of type `kind`, else the message.
@@ -50,7 +50,7 @@ impl<M: Model> Instance<M> {
                 Ok(v) => {
                     needs_outputs |= v.is_calculated();
                     needs_derivatives |= v.derivative_of.is_some();
-                    needs_states |= self.is_state[vr as usize];
+                    needs_states |= self.state_position[vr as usize].is_some();
                     continue;
                 }
                 Err(msg) => msg,
@@ -100,8 +100,29 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
-    /// The reason why `var` may not be set to `value` now, if any.
-    fn settable(&self, var: &Variable, value: Value<'_>) -> Option<String> {
+    /// Whether fmi3SetFloat64 may set continuous states now: FMI 3.0 allows it in Event Mode
+    /// (section 2.3.5, states with reinit = false, which all of this layer's are) and
+    /// Continuous-Time Mode (section 3.2.1); FMI 2.0 sets states only through
+    /// fmi2SetContinuousStates.
+    fn states_settable(&self) -> bool {
+        self.version == Version::Fmi3
+            && matches!(
+                self.state,
+                FmiState::EventMode | FmiState::ContinuousTimeMode
+            )
+    }
+
+    /// The reason why `var` (value reference `vr`) may not be set to `value` now, if any.
+    fn settable(&self, vr: usize, var: &Variable, value: Value<'_>) -> Option<String> {
+        if self.state_position[vr].is_some() && self.states_settable() {
+            return None;
+        }
+        let continuous_time = match self.version {
+            Version::Fmi2 => "in ContinuousTimeMode only those can be set (FMI 2.0 section 3.2.3)",
+            Version::Fmi3 => {
+                "in ContinuousTimeMode only those and continuous states can be set (FMI 3.0 section 3.2.1)"
+            }
+        };
         match var.causality {
             Causality::Output | Causality::Local => {
                 return Some(format!(
@@ -119,7 +140,7 @@ impl<M: Model> Instance<M> {
                     && var.variability == Variability::Continuous) =>
             {
                 return Some(format!(
-                    "`{}` is not a continuous-time input: in ContinuousTimeMode only those can be set (FMI 2.0 section 3.2.3); set it in EventMode",
+                    "`{}` is not a continuous-time input: {continuous_time}; set it in EventMode",
                     var.name
                 ));
             }
@@ -158,7 +179,7 @@ impl<M: Model> Instance<M> {
                 (Ok(var), Err(bad)) => Some(format!("`{}` = {bad}", var.name)),
                 (Ok(var), Ok(v)) => {
                     parameter |= var.causality == Causality::Parameter;
-                    self.settable(var, v)
+                    self.settable(vr as usize, var, v)
                 }
             };
             if let Some(why) = why {
@@ -176,14 +197,29 @@ impl<M: Model> Instance<M> {
         self.maybe_panic(f);
     }
 
-    /// fmi2SetReal, fmi2SetInteger, fmi2SetBoolean; all or nothing.
+    /// fmi2SetReal, fmi2SetInteger, fmi2SetBoolean and their FMI 3.0 counterparts; all or
+    /// nothing. Continuous states among them (FMI 3.0 Model Exchange) go into the model's state
+    /// vector first, which the model may refuse as a whole.
     pub fn set<T: CValue>(&mut self, vrs: &[u32], vals: &[T]) -> Status {
         let pairs = vrs.iter().zip(vals).map(|(&vr, &v)| (vr, v.to_value()));
         let parameter = match self.check_set(T::SET, T::KIND, pairs) {
             Ok(p) => p,
             Err(s) => return s,
         };
+        if self.states_settable()
+            && vrs
+                .iter()
+                .any(|&vr| self.state_position[vr as usize].is_some())
+        {
+            let s = self.set_some_states(T::SET, vrs, vals);
+            if s != Status::Ok {
+                return s;
+            }
+        }
         for (&vr, &v) in vrs.iter().zip(vals) {
+            if self.state_position[vr as usize].is_some() {
+                continue;
+            }
             let value = v.to_value().expect("checked value");
             if let Err(e) = self.vars.set(vr as usize, value) {
                 // The declaration's bounds admit a value its field refuses: a bug of the model.

@@ -15,7 +15,8 @@
 //! [`states`] (which function may run in which state, per version), [`logger`], [`access`] (C
 //! value types), [`instance`] (the life cycle), [`step`] (the step), [`io`] (get and set),
 //! [`snapshot`] and [`record`] (FMU states and their bytes), [`boundary`] and [`fmu_state`] (the
-//! version-free half of the C boundary), [`declaration`] and [`archive`] (what both versions'
+//! version-free half of the C boundary), [`exchange`] and [`exchange_boundary`] (Model Exchange
+//! and its C boundary), [`declaration`] and [`archive`] (what both versions'
 //! descriptions and archives share), [`idle`] (a model that does nothing, for tests).
 
 pub mod access;
@@ -24,6 +25,7 @@ pub mod boundary;
 pub mod declaration;
 pub mod error;
 pub mod exchange;
+pub mod exchange_boundary;
 pub mod fmu_state;
 pub mod guard;
 pub mod idle;

@@ -1,9 +1,10 @@
 //! FMU-state snapshots (fmi2GetFMUstate / fmi2SetFMUstate) and their serialised form.
 //!
-//! Format (little endian, pointer-free), version 2:
+//! Format (little endian, pointer-free), version 3:
 //! `b"FMUSTATE"`, u32 format version, u32 GUID length + GUID bytes (ties a buffer to one model
 //! and interface version), u8 state, u8 terminated, f64 start time, u8 stop-defined + f64 stop
-//! time, f64 time, f64 last successful time, u8 fixed-step-defined + f64 fixed step, u32 number
+//! time, f64 time, f64 last successful time, u8 fixed-step-defined + f64 fixed step, f64 earliest
+//! time fmi3SetTime may go to, u8 completed-step-defined + f64 its time, u32 number
 //! of variables, then per variable a type tag (0 Real, 1 Integer, 2 Boolean, 3 String) and its
 //! value (f64, i32, u8, u32 length + UTF-8), u8 has-model, u32 model state version + u32 length +
 //! the model's own typed record, u64 FNV-1a checksum of all preceding bytes.
@@ -20,7 +21,7 @@ use crate::status::Status;
 
 /// The first bytes of every serialised FMU state of this core (either FMI version).
 pub const MAGIC: &[u8; 8] = b"FMUSTATE";
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// A copy of everything an instance is.
 #[derive(Debug, Clone)]
@@ -31,6 +32,8 @@ pub struct Snapshot<M: Model> {
     pub time: f64,
     pub last_successful_time: f64,
     pub fixed_step: Option<f64>,
+    pub earliest_time: f64,
+    pub completed_step: Option<f64>,
     pub terminated: bool,
     pub vars: M::Vars,
     pub model: Option<M>,
@@ -84,6 +87,8 @@ impl<M: Model> Snapshot<M> {
         w.f64(self.time);
         w.f64(self.last_successful_time);
         write_opt(&mut w, self.fixed_step);
+        w.f64(self.earliest_time);
+        write_opt(&mut w, self.completed_step);
         w.u32(M::Vars::LEN as u32);
         for i in 0..M::Vars::LEN {
             let v = self.vars.get(i).expect("index below LEN");
@@ -155,6 +160,8 @@ impl<M: Model> Snapshot<M> {
         let time = r.finite("time")?;
         let last_successful_time = r.finite("last successful time")?;
         let fixed_step = read_opt(r, "fixed step")?;
+        let earliest_time = r.finite("earliest time")?;
+        let completed_step = read_opt(r, "completed integrator step")?;
         let n = r.u32("number of variables")? as usize;
         if n != M::Vars::LEN {
             return Err(ModelError::new(format!(
@@ -223,6 +230,8 @@ impl<M: Model> Snapshot<M> {
             time,
             last_successful_time,
             fixed_step,
+            earliest_time,
+            completed_step,
             terminated,
             vars,
             model,
@@ -260,6 +269,8 @@ impl<M: Model> Instance<M> {
             time: 0.0,
             last_successful_time: 0.0,
             fixed_step: None,
+            earliest_time: 0.0,
+            completed_step: None,
             terminated: false,
             vars: self.vars.clone(),
             model: None,
@@ -283,6 +294,8 @@ impl<M: Model> Instance<M> {
         snap.time = self.time;
         snap.last_successful_time = self.last_successful_time;
         snap.fixed_step = self.fixed_step;
+        snap.earliest_time = self.earliest_time;
+        snap.completed_step = self.completed_step;
         snap.terminated = self.terminated;
         snap.vars.clone_from(&self.vars);
         match (&mut snap.model, self.model.as_deref()) {
@@ -318,6 +331,8 @@ impl<M: Model> Instance<M> {
         self.time = snap.time;
         self.last_successful_time = snap.last_successful_time;
         self.fixed_step = snap.fixed_step;
+        self.earliest_time = snap.earliest_time;
+        self.completed_step = snap.completed_step;
         self.terminated = snap.terminated;
         self.vars.clone_from(&snap.vars);
         match (&mut self.model, &snap.model) {

@@ -1,9 +1,9 @@
-//! The state machines of FMI 2.0 (Co-Simulation and Model Exchange) and FMI 3.0 (Co-Simulation)
-//! as one table: per function, its C name and the states it may be called in, for each
-//! version, each row resting on its own standard's text (FMI 2.0.5 section 4.2.4, "State
-//! Machine of Calling Sequence from Master to Slave", and section 3.2.3 for Model Exchange; FMI
-//! 3.0.2 sections 2.3 and 4.2, restricted to the states an FMU without event mode, clocks or
-//! early return has). An instance of one interface never enters the other's states
+//! The state machines of FMI 2.0 and FMI 3.0, Co-Simulation and Model Exchange, as one table:
+//! per function, its C name and the states it may be called in, for each version, each row
+//! resting on its own standard's text (FMI 2.0.5 section 4.2.4, "State Machine of Calling
+//! Sequence from Master to Slave", and section 3.2.3 for Model Exchange; FMI 3.0.2 sections 2.3,
+//! 3.2 and 4.2, restricted to the states an FMU without clocks, structural parameters, early
+//! return or a Co-Simulation event mode has). An instance of one interface never enters the other's states
 //! (StepComplete is Co-Simulation's, EventMode and ContinuousTimeMode are Model Exchange's), so
 //! one list per function serves both; a function of one interface called on an instance of the
 //! other is refused by [`Function::interface`] first. Where the two texts differ the row has two
@@ -77,6 +77,18 @@ impl Version {
             Version::Fmi3 => Some(FmiState::Terminated),
         }
     }
+
+    /// The status of a Model Exchange call with values the model refuses or cannot evaluate
+    /// (continuous states it rejects, derivatives that come out not finite). FMI 3.0 says
+    /// fmi3Discard should be returned (section 3.2.1, fmi3SetContinuousStates and
+    /// fmi3GetContinuousStateDerivatives): the solver may retry with a shorter step. FMI 2.0 has
+    /// no such sentence; its build answers fmi2Error, as it always has.
+    pub fn rejected_evaluation(self) -> crate::status::Status {
+        match self {
+            Version::Fmi2 => crate::status::Status::Error,
+            Version::Fmi3 => crate::status::Status::Discard,
+        }
+    }
 }
 
 /// The states an instance can be in. There is no Error state: a call refused for bad input
@@ -141,7 +153,8 @@ use FmiState::*;
 
 /// FMI 2.0, fmi2Get*: initializationMode, stepComplete, terminated (section 4.2.4; its error and
 /// stepFailed states do not occur here), and Model Exchange's eventMode and continuousTimeMode
-/// (section 3.2.3). Not in instantiated.
+/// (section 3.2.3). Not in instantiated. Also fmi3GetDirectionalDerivative (FMI 3.0 sections
+/// 2.3.3, 4.2.1, 2.3.5, 3.2.1 and 2.3.8).
 const GET_FMI2: &[FmiState] = &[
     InitializationMode,
     StepComplete,
@@ -149,16 +162,21 @@ const GET_FMI2: &[FmiState] = &[
     EventMode,
     ContinuousTimeMode,
 ];
-/// Co-Simulation's part of GET_FMI2 (fmi3GetDirectionalDerivative: FMI 3.0 sections 2.3.3,
-/// 4.2.1 and 2.3.8).
-const GET_CS: &[FmiState] = &[InitializationMode, StepComplete, Terminated];
 /// FMI 3.0, fmi3Get*: also in Instantiated, for variables with a start value (section 2.3.2's
 /// table: "Get variable start values as defined in modelDescription.xml"; which variables have
-/// one is the getters' check), then Initialization Mode (2.3.3), Step Mode (4.2.1) and
-/// Terminated (2.3.8).
-const GET_FMI3: &[FmiState] = &[Instantiated, InitializationMode, StepComplete, Terminated];
-/// fmi2Set* (FMI 2.0 section 4.2.4: instantiated, initializationMode, stepComplete) and fmi3Set*
-/// (FMI 3.0 sections 2.3.2, 2.3.3 and 4.2.1): the two texts agree. Terminated is not among them
+/// one is the getters' check), then Initialization Mode (2.3.3), Step Mode (4.2.1), Event Mode
+/// (2.3.5), Continuous-Time Mode (3.2.1) and Terminated (2.3.8).
+const GET_FMI3: &[FmiState] = &[
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    Terminated,
+    EventMode,
+    ContinuousTimeMode,
+];
+/// fmi2Set* of a Co-Simulation instance (FMI 2.0 section 4.2.4: instantiated,
+/// initializationMode, stepComplete), as for fmi3Set* (FMI 3.0 sections 2.3.2, 2.3.3 and 4.2.1):
+/// the two texts agree; fmi2SetRealInputDerivatives. Terminated is not among them
 /// in either: FMI 3.0 section 2.3.8 allows only getters there (fmi3Get{VariableType},
 /// fmi3GetOutputDerivatives, fmi3GetDirectionalDerivative and the derivative queries of other
 /// interfaces), besides what the super state FMU State Settable allows in all its states.
@@ -168,8 +186,9 @@ const SETTABLE: &[FmiState] = &[Instantiated, InitializationMode, StepComplete];
 /// fmi2Set* of a Model Exchange instance (FMI 2.0 section 3.2.3): instantiated,
 /// initializationMode, eventMode (inputs and tunable parameters) and continuousTimeMode
 /// (continuous Real inputs only: the setters' check). A Co-Simulation instance is never in the
-/// last two, so this one list serves both interfaces.
-const SETTABLE_FMI2: &[FmiState] = &[
+/// last two, so this one list serves both interfaces. FMI 3.0 allows the same states (sections
+/// 2.3.5 and 3.2.1), and continuous states among what may be set in the last two.
+const SETTABLE_ME: &[FmiState] = &[
     Instantiated,
     InitializationMode,
     StepComplete,
@@ -185,22 +204,28 @@ const LIVE: &[FmiState] = &FmiState::LIVE;
 /// terminated, besides the error states), and fmi3GetOutputDerivatives (FMI 3.0 sections 4.2.1
 /// and 2.3.8).
 const STATUS: &[FmiState] = &[StepComplete, Terminated];
-/// fmi2DoStep and fmi2Terminate in stepComplete (FMI 2.0 section 4.2.4); fmi3DoStep in Step Mode
-/// (FMI 3.0 section 4.2.1) and fmi3Terminate in the super state Initialized (2.3.4), which for an
-/// FMU without event mode is Step Mode.
+/// fmi2DoStep in stepComplete (FMI 2.0 section 4.2.4); fmi3DoStep in Step Mode (FMI 3.0 section
+/// 4.2.1).
 const STEPPING: &[FmiState] = &[StepComplete];
 /// fmi2Terminate: stepComplete (Co-Simulation, section 4.2.4), eventMode and continuousTimeMode
-/// (Model Exchange, section 3.2.3).
-const TERMINATE_FMI2: &[FmiState] = &[StepComplete, EventMode, ContinuousTimeMode];
+/// (Model Exchange, section 3.2.3); fmi3Terminate: the super state Initialized (FMI 3.0 section
+/// 2.3.4), which is Step Mode, Event Mode and Continuous-Time Mode here.
+const INITIALIZED: &[FmiState] = &[StepComplete, EventMode, ContinuousTimeMode];
 /// Model Exchange, FMI 2.0 section 3.2.3: fmi2EnterEventMode and fmi2SetTime in eventMode and
 /// continuousTimeMode.
 const EVENT_OR_CONTINUOUS: &[FmiState] = &[EventMode, ContinuousTimeMode];
 /// fmi2NewDiscreteStates and fmi2EnterContinuousTimeMode in eventMode.
 const EVENT: &[FmiState] = &[EventMode];
-/// fmi2CompletedIntegratorStep and fmi2SetContinuousStates in continuousTimeMode.
+/// fmi2CompletedIntegratorStep and fmi2SetContinuousStates in continuousTimeMode; under FMI 3.0
+/// (section 3.2.1) also fmi3EnterEventMode and fmi3SetTime, which FMI 3.0 lists in
+/// Continuous-Time Mode only (FMI 2.0 also allows them in eventMode).
 const CONTINUOUS: &[FmiState] = &[ContinuousTimeMode];
 /// fmi2GetEventIndicators and fmi2GetContinuousStates: initializationMode, eventMode,
-/// continuousTimeMode, terminated.
+/// continuousTimeMode, terminated. FMI 3.0 allows its counterparts in the same states (sections
+/// 2.3.3, 2.3.5, 3.2.1 and 2.3.8), and fmi3GetContinuousStateDerivatives too (FMI 2.0's
+/// fmi2GetDerivatives is not allowed in initializationMode), and
+/// fmi3GetNominalsOfContinuousStates (Initialization Mode, the super state Initialized and
+/// Terminated; not Instantiated, where FMI 2.0 allows it).
 const STATES_READABLE: &[FmiState] = &[
     InitializationMode,
     EventMode,
@@ -211,14 +236,17 @@ const STATES_READABLE: &[FmiState] = &[
 const DERIVATIVES: &[FmiState] = &[EventMode, ContinuousTimeMode, Terminated];
 /// fmi2GetNominalsOfContinuousStates: instantiated, eventMode, continuousTimeMode, terminated.
 const NOMINALS: &[FmiState] = &[Instantiated, EventMode, ContinuousTimeMode, Terminated];
+/// FMI 3.0: fmi3GetNumberOfContinuousStates and fmi3GetNumberOfEventIndicators, listed in
+/// Instantiated (section 2.3.2) and Event Mode (2.3.5).
+const COUNTS_FMI3: &[FmiState] = &[Instantiated, EventMode];
 /// fmi2CancelStep needs a step in progress, which a synchronous FMU never has; a function the
 /// version does not have.
 const NONE: &[FmiState] = &[];
 
 macro_rules! functions {
     ($($f:ident = $name2:literal $allowed2:expr, $name3:literal $allowed3:expr;)+) => {
-        /// Every FMI 2.0 and FMI 3.0 Co-Simulation function that takes an instance and that
-        /// this layer implements (a name "" is a function the version does not have).
+        /// Every FMI 2.0 and FMI 3.0 function that takes an instance and that this layer
+        /// implements (a name "" is a function the version does not have).
         #[derive(Debug, Clone, Copy, PartialEq, Eq)]
         pub enum Function {
             $($f,)+
@@ -264,16 +292,16 @@ functions! {
     SetupExperiment = "fmi2SetupExperiment" &[Instantiated], "" NONE;
     EnterInitializationMode = "fmi2EnterInitializationMode" &[Instantiated], "fmi3EnterInitializationMode" &[Instantiated];
     ExitInitializationMode = "fmi2ExitInitializationMode" &[InitializationMode], "fmi3ExitInitializationMode" &[InitializationMode];
-    Terminate = "fmi2Terminate" TERMINATE_FMI2, "fmi3Terminate" STEPPING;
+    Terminate = "fmi2Terminate" INITIALIZED, "fmi3Terminate" INITIALIZED;
     Reset = "fmi2Reset" LIVE, "fmi3Reset" LIVE;
     GetReal = "fmi2GetReal" GET_FMI2, "fmi3GetFloat64" GET_FMI3;
     GetInteger = "fmi2GetInteger" GET_FMI2, "fmi3GetInt32" GET_FMI3;
     GetBoolean = "fmi2GetBoolean" GET_FMI2, "fmi3GetBoolean" GET_FMI3;
     GetString = "fmi2GetString" GET_FMI2, "fmi3GetString" GET_FMI3;
-    SetReal = "fmi2SetReal" SETTABLE_FMI2, "fmi3SetFloat64" SETTABLE;
-    SetInteger = "fmi2SetInteger" SETTABLE_FMI2, "fmi3SetInt32" SETTABLE;
-    SetBoolean = "fmi2SetBoolean" SETTABLE_FMI2, "fmi3SetBoolean" SETTABLE;
-    SetString = "fmi2SetString" SETTABLE_FMI2, "fmi3SetString" SETTABLE;
+    SetReal = "fmi2SetReal" SETTABLE_ME, "fmi3SetFloat64" SETTABLE_ME;
+    SetInteger = "fmi2SetInteger" SETTABLE_ME, "fmi3SetInt32" SETTABLE_ME;
+    SetBoolean = "fmi2SetBoolean" SETTABLE_ME, "fmi3SetBoolean" SETTABLE_ME;
+    SetString = "fmi2SetString" SETTABLE_ME, "fmi3SetString" SETTABLE_ME;
     GetFMUstate = "fmi2GetFMUstate" LIVE, "fmi3GetFMUState" LIVE;
     SetFMUstate = "fmi2SetFMUstate" LIVE, "fmi3SetFMUState" LIVE;
     FreeFMUstate = "fmi2FreeFMUstate" LIVE, "fmi3FreeFMUState" LIVE;
@@ -281,8 +309,9 @@ functions! {
     SerializeFMUstate = "fmi2SerializeFMUstate" LIVE, "fmi3SerializeFMUState" LIVE;
     DeSerializeFMUstate = "fmi2DeSerializeFMUstate" LIVE, "fmi3DeserializeFMUState" LIVE;
     // Not provided by these FMUs (refused with that reason where the table allows the call):
-    // FMI 2.0 section 4.2.4 and FMI 3.0 sections 2.3.3, 4.2.1 and 2.3.8 (not Instantiated).
-    GetDirectionalDerivative = "fmi2GetDirectionalDerivative" GET_FMI2, "fmi3GetDirectionalDerivative" GET_CS;
+    // FMI 2.0 sections 4.2.4 and 3.2.3, FMI 3.0 sections 2.3.3, 2.3.5, 3.2.1, 4.2.1 and 2.3.8 (not
+    // Instantiated).
+    GetDirectionalDerivative = "fmi2GetDirectionalDerivative" GET_FMI2, "fmi3GetDirectionalDerivative" GET_FMI2;
     SetRealInputDerivatives = "fmi2SetRealInputDerivatives" SETTABLE, "" NONE;
     GetRealOutputDerivatives = "fmi2GetRealOutputDerivatives" STATUS, "fmi3GetOutputDerivatives" STATUS;
     DoStep = "fmi2DoStep" STEPPING, "fmi3DoStep" STEPPING;
@@ -292,17 +321,20 @@ functions! {
     GetIntegerStatus = "fmi2GetIntegerStatus" STATUS, "" NONE;
     GetBooleanStatus = "fmi2GetBooleanStatus" STATUS, "" NONE;
     GetStringStatus = "fmi2GetStringStatus" STATUS, "" NONE;
-    // Model Exchange (FMI 2.0 section 3.2.3; the FMI 3.0 build is Co-Simulation only).
-    EnterEventMode = "fmi2EnterEventMode" EVENT_OR_CONTINUOUS, "" NONE;
-    NewDiscreteStates = "fmi2NewDiscreteStates" EVENT, "" NONE;
-    EnterContinuousTimeMode = "fmi2EnterContinuousTimeMode" EVENT, "" NONE;
-    CompletedIntegratorStep = "fmi2CompletedIntegratorStep" CONTINUOUS, "" NONE;
-    SetTime = "fmi2SetTime" EVENT_OR_CONTINUOUS, "" NONE;
-    SetContinuousStates = "fmi2SetContinuousStates" CONTINUOUS, "" NONE;
-    GetEventIndicators = "fmi2GetEventIndicators" STATES_READABLE, "" NONE;
-    GetContinuousStates = "fmi2GetContinuousStates" STATES_READABLE, "" NONE;
-    GetDerivatives = "fmi2GetDerivatives" DERIVATIVES, "" NONE;
-    GetNominalsOfContinuousStates = "fmi2GetNominalsOfContinuousStates" NOMINALS, "" NONE;
+    // Model Exchange (FMI 2.0 section 3.2.3; FMI 3.0 sections 2.3 and 3.2). fmi3UpdateDiscreteStates
+    // ends an event iteration as fmi2NewDiscreteStates does.
+    EnterEventMode = "fmi2EnterEventMode" EVENT_OR_CONTINUOUS, "fmi3EnterEventMode" CONTINUOUS;
+    NewDiscreteStates = "fmi2NewDiscreteStates" EVENT, "fmi3UpdateDiscreteStates" EVENT;
+    EnterContinuousTimeMode = "fmi2EnterContinuousTimeMode" EVENT, "fmi3EnterContinuousTimeMode" EVENT;
+    CompletedIntegratorStep = "fmi2CompletedIntegratorStep" CONTINUOUS, "fmi3CompletedIntegratorStep" CONTINUOUS;
+    SetTime = "fmi2SetTime" EVENT_OR_CONTINUOUS, "fmi3SetTime" CONTINUOUS;
+    SetContinuousStates = "fmi2SetContinuousStates" CONTINUOUS, "fmi3SetContinuousStates" CONTINUOUS;
+    GetEventIndicators = "fmi2GetEventIndicators" STATES_READABLE, "fmi3GetEventIndicators" STATES_READABLE;
+    GetContinuousStates = "fmi2GetContinuousStates" STATES_READABLE, "fmi3GetContinuousStates" STATES_READABLE;
+    GetDerivatives = "fmi2GetDerivatives" DERIVATIVES, "fmi3GetContinuousStateDerivatives" STATES_READABLE;
+    GetNominalsOfContinuousStates = "fmi2GetNominalsOfContinuousStates" NOMINALS, "fmi3GetNominalsOfContinuousStates" STATES_READABLE;
+    GetNumberOfContinuousStates = "" NONE, "fmi3GetNumberOfContinuousStates" COUNTS_FMI3;
+    GetNumberOfEventIndicators = "" NONE, "fmi3GetNumberOfEventIndicators" COUNTS_FMI3;
 }
 
 impl Function {
@@ -328,7 +360,9 @@ impl Function {
             | GetEventIndicators
             | GetContinuousStates
             | GetDerivatives
-            | GetNominalsOfContinuousStates => Some(Interface::ModelExchange),
+            | GetNominalsOfContinuousStates
+            | GetNumberOfContinuousStates
+            | GetNumberOfEventIndicators => Some(Interface::ModelExchange),
             _ => None,
         }
     }

@@ -1,6 +1,6 @@
-//! The FMI 3.0 `modelDescription.xml` as serde types: the parts a Co-Simulation FMU with scalar
-//! Float64/Int32/Boolean/String variables needs, in the element order of
-//! `fmi3ModelDescription.xsd`. Units, log categories and the default experiment have the same
+//! The FMI 3.0 `modelDescription.xml` as serde types: the parts a Co-Simulation FMU, with or
+//! without Model Exchange, with scalar Float64/Int32/Boolean/String variables needs, in the
+//! element order of `fmi3ModelDescription.xsd`. Units, log categories and the default experiment have the same
 //! form as in FMI 2.0 and reuse its types. Variables are one element per type (`<Float64>`,
 //! `<Int32>`, ...) in value-reference order; `ModelStructure` names value references, not
 //! indices.
@@ -34,6 +34,12 @@ pub struct ModelDescription {
     pub generation_tool: Option<String>,
     #[serde(rename = "@variableNamingConvention")]
     pub variable_naming_convention: String,
+    #[serde(
+        rename = "ModelExchange",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
+    pub model_exchange: Option<ModelExchange>,
     #[serde(rename = "CoSimulation")]
     pub co_simulation: CoSimulation,
     #[serde(
@@ -96,6 +102,30 @@ pub struct CoSimulation {
     pub can_return_early_after_intermediate_update: bool,
     #[serde(rename = "@hasEventMode", default)]
     pub has_event_mode: bool,
+    #[serde(rename = "@providesEvaluateDiscreteStates", default)]
+    pub provides_evaluate_discrete_states: bool,
+}
+
+/// The `ModelExchange` element: the capability flags this layer states explicitly (each optional
+/// in the XSD, false when absent).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelExchange {
+    #[serde(rename = "@modelIdentifier")]
+    pub model_identifier: String,
+    #[serde(rename = "@needsExecutionTool", default)]
+    pub needs_execution_tool: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default)]
+    pub can_be_instantiated_only_once_per_process: bool,
+    #[serde(rename = "@canGetAndSetFMUState", default)]
+    pub can_get_and_set_fmu_state: bool,
+    #[serde(rename = "@canSerializeFMUState", default)]
+    pub can_serialize_fmu_state: bool,
+    #[serde(rename = "@providesDirectionalDerivatives", default)]
+    pub provides_directional_derivatives: bool,
+    #[serde(rename = "@providesAdjointDerivatives", default)]
+    pub provides_adjoint_derivatives: bool,
+    #[serde(rename = "@needsCompletedIntegratorStep", default)]
+    pub needs_completed_integrator_step: bool,
     #[serde(rename = "@providesEvaluateDiscreteStates", default)]
     pub provides_evaluate_discrete_states: bool,
 }
@@ -166,6 +196,13 @@ pub struct Var {
     pub max: Option<String>,
     #[serde(rename = "@start", skip_serializing_if = "Option::is_none", default)]
     pub start: Option<String>,
+    /// A Float64 that is the derivative of the variable with this value reference.
+    #[serde(
+        rename = "@derivative",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
+    pub derivative: Option<u32>,
     #[serde(rename = "Start", skip_serializing_if = "Option::is_none", default)]
     pub start_element: Option<StringStart>,
 }
@@ -191,6 +228,9 @@ impl Variable {
 pub struct ModelStructure {
     #[serde(rename = "Output", default)]
     pub outputs: Vec<Unknown>,
+    /// The derivatives of the continuous states, in the order of the state vector.
+    #[serde(rename = "ContinuousStateDerivative", default)]
+    pub continuous_state_derivatives: Vec<Unknown>,
     #[serde(rename = "InitialUnknown", default)]
     pub initial_unknowns: Vec<Unknown>,
 }

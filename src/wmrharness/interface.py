@@ -66,15 +66,16 @@ def table(path: str) -> str:
 
 def fmi3_table(fmu_dir: str, fmus) -> str:
     """The FMI 3.0 builds (fmu_dir/fmi3/): per FMU its variables by type, the value reference of
-    the independent variable `time`, and the capabilities that differ from FMI 2.0."""
+    the independent variable `time`, whether it has Model Exchange, and its Co-Simulation
+    capabilities."""
     lines = [
         "### FMI 3.0 builds (`target/fmu/fmi3/`)",
         "",
         "The same variables as above, with the same names, value references, units and defaults, "
         "typed `Float64`, `Int32` and `Boolean`; FMI 3.0 adds the independent variable `time`.",
         "",
-        "| file | Float64 | Int32 | Boolean | `time` value reference | variable step | FMU state, serialised | event mode | early return |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| file | Float64 | Int32 | Boolean | `time` value reference | Model Exchange | variable step | FMU state, serialised | event mode | early return |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for fmu in fmus:
         md = read_model_description(os.path.join(fmu_dir, "fmi3", f"{fmu}.fmu"))
@@ -83,7 +84,7 @@ def fmi3_table(fmu_dir: str, fmus) -> str:
         cs = md.coSimulation
         yes = lambda b: "yes" if b else "no"
         lines.append(f"| `fmi3/{fmu}.fmu` | {count('Float64')} | {count('Int32')} | {count('Boolean')} | {time} "
-                     f"| {yes(cs.canHandleVariableCommunicationStepSize)} | {yes(cs.canGetAndSetFMUstate)}, "
+                     f"| {yes(md.modelExchange)} | {yes(cs.canHandleVariableCommunicationStepSize)} | {yes(cs.canGetAndSetFMUstate)}, "
                      f"{yes(cs.canSerializeFMUstate)} | {yes(cs.hasEventMode)} | {yes(cs.mightReturnEarlyFromDoStep)} |")
     return "\n".join(lines)
 

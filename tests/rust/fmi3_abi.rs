@@ -506,7 +506,7 @@ fn functions_the_fmus_do_not_provide_say_why_and_change_nothing() {
                     }),
                 ),
                 (
-                    "fmi3SetTime: this FMU provides Co-Simulation only",
+                    "fmi3SetTime: illegal call: a Model Exchange function, and this instance was instantiated for Co-Simulation",
                     Box::new(|| unsafe { (api.set_time)(c, 1.0) }),
                 ),
                 (

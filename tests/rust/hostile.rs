@@ -963,7 +963,7 @@ fn ten_thousand_instance_lifetimes_do_not_grow_memory() {
 
 /// Buffers that pass the magic number and the checksum (resealed after the change), so the
 /// checks behind them are reached: each is refused with its own reason. The offsets follow the
-/// format documented in fmi2-cs/src/snapshot.rs.
+/// format documented in fmu-core/src/snapshot.rs.
 #[test]
 fn resealed_state_buffers_are_refused_for_what_is_wrong_in_them() {
     use fmu_core::snapshot::fnv1a;
@@ -985,7 +985,7 @@ fn resealed_state_buffers_are_refused_for_what_is_wrong_in_them() {
     };
     let guid_len = u32::from_le_bytes(body[12..16].try_into().unwrap()) as usize;
     let g0 = 16 + guid_len; // the instance state code
-    let vars = g0 + 51; // the first variable's type tag
+    let vars = g0 + 68; // the first variable's type tag
     let m_index = vr(&description("wmr_plant"), "m") as usize;
     // Each variable: a type tag, then f64, i32 or u8 (the variables before `m` are Real).
     let after_vars = vars
@@ -1031,8 +1031,13 @@ fn resealed_state_buffers_are_refused_for_what_is_wrong_in_them() {
             "time = NaN is not finite",
         ),
         (
+            "a non-finite earliest time",
+            edit(&|b| b[g0 + 47..g0 + 55].copy_from_slice(&f64::INFINITY.to_le_bytes())),
+            "earliest time = inf is not finite",
+        ),
+        (
             "another number of variables",
-            edit(&|b| b[g0 + 47] = b[g0 + 47].wrapping_add(1)),
+            edit(&|b| b[g0 + 64] = b[g0 + 64].wrapping_add(1)),
             "variables where this model has",
         ),
         (

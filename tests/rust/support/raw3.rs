@@ -46,6 +46,7 @@ unsafe extern "C" fn record(
 c_api! { Api3, token;
     get_version: "fmi3GetVersion" => fn() -> *const c_char;
     set_debug_logging: "fmi3SetDebugLogging" => fn(Inst, bool, usize, *const *const c_char) -> c_int;
+    instantiate_me: "fmi3InstantiateModelExchange" => fn(*const c_char, *const c_char, *const c_char, bool, bool, *mut c_void, Option<LogMessage>) -> Inst;
     instantiate_cs: "fmi3InstantiateCoSimulation" => fn(*const c_char, *const c_char, *const c_char, bool, bool, bool, bool, *const Vr, usize, *mut c_void, Option<LogMessage>, *const c_void) -> Inst;
     free_instance: "fmi3FreeInstance" => fn(Inst);
     enter_initialization_mode: "fmi3EnterInitializationMode" => fn(Inst, bool, f64, f64, bool, f64) -> c_int;
@@ -74,6 +75,15 @@ c_api! { Api3, token;
     enter_configuration_mode: "fmi3EnterConfigurationMode" => fn(Inst) -> c_int;
     update_discrete_states: "fmi3UpdateDiscreteStates" => fn(Inst, *mut bool, *mut bool, *mut bool, *mut bool, *mut bool, *mut f64) -> c_int;
     set_time: "fmi3SetTime" => fn(Inst, f64) -> c_int;
+    enter_continuous_time_mode: "fmi3EnterContinuousTimeMode" => fn(Inst) -> c_int;
+    completed_integrator_step: "fmi3CompletedIntegratorStep" => fn(Inst, bool, *mut bool, *mut bool) -> c_int;
+    set_continuous_states: "fmi3SetContinuousStates" => fn(Inst, *const f64, usize) -> c_int;
+    get_continuous_states: "fmi3GetContinuousStates" => fn(Inst, *mut f64, usize) -> c_int;
+    get_continuous_state_derivatives: "fmi3GetContinuousStateDerivatives" => fn(Inst, *mut f64, usize) -> c_int;
+    get_event_indicators: "fmi3GetEventIndicators" => fn(Inst, *mut f64, usize) -> c_int;
+    get_nominals_of_continuous_states: "fmi3GetNominalsOfContinuousStates" => fn(Inst, *mut f64, usize) -> c_int;
+    get_number_of_continuous_states: "fmi3GetNumberOfContinuousStates" => fn(Inst, *mut usize) -> c_int;
+    get_number_of_event_indicators: "fmi3GetNumberOfEventIndicators" => fn(Inst, *mut usize) -> c_int;
     get_directional_derivative: "fmi3GetDirectionalDerivative" => fn(Inst, *const Vr, usize, *const Vr, usize, *const f64, usize, *mut f64, usize) -> c_int;
     get_output_derivatives: "fmi3GetOutputDerivatives" => fn(Inst, *const Vr, usize, *const i32, *mut f64, usize) -> c_int;
 }
@@ -157,6 +167,21 @@ impl Api3 {
                 log.env(),
                 Some(record),
                 std::ptr::null(),
+            )
+        }
+    }
+
+    /// fmi3InstantiateModelExchange with this build's token (loggingOn = true).
+    pub fn new_me_instance(&self, name: &CStr, log: &Log3) -> Inst {
+        unsafe {
+            (self.instantiate_me)(
+                name.as_ptr(),
+                self.token.as_ptr(),
+                c"/tmp/".as_ptr(),
+                false,
+                true,
+                log.env(),
+                Some(record),
             )
         }
     }

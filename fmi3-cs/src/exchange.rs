@@ -1,0 +1,144 @@
+//! The C boundary of FMI 3.0 Model Exchange (section 3.2) where its signatures are its own:
+//! fmi3UpdateDiscreteStates with its six results, fmi3CompletedIntegratorStep with C `bool`s,
+//! the two counts, and fmi3EnterEventMode, which FMI 3.0 also gives Co-Simulation with an event
+//! mode (which these FMUs do not have). The functions FMI 2.0 shares are
+//! `fmu_core::exchange_boundary`'s.
+
+#![allow(clippy::missing_safety_doc)]
+
+use std::ffi::c_int;
+
+use fmu_core::boundary::{null_arg, with, with_named};
+use fmu_core::exchange_boundary as shared;
+use fmu_core::states::{Function, Interface};
+use fmu_core::{Model, Status};
+
+use crate::ffi::{Fmi3Instance, not_provided};
+
+const NO_EVENT_MODE: &str = "this FMU has no event mode in Co-Simulation (hasEventMode = false)";
+
+/// fmi3EnterEventMode: Model Exchange's, refused with the reason on a Co-Simulation instance.
+pub unsafe fn enter_event_mode<M: Model>(c: Fmi3Instance) -> c_int {
+    const F: Function = Function::EnterEventMode;
+    unsafe {
+        with::<M>(c, F, |inst| match inst.interface() {
+            Interface::CoSimulation => not_provided(inst, "fmi3EnterEventMode", NO_EVENT_MODE),
+            Interface::ModelExchange => inst.enter_event_mode(),
+        })
+    }
+}
+
+/// fmi3UpdateDiscreteStates: the event iteration ends at once (no discrete states, no time
+/// events, no state changed); the results are written only on success.
+pub unsafe fn update_discrete_states<M: Model>(
+    c: Fmi3Instance,
+    discrete_states_need_update: *mut bool,
+    terminate_simulation: *mut bool,
+    nominals_changed: *mut bool,
+    values_changed: *mut bool,
+    next_event_time_defined: *mut bool,
+    next_event_time: *mut f64,
+) -> c_int {
+    const F: Function = Function::NewDiscreteStates;
+    unsafe {
+        with::<M>(c, F, |inst| {
+            if inst.interface() == Interface::CoSimulation {
+                return not_provided(inst, "fmi3UpdateDiscreteStates", NO_EVENT_MODE);
+            }
+            let flags = [
+                discrete_states_need_update,
+                terminate_simulation,
+                nominals_changed,
+                values_changed,
+                next_event_time_defined,
+            ];
+            if flags.iter().any(|p| p.is_null()) || next_event_time.is_null() {
+                return null_arg(
+                    inst,
+                    F,
+                    "discreteStatesNeedUpdate, terminateSimulation, nominalsOfContinuousStatesChanged, valuesOfContinuousStatesChanged, nextEventTimeDefined or nextEventTime",
+                );
+            }
+            let s = inst.new_discrete_states();
+            if s == Status::Ok {
+                for p in flags {
+                    *p = false;
+                }
+                *next_event_time = 0.0;
+            }
+            s
+        })
+    }
+}
+
+/// fmi3CompletedIntegratorStep: never asks for a step event or the end of the simulation.
+pub unsafe fn completed_integrator_step<M: Model>(
+    c: Fmi3Instance,
+    _no_set_fmu_state_prior: bool,
+    enter_event_mode: *mut bool,
+    terminate_simulation: *mut bool,
+) -> c_int {
+    const F: Function = Function::CompletedIntegratorStep;
+    unsafe {
+        with::<M>(c, F, |inst| {
+            let (Some(event), Some(stop)) =
+                (enter_event_mode.as_mut(), terminate_simulation.as_mut())
+            else {
+                return null_arg(inst, F, "enterEventMode or terminateSimulation");
+            };
+            let s = inst.completed_integrator_step();
+            if s == Status::Ok {
+                (*event, *stop) = (false, false);
+            }
+            s
+        })
+    }
+}
+
+/// fmi3GetNumberOfContinuousStates and fmi3GetNumberOfEventIndicators.
+pub unsafe fn get_number_of<M: Model>(c: Fmi3Instance, f: Function, n: *mut usize) -> c_int {
+    unsafe {
+        with::<M>(c, f, |inst| {
+            let Some(out) = n.as_mut() else {
+                return null_arg(inst, f, "the count");
+            };
+            match inst.get_number_of(f) {
+                Ok(count) => {
+                    *out = count;
+                    Status::Ok
+                }
+                Err(s) => s,
+            }
+        })
+    }
+}
+
+/// A Co-Simulation function these FMUs do not provide (fmi3EnterStepMode,
+/// fmi3GetOutputDerivatives): refused with `why` on a Co-Simulation instance, and as a function
+/// of the other interface on a Model Exchange one.
+pub unsafe fn co_simulation_only<M: Model>(
+    c: Fmi3Instance,
+    name: &'static str,
+    why: &'static str,
+) -> c_int {
+    unsafe {
+        with_named::<M>(
+            c,
+            |_| name,
+            |inst| {
+                let why = match inst.interface() {
+                    Interface::CoSimulation => why,
+                    Interface::ModelExchange => {
+                        "illegal call: a Co-Simulation function, and this instance was instantiated for Model Exchange"
+                    }
+                };
+                not_provided(inst, name, why)
+            },
+        )
+    }
+}
+
+pub use shared::{
+    enter_continuous_time_mode, get_continuous_states, get_derivatives, get_event_indicators,
+    get_nominals, set_continuous_states, set_time,
+};

@@ -1,0 +1,816 @@
+//! FMI 3.0 Model Exchange through the raw C ABI of the built FMI 3.0 archives: the table's FMI
+//! 3.0 column of the Model Exchange rows against the FMI 3.0 text, every function in every state
+//! of a Model Exchange instance where FMI 3.0 forbids it (fmi3Error, then Terminated, and the FMU
+//! state saved before restores to the byte), what FMI 3.0 says differently from FMI 2.0 (no
+//! fmi3SetTime in Event Mode or back past the last event, fmi3Discard for rejected states,
+//! continuous states set with fmi3SetFloat64, the counts), bad vectors and pointers, the same
+//! derivatives as the FMI 2.0 build, FMU states and random call sequences.
+use std::ffi::c_int;
+
+use fmu_core::{FmiState, Function, Interface, states::Version};
+use proptest::prelude::*;
+use wmr_fmu_tests::abi::Abi;
+use wmr_fmu_tests::raw::Api;
+use wmr_fmu_tests::raw3::{Api3, DISCARD, ERROR, Inst, Log3, OK, Vr};
+use wmr_fmu_tests::{IDS, description, vr};
+
+/// A call and the words its refusal must log.
+type Case<'a> = (&'static str, Box<dyn Fn() -> c_int + 'a>);
+
+/// The states of the FMI 3.0 Model Exchange state machine a test drives an instance into.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Me {
+    Instantiated,
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+    Terminated,
+}
+
+impl Me {
+    const ALL: [Me; 5] = [
+        Me::Instantiated,
+        Me::InitializationMode,
+        Me::EventMode,
+        Me::ContinuousTimeMode,
+        Me::Terminated,
+    ];
+
+    fn of(s: FmiState) -> Me {
+        match s {
+            FmiState::Instantiated => Me::Instantiated,
+            FmiState::InitializationMode => Me::InitializationMode,
+            FmiState::EventMode => Me::EventMode,
+            FmiState::ContinuousTimeMode => Me::ContinuousTimeMode,
+            FmiState::Terminated => Me::Terminated,
+            other => unreachable!("{other:?} is no state of a Model Exchange instance"),
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Me::Instantiated => "Instantiated",
+            Me::InitializationMode => "InitializationMode",
+            Me::EventMode => "EventMode",
+            Me::ContinuousTimeMode => "ContinuousTimeMode",
+            Me::Terminated => "Terminated",
+        }
+    }
+}
+
+/// The states of an FMI 3.0 Model Exchange instance in which the table allows `f`.
+fn allowed(f: Function) -> Vec<Me> {
+    if f.interface() == Some(Interface::CoSimulation) {
+        return vec![];
+    }
+    f.allowed_in(Version::Fmi3)
+        .iter()
+        .filter(|s| Interface::ModelExchange.has(**s))
+        .map(|s| Me::of(*s))
+        .collect()
+}
+
+/// The number of continuous states of `id`.
+fn nx(id: &str) -> usize {
+    description(id)
+        .model_structure
+        .derivatives
+        .as_ref()
+        .map_or(0, |d| d.unknowns.len())
+}
+
+/// A fresh Model Exchange instance of `api` driven legally into `st` (loggingOn = true).
+fn me_in(api: &Api3, log: &Log3, st: Me) -> Inst {
+    let c = api.new_me_instance(c"me3", log);
+    assert!(!c.is_null(), "{:?}", log.take());
+    if st >= Me::InitializationMode {
+        assert_eq!(api.enter_init(c), OK);
+    }
+    if st >= Me::EventMode {
+        assert_eq!(unsafe { (api.exit_initialization_mode)(c) }, OK);
+    }
+    if st >= Me::ContinuousTimeMode {
+        assert_eq!(unsafe { (api.enter_continuous_time_mode)(c) }, OK);
+    }
+    if st >= Me::Terminated {
+        assert_eq!(unsafe { (api.terminate)(c) }, OK);
+    }
+    log.take();
+    c
+}
+
+fn update(api: &Api3, c: Inst) -> (c_int, [bool; 5], f64) {
+    let mut flags = [true; 5];
+    let mut next = f64::NAN;
+    let [a, b, d, e, f] = &mut flags;
+    let s = unsafe { (api.update_discrete_states)(c, a, b, d, e, f, &mut next) };
+    (s, flags, next)
+}
+
+fn vector(api: &Api3, c: Inst, f: Function, n: usize) -> (c_int, Vec<f64>) {
+    let mut x = vec![f64::NAN; n];
+    let call = match f {
+        Function::GetContinuousStates => api.get_continuous_states,
+        Function::GetDerivatives => api.get_continuous_state_derivatives,
+        Function::GetNominalsOfContinuousStates => api.get_nominals_of_continuous_states,
+        _ => unreachable!("{f:?} does not read a vector"),
+    };
+    let s = unsafe { call(c, x.as_mut_ptr(), n) };
+    (s, x)
+}
+
+fn count(api: &Api3, c: Inst, f: Function) -> (c_int, usize) {
+    let mut n = usize::MAX;
+    let call = match f {
+        Function::GetNumberOfContinuousStates => api.get_number_of_continuous_states,
+        _ => api.get_number_of_event_indicators,
+    };
+    let s = unsafe { call(c, &mut n) };
+    (s, n)
+}
+
+/// A call of `f` with valid arguments for an FMU with `n` states; `input` a Float64 input.
+fn call(api: &Api3, c: Inst, f: Function, input: Vr, n: usize) -> c_int {
+    match f {
+        Function::EnterInitializationMode => api.enter_init(c),
+        Function::ExitInitializationMode => unsafe { (api.exit_initialization_mode)(c) },
+        Function::Terminate => unsafe { (api.terminate)(c) },
+        Function::GetReal => api.get(c, &[input]).0,
+        Function::SetReal => api.set(c, &[input], &[0.0]),
+        Function::DoStep => api.step(c, 0.0, 1e-3).0,
+        Function::EnterEventMode => unsafe { (api.enter_event_mode)(c) },
+        Function::NewDiscreteStates => update(api, c).0,
+        Function::EnterContinuousTimeMode => unsafe { (api.enter_continuous_time_mode)(c) },
+        Function::CompletedIntegratorStep => {
+            let (mut e, mut t) = (true, true);
+            unsafe { (api.completed_integrator_step)(c, true, &mut e, &mut t) }
+        }
+        Function::SetTime => unsafe { (api.set_time)(c, 0.0) },
+        Function::SetContinuousStates => {
+            let x = vec![0.1; n];
+            unsafe { (api.set_continuous_states)(c, x.as_ptr(), n) }
+        }
+        Function::GetEventIndicators => unsafe {
+            (api.get_event_indicators)(c, std::ptr::null_mut(), 0)
+        },
+        Function::GetContinuousStates
+        | Function::GetDerivatives
+        | Function::GetNominalsOfContinuousStates => vector(api, c, f, n).0,
+        Function::GetNumberOfContinuousStates | Function::GetNumberOfEventIndicators => {
+            count(api, c, f).0
+        }
+        Function::GetRealOutputDerivatives => unsafe {
+            let mut v = 0.0;
+            (api.get_output_derivatives)(c, &input, 1, &1, &mut v, 1)
+        },
+        other => unreachable!("{other:?} is not called here"),
+    }
+}
+
+/// The functions [`call`] calls.
+const CALLED: [Function; 19] = [
+    Function::EnterInitializationMode,
+    Function::ExitInitializationMode,
+    Function::Terminate,
+    Function::GetReal,
+    Function::SetReal,
+    Function::DoStep,
+    Function::EnterEventMode,
+    Function::NewDiscreteStates,
+    Function::EnterContinuousTimeMode,
+    Function::CompletedIntegratorStep,
+    Function::SetTime,
+    Function::SetContinuousStates,
+    Function::GetEventIndicators,
+    Function::GetContinuousStates,
+    Function::GetDerivatives,
+    Function::GetNominalsOfContinuousStates,
+    Function::GetNumberOfContinuousStates,
+    Function::GetNumberOfEventIndicators,
+    Function::GetRealOutputDerivatives,
+];
+
+/// Spot checks of the FMI 3.0 column against FMI 3.0 sections 2.3 and 3.2.1, where it differs
+/// from FMI 2.0's.
+#[test]
+fn the_fmi3_model_exchange_rows_say_what_fmi3_says() {
+    use Me::*;
+    assert_eq!(allowed(Function::SetTime), [ContinuousTimeMode]);
+    assert_eq!(allowed(Function::EnterEventMode), [ContinuousTimeMode]);
+    assert_eq!(
+        Function::SetTime.allowed_in(Version::Fmi2),
+        [FmiState::EventMode, FmiState::ContinuousTimeMode]
+    );
+    assert_eq!(
+        allowed(Function::GetDerivatives),
+        [
+            InitializationMode,
+            EventMode,
+            ContinuousTimeMode,
+            Terminated
+        ]
+    );
+    assert_eq!(
+        allowed(Function::GetNominalsOfContinuousStates),
+        [
+            InitializationMode,
+            EventMode,
+            ContinuousTimeMode,
+            Terminated
+        ]
+    );
+    assert_eq!(
+        allowed(Function::GetNumberOfContinuousStates),
+        [Instantiated, EventMode]
+    );
+    assert_eq!(allowed(Function::NewDiscreteStates), [EventMode]);
+    assert_eq!(
+        allowed(Function::Terminate),
+        [EventMode, ContinuousTimeMode]
+    );
+    let mut set = allowed(Function::SetReal);
+    set.sort();
+    assert_eq!(
+        set,
+        [
+            Instantiated,
+            InitializationMode,
+            EventMode,
+            ContinuousTimeMode
+        ]
+    );
+    assert!(allowed(Function::DoStep).is_empty());
+    assert_eq!(
+        Function::NewDiscreteStates.name_in(Version::Fmi3),
+        "fmi3UpdateDiscreteStates"
+    );
+    assert_eq!(
+        Function::GetDerivatives.name_in(Version::Fmi3),
+        "fmi3GetContinuousStateDerivatives"
+    );
+}
+
+/// Every called function in every state of a Model Exchange instance of the plant and the
+/// controller where FMI 3.0 forbids it: fmi3Error, a log line naming it and the state, the
+/// instance in Terminated with nothing else changed, and the saved state restores it.
+#[test]
+fn forbidden_calls_are_refused_in_every_fmi3_model_exchange_state() {
+    for id in ["wmr_plant", "wmr_controller"] {
+        let api = Api3::of(id);
+        let input = wmr_fmu_tests::settable_real(id).0;
+        let n = nx(id);
+        let log = Log3::default();
+        let mut checked = 0;
+        for st in Me::ALL {
+            let c = me_in(&api, &log, st);
+            let before = api.serialized(c).expect("fmi3GetFMUState in every state");
+            for f in CALLED {
+                if allowed(f).contains(&st) {
+                    continue;
+                }
+                assert_eq!(call(&api, c, f, input, n), ERROR, "{id}: {f:?} in {st:?}");
+                checked += 1;
+                let lines = log.take();
+                let name = f.name_in(Version::Fmi3);
+                let want = match f.interface() {
+                    Some(Interface::CoSimulation) => {
+                        format!("{name}: illegal call: a Co-Simulation function")
+                    }
+                    _ => format!(
+                        "{name}: illegal call sequence: not allowed in state {}",
+                        st.name()
+                    ),
+                };
+                assert!(
+                    lines.iter().any(|l| l.contains(&want)),
+                    "{id}: {f:?} in {st:?}: {lines:?}"
+                );
+                let after = api.serialized(c).unwrap();
+                let (code, rest) = wmr_fmu_tests::abi::split_state(&after);
+                assert_eq!(
+                    code,
+                    FmiState::Terminated.code() as u32,
+                    "{id}: {f:?} in {st:?}"
+                );
+                assert_eq!(
+                    rest,
+                    wmr_fmu_tests::abi::split_state(&before).1,
+                    "{id}: {f:?} in {st:?} changed a value"
+                );
+                api.restore(c, &before);
+            }
+            unsafe { (api.free_instance)(c) };
+        }
+        assert!(
+            checked >= 50,
+            "{id}: only {checked} forbidden calls checked"
+        );
+    }
+}
+
+/// A Co-Simulation instance refuses the Model Exchange functions by what they are; only the
+/// plant and the controller can be instantiated for Model Exchange.
+#[test]
+fn model_exchange_is_the_plants_and_the_controllers_in_fmi3_too() {
+    for id in IDS {
+        let api = Api3::of(id);
+        let log = Log3::default();
+        let me = api.new_me_instance(c"me3", &log);
+        let lines = log.take();
+        if id == "wmr_plant" || id == "wmr_controller" {
+            assert!(!me.is_null(), "{id}: {lines:?}");
+            assert_eq!(
+                count(&api, me, Function::GetNumberOfContinuousStates),
+                (OK, nx(id))
+            );
+            assert_eq!(
+                count(&api, me, Function::GetNumberOfEventIndicators),
+                (OK, 0)
+            );
+            unsafe { (api.free_instance)(me) };
+        } else {
+            assert!(me.is_null(), "{id}");
+            assert!(
+                lines
+                    .iter()
+                    .any(|l| l.contains("fmi3InstantiateModelExchange")
+                        && l.contains("provides Co-Simulation only")),
+                "{id}: {lines:?}"
+            );
+        }
+        let cs = api.instance_in(&log, wmr_fmu_tests::raw3::St3::StepMode);
+        let before = api.serialized(cs).unwrap();
+        for f in [
+            Function::SetTime,
+            Function::GetNumberOfContinuousStates,
+            Function::EnterContinuousTimeMode,
+        ] {
+            assert_eq!(call(&api, cs, f, 0, 0), ERROR, "{id}: {f:?}");
+            let lines = log.take();
+            assert!(
+                lines.iter().any(|l| l.contains("illegal call: a Model Exchange function, and this instance was instantiated for Co-Simulation")),
+                "{id}: {f:?}: {lines:?}"
+            );
+            api.restore(cs, &before);
+        }
+        unsafe { (api.free_instance)(cs) };
+    }
+}
+
+/// In Continuous-Time Mode: the event iteration's results, fmi3SetFloat64 of continuous states,
+/// fmi3Discard for states the model rejects, and bad vectors, counts and pointers refused
+/// naming what is wrong.
+#[test]
+fn fmi3_states_values_and_pointers_in_continuous_time_mode() {
+    let api = Api3::of("wmr_plant");
+    let md = description("wmr_plant");
+    let log = Log3::default();
+    let c = me_in(&api, &log, Me::EventMode);
+    assert_eq!(update(&api, c), (OK, [false; 5], 0.0));
+    assert_eq!(unsafe { (api.enter_continuous_time_mode)(c) }, OK);
+    let (x, v, u1) = (vr(&md, "x"), vr(&md, "v"), vr(&md, "u1"));
+    // fmi3SetFloat64 of two states and an input together, as the vector would set them.
+    assert_eq!(api.set(c, &[v, u1, x], &[0.5, 3.0, 0.25]), OK);
+    assert_eq!(
+        vector(&api, c, Function::GetContinuousStates, 5),
+        (OK, vec![0.25, 0.2, 0.0, 0.5, 0.0])
+    );
+    assert_eq!(api.get(c, &[x, v, u1]), (OK, vec![0.25, 0.5, 3.0]));
+    let (s, dx) = vector(&api, c, Function::GetDerivatives, 5);
+    assert_eq!(s, OK);
+    assert_eq!(dx[0], 0.5, "eq. (1) at phi = 0, omega = 0: x' = v");
+    let good = api.serialized(c).unwrap();
+    // Rejected by the model: fmi3Discard, nothing changed, still in Continuous-Time Mode.
+    assert_eq!(api.set(c, &[u1, x], &[1.0, 2e9]), DISCARD);
+    let far = [2e9, 0.0, 0.0, 0.0, 0.0];
+    assert_eq!(
+        unsafe { (api.set_continuous_states)(c, far.as_ptr(), 5) },
+        DISCARD
+    );
+    assert!(
+        log.take()
+            .iter()
+            .any(|l| l.contains("fmi3SetContinuousStates: the states are refused"))
+    );
+    assert_eq!(
+        api.serialized(c).unwrap(),
+        good,
+        "a discarded call changed the instance"
+    );
+    // Bad input: fmi3Error naming it, then Terminated (restored each time).
+    let nan = [0.0, f64::NAN, 0.0, 0.0, 0.0];
+    let mut sink = [0.0; 5];
+    let sink = sink.as_mut_ptr();
+    let mut flag = false;
+    let flag: *mut bool = &mut flag;
+    let cases: Vec<Case> = vec![
+        (
+            "nContinuousStates = 4, and this FMU has 5 continuous states",
+            Box::new(|| unsafe { (api.set_continuous_states)(c, nan.as_ptr(), 4) }),
+        ),
+        (
+            "x[1] (`y`) = NaN is not finite",
+            Box::new(|| unsafe { (api.set_continuous_states)(c, nan.as_ptr(), 5) }),
+        ),
+        (
+            "`x` = NaN is not a finite number",
+            Box::new(|| api.set(c, &[x], &[f64::NAN])),
+        ),
+        (
+            "the state vector (NULL or misaligned)",
+            Box::new(|| unsafe { (api.set_continuous_states)(c, std::ptr::null(), 5) }),
+        ),
+        (
+            "the vector (NULL or misaligned)",
+            Box::new(|| unsafe {
+                (api.get_continuous_state_derivatives)(c, std::ptr::null_mut(), 5)
+            }),
+        ),
+        (
+            "nEventIndicators = 1, and this FMU has no event indicators",
+            Box::new(|| unsafe { (api.get_event_indicators)(c, sink, 1) }),
+        ),
+        (
+            "enterEventMode or terminateSimulation is NULL",
+            Box::new(|| unsafe {
+                (api.completed_integrator_step)(c, true, std::ptr::null_mut(), flag)
+            }),
+        ),
+        (
+            "time = inf is not a finite number",
+            Box::new(|| unsafe { (api.set_time)(c, f64::INFINITY) }),
+        ),
+        (
+            "`c_v` is not a continuous-time input: in ContinuousTimeMode only those and continuous states can be set (FMI 3.0 section 3.2.1)",
+            Box::new(|| api.set(c, &[vr(&md, "c_v")], &[1.0])),
+        ),
+    ];
+    for (want, f) in cases {
+        assert_eq!(f(), ERROR, "{want}");
+        let lines = log.take();
+        assert!(lines.iter().any(|l| l.contains(want)), "{want}: {lines:?}");
+        api.restore(c, &good);
+    }
+    // In Event Mode the counts and the iteration answer; NULL results are refused.
+    assert_eq!(unsafe { (api.enter_event_mode)(c) }, OK);
+    assert_eq!(
+        count(&api, c, Function::GetNumberOfContinuousStates),
+        (OK, 5)
+    );
+    assert_eq!(
+        unsafe { (api.get_number_of_continuous_states)(c, std::ptr::null_mut()) },
+        ERROR
+    );
+    unsafe { (api.free_instance)(c) };
+}
+
+/// fmi3SetTime goes back no further than FMI 3.0 section 3.2.1 allows: the start time, the
+/// second-last completed integrator step, the last event. FMI 2.0's build states no bound.
+#[test]
+fn fmi3_set_time_does_not_go_back_past_the_second_last_step_or_the_last_event() {
+    let api = Api3::of("wmr_plant");
+    let log = Log3::default();
+    let c = api.new_me_instance(c"me3", &log);
+    assert_eq!(
+        unsafe { (api.enter_initialization_mode)(c, false, 0.0, 1.0, false, 0.0) },
+        OK
+    );
+    assert_eq!(unsafe { (api.exit_initialization_mode)(c) }, OK);
+    assert_eq!(unsafe { (api.enter_continuous_time_mode)(c) }, OK);
+    let set_time = |t: f64| unsafe { (api.set_time)(c, t) };
+    let completed = || {
+        let (mut e, mut t) = (true, true);
+        assert_eq!(
+            unsafe { (api.completed_integrator_step)(c, false, &mut e, &mut t) },
+            OK
+        );
+        assert!(!e && !t);
+    };
+    let refused = |t: f64, bound: &str| {
+        let before = api.serialized(c).unwrap();
+        assert_eq!(set_time(t), ERROR, "{t}");
+        let lines = log.take();
+        assert!(
+            lines
+                .iter()
+                .any(|l| l.contains(&format!("time = {t} is before {bound},"))),
+            "{t}: {lines:?}"
+        );
+        api.restore(c, &before);
+    };
+    refused(0.5, "1");
+    for t in [1.2, 1.4] {
+        assert_eq!(set_time(t), OK);
+        completed();
+    }
+    assert_eq!(set_time(1.2), OK, "back to the second-last completed step");
+    refused(1.1, "1.2");
+    assert_eq!(set_time(1.6), OK);
+    completed();
+    refused(1.3, "1.4");
+    let before_event = api.serialized(c).unwrap();
+    assert_eq!(unsafe { (api.enter_event_mode)(c) }, OK);
+    assert_eq!(unsafe { (api.enter_continuous_time_mode)(c) }, OK);
+    refused(1.5, "1.6");
+    // An FMU state carries the bound: restored to before the event, the instance may go back
+    // as far as it could then.
+    api.restore(c, &before_event);
+    assert_eq!(set_time(1.5), OK);
+    unsafe { (api.free_instance)(c) };
+    let fmi2 = Api::of("wmr_plant");
+    let log2 = wmr_fmu_tests::raw::Log::default();
+    let cb = log2.callbacks();
+    let c2 = fmi2.new_instance_of(0, c"me2", &cb, false);
+    fmi2.enter_init(c2);
+    assert_eq!(unsafe { (fmi2.exit_initialization_mode)(c2) }, OK);
+    assert_eq!(unsafe { (fmi2.enter_continuous_time_mode)(c2) }, OK);
+    assert_eq!(unsafe { (fmi2.set_time)(c2, 1.0) }, OK);
+    assert_eq!(unsafe { (fmi2.enter_event_mode)(c2) }, OK);
+    assert_eq!(
+        unsafe { (fmi2.set_time)(c2, 0.5) },
+        OK,
+        "FMI 2.0: fmi2SetTime in eventMode, back in time"
+    );
+    unsafe { (fmi2.free_instance)(c2) };
+}
+
+/// One core under both versions: the controller's FMI 3.0 and FMI 2.0 Model Exchange instances
+/// give the same derivatives, to the bit, for the same time, states and pose; an FMU state
+/// serialised in Continuous-Time Mode brings the instance back whole.
+#[test]
+fn the_fmi3_controller_is_the_fmi2_controller_and_its_state_round_trips() {
+    let id = "wmr_controller";
+    let md = description(id);
+    let n = nx(id);
+    let (api3, api2) = (Api3::of(id), Api::of(id));
+    let log3 = Log3::default();
+    let log2 = wmr_fmu_tests::raw::Log::default();
+    let cb = log2.callbacks();
+    let c3 = me_in(&api3, &log3, Me::EventMode);
+    let c2 = api2.new_instance_of(0, c"me2", &cb, false);
+    api2.enter_init(c2);
+    assert_eq!(unsafe { (api2.exit_initialization_mode)(c2) }, OK);
+    assert_eq!(unsafe { (api3.enter_continuous_time_mode)(c3) }, OK);
+    assert_eq!(unsafe { (api2.enter_continuous_time_mode)(c2) }, OK);
+    let (s, mut x) = vector(&api3, c3, Function::GetContinuousStates, n);
+    assert_eq!(s, OK);
+    for (k, xk) in x.iter_mut().enumerate() {
+        *xk += 1e-3 * ((k * 37 % 11) as f64 - 5.0);
+    }
+    let pose = ["x", "y", "phi"].map(|v| vr(&md, v));
+    let mut dx2 = vec![0.0; n];
+    assert_eq!(unsafe { (api3.set_time)(c3, 0.25) }, OK);
+    assert_eq!(
+        unsafe { (api3.set_continuous_states)(c3, x.as_ptr(), n) },
+        OK
+    );
+    assert_eq!(api3.set(c3, &pose, &[0.12, 0.18, 0.05]), OK);
+    assert_eq!(unsafe { (api2.set_time)(c2, 0.25) }, OK);
+    assert_eq!(
+        unsafe { (api2.set_continuous_states)(c2, x.as_ptr(), n) },
+        OK
+    );
+    assert_eq!(api2.set(c2, &pose, &[0.12, 0.18, 0.05]), OK);
+    assert_eq!(
+        unsafe { (api2.get_derivatives)(c2, dx2.as_mut_ptr(), n) },
+        OK
+    );
+    let (s, dx3) = vector(&api3, c3, Function::GetDerivatives, n);
+    assert_eq!(s, OK);
+    assert_eq!(dx3, dx2, "the FMI 3.0 and FMI 2.0 derivatives differ");
+    assert!(dx3.iter().any(|d| *d != 0.0));
+    // Serialised in Continuous-Time Mode and loaded into a fresh instance in Instantiated.
+    let bytes = api3.serialized(c3).unwrap();
+    let fresh = me_in(&api3, &log3, Me::Instantiated);
+    api3.restore(fresh, &bytes);
+    assert_eq!(api3.serialized(fresh).unwrap(), bytes);
+    assert_eq!(vector(&api3, fresh, Function::GetDerivatives, n), (OK, dx3));
+    assert_eq!(
+        vector(&api3, fresh, Function::GetContinuousStates, n),
+        (OK, x)
+    );
+    // A Co-Simulation instance has no Continuous-Time Mode: it refuses the buffer.
+    let cs = api3.instance_in(&log3, wmr_fmu_tests::raw3::St3::Instantiated);
+    let mut st = std::ptr::null_mut();
+    let status = unsafe { (api3.deserialize_fmu_state)(cs, bytes.as_ptr(), bytes.len(), &mut st) };
+    assert_eq!(status, ERROR);
+    assert!(
+        log3.take()
+            .iter()
+            .any(|l| l.contains("which a Co-Simulation instance does not have"))
+    );
+    for c in [c3, fresh, cs] {
+        unsafe { (api3.free_instance)(c) };
+    }
+    unsafe { (api2.free_instance)(c2) };
+}
+
+/// The calls a careless FMI 3.0 Model Exchange importer makes, in any order.
+#[derive(Debug, Clone)]
+enum Op {
+    Call(Function),
+    /// fmi3SetTime `dt` from the instance's time (negative: back in time).
+    SetTime(f64),
+    /// fmi3SetContinuousStates of the present states, one of them scaled by `k`.
+    Scale(usize, f64),
+    Save,
+    Restore,
+    Reset,
+}
+
+fn op() -> impl Strategy<Value = Op> {
+    prop_oneof![
+        6 => proptest::sample::select(CALLED.to_vec()).prop_map(Op::Call),
+        3 => prop_oneof![Just(-0.3), Just(-1e-3), Just(0.0), Just(1e-3), Just(0.05)].prop_map(Op::SetTime),
+        2 => (0usize..5, prop_oneof![Just(0.5), Just(2.0), Just(1e12), Just(f64::NAN)]).prop_map(|(i, k)| Op::Scale(i, k)),
+        1 => Just(Op::Save),
+        1 => Just(Op::Restore),
+        1 => Just(Op::Reset),
+    ]
+}
+
+/// What the instance is, as an oracle tracks it from the calls' documented effects.
+#[derive(Debug, Clone, Copy)]
+struct Oracle {
+    state: Me,
+    time: f64,
+    earliest: f64,
+    completed: Option<f64>,
+    /// Whether the instance has a model (configured at fmi3ExitInitializationMode, or on a read
+    /// in Initialization Mode): without one, Terminated (entered by an error) has no states.
+    model: bool,
+}
+
+impl Oracle {
+    const FRESH: Oracle = Oracle {
+        state: Me::Instantiated,
+        time: 0.0,
+        earliest: 0.0,
+        completed: None,
+        model: false,
+    };
+}
+
+/// One sequence on a fresh Model Exchange instance of the plant: every status is the one the
+/// table, FMI 3.0's bound on fmi3SetTime and the values call for; an Error leads to Terminated
+/// and changes no value; nothing is fatal; the instance initialises again at the end.
+fn run_sequence(api: &Api3, ops: &[Op]) -> Result<(), TestCaseError> {
+    let log = Log3::default();
+    let c = api.new_me_instance(c"seq", &log);
+    prop_assert!(!c.is_null());
+    let u1 = vr(&description("wmr_plant"), "u1");
+    let mut o = Oracle::FRESH;
+    let mut saved: Option<(Vec<u8>, Oracle)> = None;
+    for op in ops {
+        let mut before = api.serialized(c).unwrap();
+        let (status, want, next) = match op {
+            Op::Call(f) => {
+                let reads_states =
+                    matches!(f, Function::GetContinuousStates | Function::GetDerivatives);
+                let ok = allowed(*f).contains(&o.state)
+                    && !(reads_states && o.state == Me::Terminated && !o.model);
+                let s = call(api, c, *f, u1, 5);
+                let mut n = o;
+                if ok {
+                    match f {
+                        Function::EnterInitializationMode => n.state = Me::InitializationMode,
+                        Function::ExitInitializationMode => {
+                            n = Oracle {
+                                state: Me::EventMode,
+                                model: true,
+                                ..Oracle::FRESH
+                            }
+                        }
+                        Function::GetContinuousStates | Function::GetDerivatives => n.model = true,
+                        Function::Terminate => n.state = Me::Terminated,
+                        Function::EnterEventMode => {
+                            n.state = Me::EventMode;
+                            n.earliest = n.earliest.max(n.time);
+                            n.completed = None;
+                        }
+                        Function::EnterContinuousTimeMode => n.state = Me::ContinuousTimeMode,
+                        Function::CompletedIntegratorStep => {
+                            if let Some(p) = n.completed.replace(n.time) {
+                                n.earliest = n.earliest.max(p);
+                            }
+                        }
+                        _ => {}
+                    }
+                }
+                // fmi3SetTime(0): back to the start, unless the bound is later.
+                let back = *f == Function::SetTime && ok && 0.0 < o.earliest;
+                if *f == Function::SetTime && ok && !back {
+                    n.time = 0.0;
+                }
+                let want = if ok && !back { OK } else { ERROR };
+                (s, want, n)
+            }
+            Op::SetTime(dt) => {
+                let t = o.time + dt;
+                let s = unsafe { (api.set_time)(c, t) };
+                let ok = o.state == Me::ContinuousTimeMode && t >= o.earliest;
+                (
+                    s,
+                    if ok { OK } else { ERROR },
+                    Oracle {
+                        time: if ok { t } else { o.time },
+                        ..o
+                    },
+                )
+            }
+            Op::Scale(i, k) => {
+                let mut x = vec![0.1, 0.2, 0.0, 0.0, 0.0];
+                if o.state == Me::ContinuousTimeMode {
+                    x = vector(api, c, Function::GetContinuousStates, 5).1;
+                    // The read brought the outputs the FMU state holds up to date.
+                    before = api.serialized(c).unwrap();
+                }
+                x[*i] = if x[*i] == 0.0 { *k } else { x[*i] * k };
+                let s = unsafe { (api.set_continuous_states)(c, x.as_ptr(), 5) };
+                let want = if o.state != Me::ContinuousTimeMode || !x[*i].is_finite() {
+                    ERROR
+                } else if x[*i].abs() > 1e9 {
+                    DISCARD
+                } else {
+                    OK
+                };
+                (s, want, o)
+            }
+            Op::Save => {
+                saved = Some((before.clone(), o));
+                continue;
+            }
+            Op::Restore => {
+                if let Some((bytes, then)) = &saved {
+                    api.restore(c, bytes);
+                    o = *then;
+                }
+                continue;
+            }
+            Op::Reset => (unsafe { (api.reset)(c) }, OK, Oracle::FRESH),
+        };
+        prop_assert_eq!(status, want, "{:?} in {:?}: {:?}", op, o, log.take());
+        if status == ERROR {
+            let (code, rest) = wmr_fmu_tests::abi::split_state(&api.serialized(c).unwrap());
+            prop_assert_eq!(code, FmiState::Terminated.code() as u32);
+            prop_assert_eq!(
+                rest,
+                wmr_fmu_tests::abi::split_state(&before).1,
+                "{:?} changed a value",
+                op
+            );
+            o.state = Me::Terminated;
+        } else if status == DISCARD {
+            prop_assert_eq!(
+                api.serialized(c).unwrap(),
+                before,
+                "{:?} was discarded yet changed the instance",
+                op
+            );
+        } else {
+            o = next;
+        }
+        log.take();
+    }
+    prop_assert_eq!(unsafe { (api.reset)(c) }, OK);
+    prop_assert_eq!(api.enter_init(c), OK);
+    prop_assert_eq!(unsafe { (api.exit_initialization_mode)(c) }, OK);
+    unsafe { (api.free_instance)(c) };
+    Ok(())
+}
+
+#[test]
+fn random_fmi3_model_exchange_sequences_never_break_an_instance() {
+    use proptest::test_runner::{RngAlgorithm, TestRng, TestRunner};
+    let api = Api3::of("wmr_plant");
+    let cases: u32 = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(128);
+    // A legal start half of the time, so sequences reach Continuous-Time Mode.
+    let prefix = [
+        Function::EnterInitializationMode,
+        Function::ExitInitializationMode,
+        Function::NewDiscreteStates,
+        Function::EnterContinuousTimeMode,
+    ]
+    .map(Op::Call);
+    let strategy =
+        (any::<bool>(), proptest::collection::vec(op(), 1..40)).prop_map(move |(legal, ops)| {
+            if legal {
+                prefix.iter().cloned().chain(ops).collect::<Vec<_>>()
+            } else {
+                ops
+            }
+        });
+    let config = ProptestConfig {
+        cases,
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    };
+    let mut runner =
+        TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &[13; 32]));
+    runner
+        .run(&strategy, |ops| run_sequence(&api, &ops))
+        .unwrap();
+}
