@@ -3,13 +3,16 @@
 //! (fmi2SetReal of the pose + fmi2GetReal of the voltages, which computes them), and the
 //! plant's and the controller's Model Exchange evaluation (fmi2SetTime +
 //! fmi2SetContinuousStates + fmi2GetDerivatives, what a solver calls per right-hand side; the
-//! controller's with the pose set and the voltages read as a master's exchange does).
+//! controller's with the pose set and the voltages read as a master's exchange does), and the
+//! same evaluations through the FMI 3.0 archives (fmi3SetTime + fmi3SetContinuousStates +
+//! fmi3GetContinuousStateDerivatives).
 //! `./scripts/build-fmus && cargo bench -p wmr-fmu-tests`
 use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use wmr_fmu_tests::raw::{Api, Log, OK};
+use wmr_fmu_tests::raw3::{Api3, Inst, Log3};
 use wmr_fmu_tests::{description, vr};
 
 fn benches(c: &mut Criterion) {
@@ -116,6 +119,69 @@ fn benches(c: &mut Criterion) {
         (plant.free_instance)(me);
         (ctrl.free_instance)(k);
         (ctrl.free_instance)(kme);
+    }
+    let log3 = Log3::default();
+    let me3 = |api: &Api3, pose: &[(u32, f64)]| -> Inst {
+        let c = api.new_me_instance(c"me3", &log3);
+        assert_eq!(api.enter_init(c), OK);
+        for &(vr, v) in pose {
+            assert_eq!(api.set(c, &[vr], &[v]), OK);
+        }
+        unsafe {
+            assert_eq!((api.exit_initialization_mode)(c), OK);
+            assert_eq!((api.enter_continuous_time_mode)(c), OK);
+        }
+        c
+    };
+    let plant3 = Api3::of("wmr_plant");
+    let p3 = me3(&plant3, &[(u_p[0], 1.0), (u_p[1], 0.5)]);
+    t = 0.0;
+    c.bench_function(
+        "c-abi/plant ME fmi3SetTime + SetContinuousStates + GetContinuousStateDerivatives",
+        |b| {
+            b.iter(|| unsafe {
+                assert_eq!((plant3.set_time)(p3, t), OK);
+                assert_eq!(
+                    (plant3.set_continuous_states)(p3, black_box(x.as_ptr()), 5),
+                    OK
+                );
+                assert_eq!(
+                    (plant3.get_continuous_state_derivatives)(p3, dx.as_mut_ptr(), 5),
+                    OK
+                );
+                t += 1e-4;
+            })
+        },
+    );
+    let ctrl3 = Api3::of("wmr_controller");
+    let pose_set: Vec<(u32, f64)> = pose_c.iter().copied().zip(pose).collect();
+    let k3 = me3(&ctrl3, &pose_set);
+    t = 0.0;
+    c.bench_function(
+        "c-abi/controller ME fmi3SetTime + SetContinuousStates + SetFloat64(pose) + GetFloat64(u1, u2) + GetContinuousStateDerivatives",
+        |b| {
+            b.iter(|| unsafe {
+                assert_eq!((ctrl3.set_time)(k3, t), OK);
+                assert_eq!(
+                    (ctrl3.set_continuous_states)(k3, black_box(xc.as_ptr()), nx),
+                    OK
+                );
+                assert_eq!(ctrl3.set(k3, &pose_c, &pose), OK);
+                assert_eq!(
+                    (ctrl3.get_float64)(k3, u_c.as_ptr(), 2, u.as_mut_ptr(), 2),
+                    OK
+                );
+                assert_eq!(
+                    (ctrl3.get_continuous_state_derivatives)(k3, dxc.as_mut_ptr(), nx),
+                    OK
+                );
+                t += 1e-4;
+            })
+        },
+    );
+    unsafe {
+        (plant3.free_instance)(p3);
+        (ctrl3.free_instance)(k3);
     }
 }
 
