@@ -71,27 +71,20 @@ pub unsafe fn update_discrete_states<M: Model>(
     }
 }
 
-/// fmi3CompletedIntegratorStep: never asks for a step event or the end of the simulation.
+/// fmi3CompletedIntegratorStep, with C `bool` results.
 pub unsafe fn completed_integrator_step<M: Model>(
     c: Fmi3Instance,
     _no_set_fmu_state_prior: bool,
     enter_event_mode: *mut bool,
     terminate_simulation: *mut bool,
 ) -> c_int {
-    const F: Function = Function::CompletedIntegratorStep;
     unsafe {
-        with::<M>(c, F, |inst| {
-            let (Some(event), Some(stop)) =
-                (enter_event_mode.as_mut(), terminate_simulation.as_mut())
-            else {
-                return null_arg(inst, F, "enterEventMode or terminateSimulation");
-            };
-            let s = inst.completed_integrator_step();
-            if s == Status::Ok {
-                (*event, *stop) = (false, false);
-            }
-            s
-        })
+        shared::completed_integrator_step::<M, bool>(
+            c,
+            enter_event_mode,
+            terminate_simulation,
+            false,
+        )
     }
 }
 

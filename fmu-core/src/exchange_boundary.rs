@@ -1,7 +1,8 @@
 //! The version-free half of Model Exchange's C boundary: the bodies of the functions whose C
 //! signatures FMI 2.0 and FMI 3.0 share (an instance, a time, a vector of doubles and its
 //! length), each a checked call of the instance's [`crate::exchange`] methods inside the panic
-//! barrier. The functions with version-specific Boolean or event arguments are the layers'.
+//! barrier (CompletedIntegratorStep generic over the version's Boolean). The functions with
+//! version-specific event arguments are the layers'.
 //!
 //! # Safety
 //! As for [`crate::boundary`]: an instance pointer from this model's instantiation, arrays of
@@ -95,6 +96,31 @@ pub unsafe fn get_nominals<M: Model>(c: InstancePtr, x: *mut f64, n: usize) -> c
             n,
             Instance::get_nominals,
         )
+    }
+}
+
+/// CompletedIntegratorStep: never asks for a step event or the end of the simulation. `B` is
+/// the version's Boolean and `no` its false, written to both results only on success.
+pub unsafe fn completed_integrator_step<M: Model, B: Copy>(
+    c: InstancePtr,
+    enter_event_mode: *mut B,
+    terminate_simulation: *mut B,
+    no: B,
+) -> c_int {
+    const F: Function = Function::CompletedIntegratorStep;
+    unsafe {
+        with::<M>(c, F, |inst| {
+            let (Some(event), Some(stop)) =
+                (enter_event_mode.as_mut(), terminate_simulation.as_mut())
+            else {
+                return null_arg(inst, F, "enterEventMode or terminateSimulation");
+            };
+            let s = inst.completed_integrator_step();
+            if s == Status::Ok {
+                (*event, *stop) = (no, no);
+            }
+            s
+        })
     }
 }
 

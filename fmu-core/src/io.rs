@@ -115,7 +115,7 @@ impl<M: Model> Instance<M> {
     /// The reason why `var` (value reference `vr`) may not be set to `value` now, if any.
     fn settable(&self, vr: usize, var: &Variable, value: Value<'_>) -> Option<String> {
         if self.state_position[vr].is_some() && self.states_settable() {
-            return None;
+            return value.as_f64().and_then(|x| var.out_of_range(x));
         }
         let continuous_time = match self.version {
             Version::Fmi2 => "in ContinuousTimeMode only those can be set (FMI 2.0 section 3.2.3)",
