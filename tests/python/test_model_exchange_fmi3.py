@@ -53,6 +53,20 @@ def test_cvode_on_the_fmi3_plant_is_the_co_simulation_build_and_the_fmi2_builds_
     assert np.array_equal(me3, me2)
 
 
+def test_the_fmi3_controller_under_cvode_and_the_fmi3_plant_under_euler_are_the_fmi2_builds_bits():
+    pose = {"x": 0.1, "y": 0.2, "phi": 0.0}
+    states = [d.variable.derivative.name for d in read_model_description(CONTROLLER).derivatives]
+
+    def controller(fmu):
+        r = simulate_fmu(fmu, fmi_type="ModelExchange", relative_tolerance=1e-4, stop_time=0.5, output_interval=0.05,
+                         output=states, start_values=pose)
+        return np.array([r[s][-1] for s in states])
+
+    assert np.array_equal(controller(CONTROLLER3), controller(CONTROLLER))
+    euler = dict(solver="Euler", step_size=1e-3)
+    assert np.array_equal(run(PLANT3, "ModelExchange", **euler), run(PLANT, "ModelExchange", **euler))
+
+
 def test_fmpy_euler_on_the_fmi3_controller_is_the_sampled_controller():
     pose = {"x": 0.1, "y": 0.2, "phi": 0.0}
     md = read_model_description(CONTROLLER3)
