@@ -1,11 +1,13 @@
 //! FMI 2.0 Model Exchange through the raw C ABI of the built FMUs: the table's Model Exchange
 //! rows against section 3.2.3, every function called in every state of a Model Exchange
 //! instance where the standard forbids it, the Model Exchange functions refused on every
-//! Co-Simulation instance, and which FMUs can be instantiated for Model Exchange.
+//! Co-Simulation instance, which FMUs can be instantiated for Model Exchange, bad vectors and
+//! values, and FMU states. Random call sequences are in tests/rust/model_exchange_sequences.rs.
 use std::ffi::c_int;
 
-use fmu_core::{FmiState, Function, Interface};
+use fmu_core::{Function, Interface, states::Version};
 use wmr_fmu_tests::abi::Abi;
+use wmr_fmu_tests::me::{Me, allowed, me2_in};
 use wmr_fmu_tests::raw::{Api, Comp, ERROR, EventInfo, Log, OK, St, Vr, instance_in};
 use wmr_fmu_tests::{IDS, description};
 
@@ -13,57 +15,36 @@ fn plant_vr(name: &str) -> Vr {
     wmr_fmu_tests::vr(&description("wmr_plant"), name)
 }
 
-/// The states of the FMI 2.0 Model Exchange state machine a test drives an instance into.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-enum Me {
-    Instantiated,
-    InitializationMode,
-    EventMode,
-    ContinuousTimeMode,
-    Terminated,
-}
-
-fn to_me(s: FmiState) -> Me {
-    match s {
-        FmiState::Instantiated => Me::Instantiated,
-        FmiState::InitializationMode => Me::InitializationMode,
-        FmiState::EventMode => Me::EventMode,
-        FmiState::ContinuousTimeMode => Me::ContinuousTimeMode,
-        FmiState::Terminated => Me::Terminated,
-        other => unreachable!("{other:?} is no state of a Model Exchange instance"),
-    }
-}
-
-/// The states of a Model Exchange instance in which the table allows `f`.
-fn allowed(f: Function) -> Vec<Me> {
-    if f.interface() == Some(Interface::CoSimulation) {
-        return vec![];
-    }
-    f.allowed()
-        .iter()
-        .filter(|s| Interface::ModelExchange.has(**s))
-        .map(|s| to_me(*s))
-        .collect()
-}
-
 /// Spot checks of the table against FMI 2.0 section 3.2.3.
 #[test]
 fn the_model_exchange_rows_say_what_section_3_2_3_says() {
     use Me::*;
-    assert_eq!(allowed(Function::SetTime), [EventMode, ContinuousTimeMode]);
-    assert_eq!(allowed(Function::SetContinuousStates), [ContinuousTimeMode]);
-    assert_eq!(allowed(Function::NewDiscreteStates), [EventMode]);
-    assert_eq!(allowed(Function::EnterContinuousTimeMode), [EventMode]);
     assert_eq!(
-        allowed(Function::CompletedIntegratorStep),
+        allowed(Version::Fmi2, Function::SetTime),
+        [EventMode, ContinuousTimeMode]
+    );
+    assert_eq!(
+        allowed(Version::Fmi2, Function::SetContinuousStates),
         [ContinuousTimeMode]
     );
     assert_eq!(
-        allowed(Function::GetDerivatives),
+        allowed(Version::Fmi2, Function::NewDiscreteStates),
+        [EventMode]
+    );
+    assert_eq!(
+        allowed(Version::Fmi2, Function::EnterContinuousTimeMode),
+        [EventMode]
+    );
+    assert_eq!(
+        allowed(Version::Fmi2, Function::CompletedIntegratorStep),
+        [ContinuousTimeMode]
+    );
+    assert_eq!(
+        allowed(Version::Fmi2, Function::GetDerivatives),
         [EventMode, ContinuousTimeMode, Terminated]
     );
     assert_eq!(
-        allowed(Function::GetContinuousStates),
+        allowed(Version::Fmi2, Function::GetContinuousStates),
         [
             InitializationMode,
             EventMode,
@@ -72,15 +53,15 @@ fn the_model_exchange_rows_say_what_section_3_2_3_says() {
         ]
     );
     assert_eq!(
-        allowed(Function::GetNominalsOfContinuousStates),
+        allowed(Version::Fmi2, Function::GetNominalsOfContinuousStates),
         [Instantiated, EventMode, ContinuousTimeMode, Terminated]
     );
     assert_eq!(
-        allowed(Function::Terminate),
+        allowed(Version::Fmi2, Function::Terminate),
         [EventMode, ContinuousTimeMode]
     );
     assert_eq!(
-        allowed(Function::GetReal),
+        allowed(Version::Fmi2, Function::GetReal),
         [
             InitializationMode,
             Terminated,
@@ -88,7 +69,7 @@ fn the_model_exchange_rows_say_what_section_3_2_3_says() {
             ContinuousTimeMode
         ]
     );
-    assert!(allowed(Function::DoStep).is_empty());
+    assert!(allowed(Version::Fmi2, Function::DoStep).is_empty());
 }
 
 type Call = fn(&Api, Comp, Vr) -> c_int;
@@ -146,27 +127,6 @@ fn calls() -> Vec<(Function, Call)> {
     ]
 }
 
-/// A fresh Model Exchange instance of the FMU of `api` driven legally into `st`.
-fn me_instance_in(api: &Api, log: &Log, st: Me) -> Comp {
-    let cb = log.callbacks();
-    let c = api.new_instance_of(0, c"me", &cb, false);
-    assert!(!c.is_null(), "{:?}", log.take());
-    if st >= Me::InitializationMode {
-        api.enter_init(c);
-    }
-    if st >= Me::EventMode {
-        assert_eq!(unsafe { (api.exit_initialization_mode)(c) }, OK);
-    }
-    if st >= Me::ContinuousTimeMode {
-        assert_eq!(unsafe { (api.enter_continuous_time_mode)(c) }, OK);
-    }
-    if st >= Me::Terminated {
-        assert_eq!(unsafe { (api.terminate)(c) }, OK);
-    }
-    log.take();
-    c
-}
-
 /// Every function called in every state of a Model Exchange instance where the standard
 /// forbids it: fmi2Error, a log line naming the function, nothing changed, and the instance
 /// still does what the standard allows next.
@@ -183,9 +143,9 @@ fn forbidden_calls_are_refused_in_every_model_exchange_state() {
         Me::ContinuousTimeMode,
         Me::Terminated,
     ] {
-        let c = me_instance_in(&api, &log, st);
+        let c = me2_in(&api, &log, st);
         for (f, call) in calls() {
-            if allowed(f).contains(&st) {
+            if allowed(Version::Fmi2, f).contains(&st) {
                 continue;
             }
             let before = api
@@ -269,7 +229,7 @@ fn model_exchange_is_the_plants_and_the_controllers_and_refused_elsewhere() {
 fn bad_vectors_and_values_are_refused_and_change_nothing() {
     let api = Api::of("wmr_plant");
     let log = Log::default();
-    let c = me_instance_in(&api, &log, Me::ContinuousTimeMode);
+    let c = me2_in(&api, &log, Me::ContinuousTimeMode);
     let before = api.serialized(c).unwrap();
     type Case<'a> = (&'a str, Box<dyn Fn() -> c_int + 'a>);
     let cases: Vec<Case> = vec![
@@ -356,7 +316,7 @@ fn a_co_simulation_state_is_refused_by_a_model_exchange_instance() {
     let log = Log::default();
     let cs = instance_in(&api, &log, St::StepComplete);
     let bytes = api.serialized(cs).unwrap();
-    let me = me_instance_in(&api, &log, Me::ContinuousTimeMode);
+    let me = me2_in(&api, &log, Me::ContinuousTimeMode);
     let before = api.serialized(me).unwrap();
     let mut state = std::ptr::null_mut();
     let read =
@@ -388,7 +348,7 @@ fn the_controllers_states_round_trip_and_a_bad_one_is_named() {
         .len();
     assert_eq!(nx, 995);
     let log = Log::default();
-    let c = me_instance_in(&api, &log, Me::ContinuousTimeMode);
+    let c = me2_in(&api, &log, Me::ContinuousTimeMode);
     let (mut x, mut dx) = (vec![0.0; nx], vec![0.0; nx]);
     assert_eq!(
         unsafe { (api.get_continuous_states)(c, x.as_mut_ptr(), nx) },
@@ -462,334 +422,13 @@ fn the_controllers_states_round_trip_and_a_bad_one_is_named() {
     unsafe { (api.free_instance)(c) };
 }
 
-/// The calls a hostile Model Exchange importer makes, with hostile arguments.
-#[derive(Debug, Clone)]
-enum MeOp {
-    Setup,
-    EnterInit,
-    ExitInit,
-    Terminate,
-    Reset,
-    SetInput(f64),
-    GetOutputs,
-    EnterEventMode,
-    NewDiscreteStates,
-    EnterContinuousTimeMode,
-    CompletedIntegratorStep,
-    SetTime(f64),
-    /// The states [x, y, phi, v, omega] with one of them replaced, and the count nx.
-    SetStates(usize, f64, usize),
-    GetStates(usize),
-    GetDerivatives(usize),
-    GetNominals(usize),
-    GetEventIndicators(usize),
-    DoStep,
-    SaveState,
-    RestoreState,
-}
-
-fn hostile() -> impl Strategy<Value = f64> {
-    prop_oneof![
-        Just(f64::NAN),
-        Just(f64::INFINITY),
-        Just(-f64::MAX),
-        Just(1e12),
-        Just(-0.0),
-        -10.0..10.0,
-    ]
-}
-
-fn me_op() -> impl Strategy<Value = MeOp> {
-    let n = prop_oneof![Just(5usize), 0..8usize];
-    prop_oneof![
-        Just(MeOp::Setup),
-        Just(MeOp::EnterInit),
-        Just(MeOp::ExitInit),
-        Just(MeOp::Terminate),
-        Just(MeOp::Reset),
-        // Voltages a solver may see, and NaN or infinity (a voltage near f64::MAX makes
-        // eq. (4) overflow: the derivatives' refusal of that is tested above).
-        prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(1e12), -30.0..30.0]
-            .prop_map(MeOp::SetInput),
-        Just(MeOp::GetOutputs),
-        Just(MeOp::EnterEventMode),
-        Just(MeOp::NewDiscreteStates),
-        Just(MeOp::EnterContinuousTimeMode),
-        Just(MeOp::CompletedIntegratorStep),
-        hostile().prop_map(MeOp::SetTime),
-        (0..5usize, hostile(), n.clone()).prop_map(|(k, v, n)| MeOp::SetStates(k, v, n)),
-        n.clone().prop_map(MeOp::GetStates),
-        n.clone().prop_map(MeOp::GetDerivatives),
-        n.clone().prop_map(MeOp::GetNominals),
-        prop_oneof![Just(0usize), 1..3usize].prop_map(MeOp::GetEventIndicators),
-        Just(MeOp::DoStep),
-        Just(MeOp::SaveState),
-        Just(MeOp::RestoreState),
-    ]
-}
-
-use proptest::prelude::*;
-
-/// One sequence on a fresh Model Exchange instance of the plant: every call's status is the
-/// one the table and the arguments call for (an oracle that tracks the state), a refused call
-/// changes nothing, no call is fatal, the states read back are the ones set, and the instance
-/// resets and initialises again at the end.
-fn run_me_sequence(api: &Api, ops: &[MeOp]) -> Result<(), TestCaseError> {
-    use Me::*;
-    let log = Log::default();
-    let cb = log.callbacks();
-    let c = api.new_instance_of(0, c"me", &cb, true);
-    prop_assert!(!c.is_null());
-    let (u1, outputs) = (plant_vr("u1"), [plant_vr("x"), plant_vr("omega")]);
-    let mut st = Instantiated;
-    let mut x = [0.1, 0.2, 0.0, 0.0, 0.0];
-    let mut saved: Option<(wmr_fmu_tests::raw::State, Me, [f64; 5])> = None;
-    let table = |f: Function, st: Me| allowed(f).contains(&st);
-    for op in ops {
-        let before = api.serialized(c);
-        let (f, status, ok) = unsafe {
-            match *op {
-                MeOp::Setup => {
-                    let ok = st == Instantiated;
-                    (
-                        Function::SetupExperiment,
-                        (api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0),
-                        ok,
-                    )
-                }
-                MeOp::EnterInit => (
-                    Function::EnterInitializationMode,
-                    (api.enter_initialization_mode)(c),
-                    st == Instantiated,
-                ),
-                MeOp::ExitInit => (
-                    Function::ExitInitializationMode,
-                    (api.exit_initialization_mode)(c),
-                    st == InitializationMode,
-                ),
-                MeOp::Terminate => (
-                    Function::Terminate,
-                    (api.terminate)(c),
-                    table(Function::Terminate, st),
-                ),
-                MeOp::Reset => (Function::Reset, (api.reset)(c), true),
-                MeOp::SetInput(v) => (
-                    Function::SetReal,
-                    api.set(c, &[u1], &[v]),
-                    table(Function::SetReal, st) && v.is_finite(),
-                ),
-                MeOp::GetOutputs => (
-                    Function::GetReal,
-                    api.get(c, &outputs).0,
-                    table(Function::GetReal, st),
-                ),
-                MeOp::EnterEventMode => (
-                    Function::EnterEventMode,
-                    (api.enter_event_mode)(c),
-                    table(Function::EnterEventMode, st),
-                ),
-                MeOp::NewDiscreteStates => {
-                    let mut info = EventInfo {
-                        new_discrete_states_needed: 7,
-                        ..Default::default()
-                    };
-                    let s = (api.new_discrete_states)(c, &mut info);
-                    if s == OK {
-                        prop_assert_eq!(info, EventInfo::default());
-                    }
-                    (
-                        Function::NewDiscreteStates,
-                        s,
-                        table(Function::NewDiscreteStates, st),
-                    )
-                }
-                MeOp::EnterContinuousTimeMode => (
-                    Function::EnterContinuousTimeMode,
-                    (api.enter_continuous_time_mode)(c),
-                    table(Function::EnterContinuousTimeMode, st),
-                ),
-                MeOp::CompletedIntegratorStep => {
-                    let (mut e, mut t) = (7, 7);
-                    let s = (api.completed_integrator_step)(c, 1, &mut e, &mut t);
-                    if s == OK {
-                        prop_assert_eq!((e, t), (0, 0));
-                    }
-                    (
-                        Function::CompletedIntegratorStep,
-                        s,
-                        table(Function::CompletedIntegratorStep, st),
-                    )
-                }
-                MeOp::SetTime(t) => (
-                    Function::SetTime,
-                    (api.set_time)(c, t),
-                    table(Function::SetTime, st) && t.is_finite(),
-                ),
-                MeOp::SetStates(k, v, n) => {
-                    let mut y = x;
-                    y[k] = v;
-                    let ok = table(Function::SetContinuousStates, st)
-                        && n == 5
-                        && v.is_finite()
-                        && v.abs() <= 1e9;
-                    let s = (api.set_continuous_states)(c, y.as_ptr(), n);
-                    if s == OK {
-                        x = y;
-                    }
-                    (Function::SetContinuousStates, s, ok)
-                }
-                MeOp::GetStates(n) => {
-                    let mut y = [f64::NAN; 8];
-                    let s = (api.get_continuous_states)(c, y.as_mut_ptr(), n);
-                    if s == OK {
-                        prop_assert_eq!(&y[..5], &x[..]);
-                    }
-                    (
-                        Function::GetContinuousStates,
-                        s,
-                        table(Function::GetContinuousStates, st) && n == 5,
-                    )
-                }
-                MeOp::GetDerivatives(n) => {
-                    let mut y = [f64::NAN; 8];
-                    let s = (api.get_derivatives)(c, y.as_mut_ptr(), n);
-                    if s == OK {
-                        prop_assert!(y[..5].iter().all(|d| d.is_finite()));
-                    }
-                    (
-                        Function::GetDerivatives,
-                        s,
-                        table(Function::GetDerivatives, st) && n == 5,
-                    )
-                }
-                MeOp::GetNominals(n) => {
-                    let mut y = [0.0; 8];
-                    let s = (api.get_nominals_of_continuous_states)(c, y.as_mut_ptr(), n);
-                    (
-                        Function::GetNominalsOfContinuousStates,
-                        s,
-                        table(Function::GetNominalsOfContinuousStates, st) && n == 5,
-                    )
-                }
-                MeOp::GetEventIndicators(n) => {
-                    let mut z = [0.0; 3];
-                    let s = (api.get_event_indicators)(c, z.as_mut_ptr(), n);
-                    (
-                        Function::GetEventIndicators,
-                        s,
-                        table(Function::GetEventIndicators, st) && n == 0,
-                    )
-                }
-                MeOp::DoStep => (Function::DoStep, api.step(c, 0.0, 1e-3), false),
-                MeOp::SaveState => {
-                    let mut s_ptr = std::ptr::null_mut();
-                    let s = (api.get_fmu_state)(c, &mut s_ptr);
-                    if s == OK {
-                        if let Some((mut old, _, _)) = saved.take() {
-                            prop_assert_eq!((api.free_fmu_state)(c, &mut old), OK);
-                        }
-                        saved = Some((s_ptr, st, x));
-                    }
-                    (Function::GetFMUstate, s, true)
-                }
-                MeOp::RestoreState => match saved {
-                    Some((s_ptr, at, states)) => {
-                        let s = (api.set_fmu_state)(c, s_ptr);
-                        if s == OK {
-                            (st, x) = (at, states);
-                        }
-                        (Function::SetFMUstate, s, true)
-                    }
-                    None => continue,
-                },
-            }
-        };
-        let lines = log.take();
-        prop_assert_eq!(
-            status,
-            if ok { OK } else { ERROR },
-            "{} ({:?}) in {:?}: {:?}",
-            f.name(),
-            op,
-            st,
-            lines
-        );
-        if status == OK {
-            st = match (op, st) {
-                (MeOp::EnterInit, _) => InitializationMode,
-                (MeOp::ExitInit, _) => EventMode,
-                (MeOp::Terminate, _) => Terminated,
-                (MeOp::Reset, _) => {
-                    x = [0.1, 0.2, 0.0, 0.0, 0.0];
-                    Instantiated
-                }
-                (MeOp::EnterEventMode, _) => EventMode,
-                (MeOp::EnterContinuousTimeMode, _) => ContinuousTimeMode,
-                (MeOp::RestoreState, _) => st,
-                (_, s) => s,
-            };
-        } else if !matches!(op, MeOp::SaveState | MeOp::RestoreState) {
-            prop_assert_eq!(
-                api.serialized(c),
-                before,
-                "{:?} in {:?} changed the instance",
-                op,
-                st
-            );
-        }
-    }
-    if let Some((mut s_ptr, _, _)) = saved {
-        prop_assert_eq!(unsafe { (api.free_fmu_state)(c, &mut s_ptr) }, OK);
-    }
-    prop_assert_eq!(unsafe { (api.reset)(c) }, OK);
-    api.enter_init(c);
-    prop_assert_eq!(unsafe { (api.exit_initialization_mode)(c) }, OK);
-    unsafe { (api.free_instance)(c) };
-    Ok(())
-}
-
-#[test]
-fn random_model_exchange_sequences_never_break_an_instance() {
-    use proptest::test_runner::{RngAlgorithm, TestRng, TestRunner};
-    let api = Api::of("wmr_plant");
-    let cases: u32 = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(128);
-    // A legal start half of the time, so sequences reach Continuous-Time Mode.
-    let prefix = [
-        MeOp::Setup,
-        MeOp::EnterInit,
-        MeOp::ExitInit,
-        MeOp::EnterContinuousTimeMode,
-    ];
-    let strategy =
-        (any::<bool>(), proptest::collection::vec(me_op(), 1..40)).prop_map(move |(legal, ops)| {
-            if legal {
-                prefix.iter().cloned().chain(ops).collect::<Vec<_>>()
-            } else {
-                ops
-            }
-        });
-    let config = ProptestConfig {
-        cases,
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    };
-    let mut runner =
-        TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &[11; 32]));
-    runner
-        .run(&strategy, |ops| run_me_sequence(&api, &ops))
-        .unwrap();
-}
-
 /// An FMU state serialised in Continuous-Time Mode, after the solver moved the states and the
 /// time, brings back exactly that instance: the same bytes, states, derivatives and mode.
 #[test]
 fn a_serialised_model_exchange_state_round_trips() {
     let api = Api::of("wmr_plant");
     let log = Log::default();
-    let c = me_instance_in(&api, &log, Me::ContinuousTimeMode);
+    let c = me2_in(&api, &log, Me::ContinuousTimeMode);
     let u = [plant_vr("u1"), plant_vr("u2")];
     assert_eq!(api.set(c, &u, &[3.0, 2.0]), OK);
     let x = [1.0, 2.0, 0.5, 0.4, 0.1];

@@ -10,7 +10,7 @@ use std::ffi::c_int;
 
 use fmu_core::{FmiState, Function, Interface, states::Version};
 use wmr_fmu_tests::abi::Abi;
-use wmr_fmu_tests::me3::{CALLED, Me, allowed, call, count, me_in, nx, update, vector};
+use wmr_fmu_tests::me::{CALLED, Me, allowed, call, count, me3_in, nx, update, vector};
 use wmr_fmu_tests::raw::Api;
 use wmr_fmu_tests::raw3::{Api3, DISCARD, ERROR, Log3, OK};
 use wmr_fmu_tests::{IDS, description, vr};
@@ -23,14 +23,20 @@ type Case<'a> = (&'static str, Box<dyn Fn() -> c_int + 'a>);
 #[test]
 fn the_fmi3_model_exchange_rows_say_what_fmi3_says() {
     use Me::*;
-    assert_eq!(allowed(Function::SetTime), [ContinuousTimeMode]);
-    assert_eq!(allowed(Function::EnterEventMode), [ContinuousTimeMode]);
+    assert_eq!(
+        allowed(Version::Fmi3, Function::SetTime),
+        [ContinuousTimeMode]
+    );
+    assert_eq!(
+        allowed(Version::Fmi3, Function::EnterEventMode),
+        [ContinuousTimeMode]
+    );
     assert_eq!(
         Function::SetTime.allowed_in(Version::Fmi2),
         [FmiState::EventMode, FmiState::ContinuousTimeMode]
     );
     assert_eq!(
-        allowed(Function::GetDerivatives),
+        allowed(Version::Fmi3, Function::GetDerivatives),
         [
             InitializationMode,
             EventMode,
@@ -39,7 +45,7 @@ fn the_fmi3_model_exchange_rows_say_what_fmi3_says() {
         ]
     );
     assert_eq!(
-        allowed(Function::GetNominalsOfContinuousStates),
+        allowed(Version::Fmi3, Function::GetNominalsOfContinuousStates),
         [
             InitializationMode,
             EventMode,
@@ -48,15 +54,18 @@ fn the_fmi3_model_exchange_rows_say_what_fmi3_says() {
         ]
     );
     assert_eq!(
-        allowed(Function::GetNumberOfContinuousStates),
+        allowed(Version::Fmi3, Function::GetNumberOfContinuousStates),
         [Instantiated, EventMode]
     );
-    assert_eq!(allowed(Function::NewDiscreteStates), [EventMode]);
     assert_eq!(
-        allowed(Function::Terminate),
+        allowed(Version::Fmi3, Function::NewDiscreteStates),
+        [EventMode]
+    );
+    assert_eq!(
+        allowed(Version::Fmi3, Function::Terminate),
         [EventMode, ContinuousTimeMode]
     );
-    let mut set = allowed(Function::SetReal);
+    let mut set = allowed(Version::Fmi3, Function::SetReal);
     set.sort();
     assert_eq!(
         set,
@@ -67,7 +76,7 @@ fn the_fmi3_model_exchange_rows_say_what_fmi3_says() {
             ContinuousTimeMode
         ]
     );
-    assert!(allowed(Function::DoStep).is_empty());
+    assert!(allowed(Version::Fmi3, Function::DoStep).is_empty());
     assert_eq!(
         Function::NewDiscreteStates.name_in(Version::Fmi3),
         "fmi3UpdateDiscreteStates"
@@ -90,10 +99,10 @@ fn forbidden_calls_are_refused_in_every_fmi3_model_exchange_state() {
         let log = Log3::default();
         let mut checked = 0;
         for st in Me::ALL {
-            let c = me_in(&api, &log, st);
+            let c = me3_in(&api, &log, st);
             let before = api.serialized(c).expect("fmi3GetFMUState in every state");
             for f in CALLED {
-                if allowed(f).contains(&st) {
+                if allowed(Version::Fmi3, f).contains(&st) {
                     continue;
                 }
                 assert_eq!(call(&api, c, f, input, n), ERROR, "{id}: {f:?} in {st:?}");
@@ -193,7 +202,7 @@ fn fmi3_states_values_and_pointers_in_continuous_time_mode() {
     let api = Api3::of("wmr_plant");
     let md = description("wmr_plant");
     let log = Log3::default();
-    let c = me_in(&api, &log, Me::EventMode);
+    let c = me3_in(&api, &log, Me::EventMode);
     assert_eq!(update(&api, c), (OK, [false; 5], 0.0));
     assert_eq!(unsafe { (api.enter_continuous_time_mode)(c) }, OK);
     let (x, v, u1) = (vr(&md, "x"), vr(&md, "v"), vr(&md, "u1"));
@@ -374,7 +383,7 @@ fn the_fmi3_controller_is_the_fmi2_controller_and_its_state_round_trips() {
     let log3 = Log3::default();
     let log2 = wmr_fmu_tests::raw::Log::default();
     let cb = log2.callbacks();
-    let c3 = me_in(&api3, &log3, Me::EventMode);
+    let c3 = me3_in(&api3, &log3, Me::EventMode);
     let c2 = api2.new_instance_of(0, c"me2", &cb, false);
     api2.enter_init(c2);
     assert_eq!(unsafe { (api2.exit_initialization_mode)(c2) }, OK);
@@ -409,7 +418,7 @@ fn the_fmi3_controller_is_the_fmi2_controller_and_its_state_round_trips() {
     assert!(dx3.iter().any(|d| *d != 0.0));
     // Serialised in Continuous-Time Mode and loaded into a fresh instance in Instantiated.
     let bytes = api3.serialized(c3).unwrap();
-    let fresh = me_in(&api3, &log3, Me::Instantiated);
+    let fresh = me3_in(&api3, &log3, Me::Instantiated);
     api3.restore(fresh, &bytes);
     assert_eq!(api3.serialized(fresh).unwrap(), bytes);
     assert_eq!(vector(&api3, fresh, Function::GetDerivatives, n), (OK, dx3));

@@ -2,10 +2,10 @@
 //! archive, each status checked against an oracle of FMI 3.0's state machine, its bound on
 //! fmi3SetTime and the model's refusal of states (fmi3Discard), with "a refused call changes
 //! nothing" and "nothing is fatal".
-use fmu_core::{FmiState, Function};
+use fmu_core::{FmiState, Function, states::Version};
 use proptest::prelude::*;
 use wmr_fmu_tests::abi::Abi;
-use wmr_fmu_tests::me3::{CALLED, Me, allowed, call, vector};
+use wmr_fmu_tests::me::{CALLED, Me, allowed, call, vector};
 use wmr_fmu_tests::raw3::{Api3, DISCARD, ERROR, Log3, OK};
 use wmr_fmu_tests::{description, vr};
 
@@ -71,7 +71,7 @@ fn run_sequence(api: &Api3, ops: &[Op]) -> Result<(), TestCaseError> {
             Op::Call(f) => {
                 let reads_states =
                     matches!(f, Function::GetContinuousStates | Function::GetDerivatives);
-                let ok = allowed(*f).contains(&o.state)
+                let ok = allowed(Version::Fmi3, *f).contains(&o.state)
                     && !(reads_states && o.state == Me::Terminated && !o.model);
                 let s = call(api, c, *f, u1, 5);
                 let mut n = o;

@@ -28,7 +28,7 @@ macro_rules! c_api {
 }
 
 pub mod abi;
-pub mod me3;
+pub mod me;
 pub mod raw3;
 
 /// The model identifiers of the built FMUs.

@@ -1,7 +1,7 @@
-//! FMI 3.0 Model Exchange instances of the raw ABI ([`crate::raw3::Api3`]) for the tests that
-//! drive them (tests/rust/model_exchange3.rs, tests/rust/model_exchange3_sequences.rs): the
-//! states a test drives an instance into, the table's FMI 3.0 column for them, and one call of
-//! each function with valid arguments. Like [`crate::raw3`], the helpers hand instance pointers to
+//! Model Exchange instances of the raw ABIs ([`crate::raw::Api`], [`crate::raw3::Api3`]) for the
+//! tests that drive them (tests/rust/model_exchange*.rs): the states a test drives an instance
+//! into, the table's column of each version for them, and (FMI 3.0) one call of each function
+//! with valid arguments. Like [`crate::raw3`], the helpers hand instance pointers to
 //! the FMU unchecked on purpose.
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
@@ -10,9 +10,11 @@ use std::ffi::c_int;
 use fmu_core::{FmiState, Function, Interface, states::Version};
 
 use crate::description;
+use crate::raw::{self, Api, Comp};
 use crate::raw3::{Api3, Inst, Log3, OK, Vr};
 
-/// The states of the FMI 3.0 Model Exchange state machine a test drives an instance into.
+/// The states of the Model Exchange state machine (the same five in both versions) a test drives
+/// an instance into.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Me {
     Instantiated,
@@ -53,12 +55,12 @@ impl Me {
     }
 }
 
-/// The states of an FMI 3.0 Model Exchange instance in which the table allows `f`.
-pub fn allowed(f: Function) -> Vec<Me> {
+/// The states of a Model Exchange instance of version `v` in which the table allows `f`.
+pub fn allowed(v: Version, f: Function) -> Vec<Me> {
     if f.interface() == Some(Interface::CoSimulation) {
         return vec![];
     }
-    f.allowed_in(Version::Fmi3)
+    f.allowed_in(v)
         .iter()
         .filter(|s| Interface::ModelExchange.has(**s))
         .map(|s| Me::of(*s))
@@ -74,8 +76,30 @@ pub fn nx(id: &str) -> usize {
         .map_or(0, |d| d.unknowns.len())
 }
 
-/// A fresh Model Exchange instance of `api` driven legally into `st` (loggingOn = true).
-pub fn me_in(api: &Api3, log: &Log3, st: Me) -> Inst {
+/// A fresh FMI 2.0 Model Exchange instance of the FMU of `api` driven legally into `st`.
+pub fn me2_in(api: &Api, log: &raw::Log, st: Me) -> Comp {
+    let cb = log.callbacks();
+    let c = api.new_instance_of(0, c"me", &cb, false);
+    assert!(!c.is_null(), "{:?}", log.take());
+    if st >= Me::InitializationMode {
+        api.enter_init(c);
+    }
+    if st >= Me::EventMode {
+        assert_eq!(unsafe { (api.exit_initialization_mode)(c) }, OK);
+    }
+    if st >= Me::ContinuousTimeMode {
+        assert_eq!(unsafe { (api.enter_continuous_time_mode)(c) }, OK);
+    }
+    if st >= Me::Terminated {
+        assert_eq!(unsafe { (api.terminate)(c) }, OK);
+    }
+    log.take();
+    c
+}
+
+/// A fresh FMI 3.0 Model Exchange instance of `api` driven legally into `st` (loggingOn =
+/// true).
+pub fn me3_in(api: &Api3, log: &Log3, st: Me) -> Inst {
     let c = api.new_me_instance(c"me3", log);
     assert!(!c.is_null(), "{:?}", log.take());
     if st >= Me::InitializationMode {
