@@ -349,7 +349,7 @@ pub fn boolean_status<M: Model>(inst: &mut Instance<M>, kind: c_int, out: &mut b
 pub unsafe fn get_real_status<M: Model>(c: Fmi2Component, kind: c_int, out: *mut f64) -> c_int {
     const F: Function = Function::GetRealStatus;
     unsafe {
-        with::<M>(c, F, |inst| match out.as_mut() {
+        with::<M>(c, F, |inst| match fmu_core::boundary::out(out) {
             Some(o) => real_status(inst, kind, o),
             None => null_arg(inst, F, "value"),
         })
@@ -363,7 +363,7 @@ pub unsafe fn get_boolean_status<M: Model>(
 ) -> c_int {
     const F: Function = Function::GetBooleanStatus;
     unsafe {
-        with::<M>(c, F, |inst| match out.as_mut() {
+        with::<M>(c, F, |inst| match fmu_core::boundary::out(out) {
             Some(o) => {
                 let mut b = false;
                 let s = boolean_status(inst, kind, &mut b);

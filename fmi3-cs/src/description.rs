@@ -113,9 +113,9 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
             dependencies: Some(deps.iter().map(|&d| d as u32).collect()),
         })
         .collect();
-    // FMI 3.0 section 2.4 (ModelStructure): the derivatives in the order of the state vector, each depending on every
-    // known (the attribute left out); without Model Exchange there are none to list (a
-    // Co-Simulation importer ignores them without directional derivatives anyway).
+    // FMI 3.0 section 2.4 (ModelStructure): the derivatives in the order of the state vector,
+    // each depending on every known (the attribute left out); without Model Exchange there are
+    // none to list (a Co-Simulation importer ignores them without directional derivatives).
     let continuous_state_derivatives = states
         .iter()
         .filter(|_| M::MODEL_EXCHANGE)

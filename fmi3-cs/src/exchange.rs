@@ -8,7 +8,7 @@
 
 use std::ffi::c_int;
 
-use fmu_core::boundary::{null_arg, with, with_named};
+use fmu_core::boundary::{null_arg, out, with, with_named};
 use fmu_core::exchange_boundary as shared;
 use fmu_core::states::{Function, Interface};
 use fmu_core::{Model, Status};
@@ -40,31 +40,28 @@ pub unsafe fn update_discrete_states<M: Model>(
     next_event_time: *mut f64,
 ) -> c_int {
     const F: Function = Function::NewDiscreteStates;
+    const RESULTS: &str = "discreteStatesNeedUpdate, terminateSimulation, nominalsOfContinuousStatesChanged, valuesOfContinuousStatesChanged, nextEventTimeDefined or nextEventTime (NULL or misaligned)";
     unsafe {
         with::<M>(c, F, |inst| {
             if inst.interface() == Interface::CoSimulation {
                 return not_provided(inst, "fmi3UpdateDiscreteStates", NO_EVENT_MODE);
             }
-            let flags = [
-                discrete_states_need_update,
-                terminate_simulation,
-                nominals_changed,
-                values_changed,
-                next_event_time_defined,
-            ];
-            if flags.iter().any(|p| p.is_null()) || next_event_time.is_null() {
-                return null_arg(
-                    inst,
-                    F,
-                    "discreteStatesNeedUpdate, terminateSimulation, nominalsOfContinuousStatesChanged, valuesOfContinuousStatesChanged, nextEventTimeDefined or nextEventTime",
-                );
-            }
+            let (Some(a), Some(b), Some(d), Some(e), Some(g), Some(next)) = (
+                out(discrete_states_need_update),
+                out(terminate_simulation),
+                out(nominals_changed),
+                out(values_changed),
+                out(next_event_time_defined),
+                out(next_event_time),
+            ) else {
+                return null_arg(inst, F, RESULTS);
+            };
             let s = inst.new_discrete_states();
             if s == Status::Ok {
-                for p in flags {
+                for p in [a, b, d, e, g] {
                     *p = false;
                 }
-                *next_event_time = 0.0;
+                *next = 0.0;
             }
             s
         })
@@ -92,12 +89,12 @@ pub unsafe fn completed_integrator_step<M: Model>(
 pub unsafe fn get_number_of<M: Model>(c: Fmi3Instance, f: Function, n: *mut usize) -> c_int {
     unsafe {
         with::<M>(c, f, |inst| {
-            let Some(out) = n.as_mut() else {
-                return null_arg(inst, f, "the count");
+            let Some(n) = out(n) else {
+                return null_arg(inst, f, "the count (NULL or misaligned)");
             };
             match inst.get_number_of(f) {
                 Ok(count) => {
-                    *out = count;
+                    *n = count;
                     Status::Ok
                 }
                 Err(s) => s,

@@ -17,7 +17,7 @@ use std::ffi::{c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use fmu_core::access::CValue;
-use fmu_core::boundary::{cstr, into_component, null_arg, slice, slice_mut, with, with_named};
+use fmu_core::boundary::{cstr, into_component, null_arg, out, slice, slice_mut, with, with_named};
 use fmu_core::logger::{LogMessage3, LogSink, Logger};
 use fmu_core::states::{FmiState, Function, Interface, Version};
 use fmu_core::{Instance, Model, Status};
@@ -220,22 +220,23 @@ pub unsafe fn do_step<M: Model>(
     const F: Function = Function::DoStep;
     unsafe {
         with::<M>(c, F, |inst| {
-            if event_handling_needed.is_null()
-                || terminate_simulation.is_null()
-                || early_return.is_null()
-                || last_successful_time.is_null()
-            {
+            let (Some(event), Some(stop), Some(early), Some(last)) = (
+                out(event_handling_needed),
+                out(terminate_simulation),
+                out(early_return),
+                out(last_successful_time),
+            ) else {
                 return null_arg(
                     inst,
                     F,
                     "eventHandlingNeeded, terminateSimulation, earlyReturn or lastSuccessfulTime",
                 );
-            }
+            };
             let s = inst.do_step(t, h);
-            *event_handling_needed = false;
-            *early_return = false;
-            *terminate_simulation = inst.terminated();
-            *last_successful_time = inst.last_successful_time();
+            *event = false;
+            *early = false;
+            *stop = inst.terminated();
+            *last = inst.last_successful_time();
             s
         })
     }

@@ -122,6 +122,16 @@ pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     }
 }
 
+/// The value a C output argument points to; `None` when the pointer is NULL or misaligned for
+/// `T` (writing through it would be undefined).
+pub unsafe fn out<'a, T>(p: *mut T) -> Option<&'a mut T> {
+    if p.is_null() || !(p as usize).is_multiple_of(std::mem::align_of::<T>()) {
+        None
+    } else {
+        Some(unsafe { &mut *p })
+    }
+}
+
 pub fn null_arg<M: Model>(inst: &mut Instance<M>, func: Function, what: &str) -> Status {
     inst.fail(Status::Error, inst.name(func), &format!("{what} is NULL"))
 }

@@ -12,7 +12,7 @@
 
 use std::ffi::c_int;
 
-use crate::boundary::{InstancePtr, null_arg, slice, slice_mut, with};
+use crate::boundary::{InstancePtr, null_arg, out, slice, slice_mut, with};
 use crate::instance::Instance;
 use crate::model::Model;
 use crate::states::Function;
@@ -110,8 +110,7 @@ pub unsafe fn completed_integrator_step<M: Model, B: Copy>(
     const F: Function = Function::CompletedIntegratorStep;
     unsafe {
         with::<M>(c, F, |inst| {
-            let (Some(event), Some(stop)) =
-                (enter_event_mode.as_mut(), terminate_simulation.as_mut())
+            let (Some(event), Some(stop)) = (out(enter_event_mode), out(terminate_simulation))
             else {
                 return null_arg(inst, F, "enterEventMode or terminateSimulation");
             };
