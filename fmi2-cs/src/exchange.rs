@@ -21,7 +21,7 @@ pub unsafe fn new_discrete_states<M: Model>(c: Fmi2Component, info: *mut EventIn
         with::<M>(c, F, |inst| {
             if info.is_null() || !(info as usize).is_multiple_of(std::mem::align_of::<EventInfo>())
             {
-                return null_arg(inst, F, "fmi2EventInfo (NULL or misaligned)");
+                return null_arg(inst, F, "fmi2EventInfo");
             }
             let s = inst.new_discrete_states();
             if s == Status::Ok {

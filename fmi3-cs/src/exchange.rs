@@ -40,7 +40,7 @@ pub unsafe fn update_discrete_states<M: Model>(
     next_event_time: *mut f64,
 ) -> c_int {
     const F: Function = Function::NewDiscreteStates;
-    const RESULTS: &str = "discreteStatesNeedUpdate, terminateSimulation, nominalsOfContinuousStatesChanged, valuesOfContinuousStatesChanged, nextEventTimeDefined or nextEventTime (NULL or misaligned)";
+    const RESULTS: &str = "discreteStatesNeedUpdate, terminateSimulation, nominalsOfContinuousStatesChanged, valuesOfContinuousStatesChanged, nextEventTimeDefined or nextEventTime";
     unsafe {
         with::<M>(c, F, |inst| {
             if inst.interface() == Interface::CoSimulation {
@@ -90,7 +90,7 @@ pub unsafe fn get_number_of<M: Model>(c: Fmi3Instance, f: Function, n: *mut usiz
     unsafe {
         with::<M>(c, f, |inst| {
             let Some(n) = out(n) else {
-                return null_arg(inst, f, "the count (NULL or misaligned)");
+                return null_arg(inst, f, "the count");
             };
             match inst.get_number_of(f) {
                 Ok(count) => {

@@ -132,8 +132,14 @@ pub unsafe fn out<'a, T>(p: *mut T) -> Option<&'a mut T> {
     }
 }
 
+/// The Error of a pointer argument `what` that is NULL or misaligned for its type (every check
+/// of one, [`slice`], [`slice_mut`] and [`out`], refuses both).
 pub fn null_arg<M: Model>(inst: &mut Instance<M>, func: Function, what: &str) -> Status {
-    inst.fail(Status::Error, inst.name(func), &format!("{what} is NULL"))
+    inst.fail(
+        Status::Error,
+        inst.name(func),
+        &format!("{what} is NULL or misaligned"),
+    )
 }
 
 /// The component handle of a new instance (freed by [`free_instance`]).
@@ -169,7 +175,14 @@ pub unsafe fn set_debug_logging<M: Model>(
             for &p in cats {
                 match cstr(p) {
                     Some(s) => names.push(s),
-                    None => return null_arg(inst, F, "a category name"),
+                    None => {
+                        let name = inst.name(F);
+                        return inst.fail(
+                            Status::Error,
+                            name,
+                            "a category name is NULL or not UTF-8",
+                        );
+                    }
                 }
             }
             inst.set_debug_logging(on, &names)

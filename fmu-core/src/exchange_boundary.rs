@@ -41,7 +41,7 @@ pub unsafe fn set_continuous_states<M: Model>(c: InstancePtr, x: *const f64, n: 
     unsafe {
         with::<M>(c, F, |inst| match slice(x, n) {
             Some(x) => inst.set_continuous_states(x),
-            None => null_arg(inst, F, "the state vector (NULL or misaligned)"),
+            None => null_arg(inst, F, "the state vector"),
         })
     }
 }
@@ -58,7 +58,7 @@ unsafe fn vector<M: Model>(
     unsafe {
         with::<M>(c, f, |inst| match slice_mut(out, n) {
             Some(out) => get(inst, out),
-            None => null_arg(inst, f, "the vector (NULL or misaligned)"),
+            None => null_arg(inst, f, "the vector"),
         })
     }
 }

@@ -259,7 +259,7 @@ fn bad_vectors_and_values_are_refused_and_change_nothing() {
             Box::new(|| unsafe { (api.set_time)(c, f64::INFINITY) }),
         ),
         (
-            "the vector (NULL or misaligned) is NULL",
+            "the vector is NULL or misaligned",
             Box::new(|| unsafe { (api.get_derivatives)(c, std::ptr::null_mut(), 5) }),
         ),
         (

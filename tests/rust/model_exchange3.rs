@@ -254,11 +254,11 @@ fn fmi3_states_values_and_pointers_in_continuous_time_mode() {
             Box::new(|| api.set(c, &[x], &[f64::NAN])),
         ),
         (
-            "the state vector (NULL or misaligned)",
+            "the state vector is NULL or misaligned",
             Box::new(|| unsafe { (api.set_continuous_states)(c, std::ptr::null(), 5) }),
         ),
         (
-            "the vector (NULL or misaligned)",
+            "the vector is NULL or misaligned",
             Box::new(|| unsafe {
                 (api.get_continuous_state_derivatives)(c, std::ptr::null_mut(), 5)
             }),
@@ -288,15 +288,40 @@ fn fmi3_states_values_and_pointers_in_continuous_time_mode() {
         assert!(lines.iter().any(|l| l.contains(want)), "{want}: {lines:?}");
         api.restore(c, &good);
     }
-    // In Event Mode the counts and the iteration answer; NULL results are refused.
+    // In Event Mode the counts and the iteration answer; NULL or misaligned results are refused
+    // (and not written through).
     assert_eq!(unsafe { (api.enter_event_mode)(c) }, OK);
     assert_eq!(
         count(&api, c, Function::GetNumberOfContinuousStates),
         (OK, 5)
     );
+    let in_event_mode = api.serialized(c).unwrap();
+    let mut bytes = [0xAAu8; 16];
+    let misaligned = bytes.as_mut_ptr().wrapping_add(1) as *mut usize;
+    for n in [std::ptr::null_mut(), misaligned] {
+        assert_eq!(
+            unsafe { (api.get_number_of_continuous_states)(c, n) },
+            ERROR
+        );
+        assert!(
+            log.take()
+                .iter()
+                .any(|l| l.contains("the count is NULL or misaligned")),
+        );
+        api.restore(c, &in_event_mode);
+    }
+    assert_eq!(bytes, [0xAA; 16], "a misaligned result was written through");
+    let mut next = [0.0f64; 2];
+    let next = (next.as_mut_ptr() as *mut u8).wrapping_add(3) as *mut f64;
+    let mut flags = [true; 5];
+    let [a, b, d, e, f] = &mut flags;
     assert_eq!(
-        unsafe { (api.get_number_of_continuous_states)(c, std::ptr::null_mut()) },
+        unsafe { (api.update_discrete_states)(c, a, b, d, e, f, next) },
         ERROR
+    );
+    assert_eq!(
+        flags, [true; 5],
+        "results written although the call was refused"
     );
     unsafe { (api.free_instance)(c) };
 }
