@@ -2,7 +2,8 @@
 //! variables ([`Model::Vars`]).
 
 use fmu_core::declaration::{
-    check_table, default_experiment, initial, log_categories, output_dependencies, unit_definitions,
+    check_table, default_experiment, initial, log_categories, output_dependencies, state_roles,
+    unit_definitions,
 };
 use fmu_core::{Model, ModelInfo};
 use fmu_decl::{Kind, OwnedValue, Variable};
@@ -64,18 +65,11 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
     check_table::<M>(table)?;
     let info: &ModelInfo = M::info();
     let states = fmu_decl::continuous_states(table)?;
-    // Per variable: the 1-based index of the state it is the derivative of, and whether it is a
-    // state.
-    let mut state_of = vec![None; table.len()];
-    let mut is_state = vec![false; table.len()];
-    for &(x, d) in &states {
-        state_of[d] = Some(x as u32 + 1);
-        is_state[x] = true;
-    }
+    let (state_of, is_state) = state_roles(table)?;
     let variables = table
         .iter()
         .enumerate()
-        .map(|(i, v)| scalar(v, i as u32, state_of[i]))
+        .map(|(i, v)| scalar(v, i as u32, state_of[i].map(|x| x as u32 + 1)))
         .collect();
     let outputs: Vec<md::Unknown> = output_dependencies(table)?
         .into_iter()

@@ -9,7 +9,8 @@
 //! state vector (`ContinuousStateDerivative`).
 
 use fmu_core::declaration::{
-    check_table, default_experiment, initial, log_categories, output_dependencies, unit_definitions,
+    check_table, default_experiment, initial, log_categories, output_dependencies, state_roles,
+    unit_definitions,
 };
 use fmu_core::{Model, ModelInfo};
 use fmu_decl::{Kind, OwnedValue, Variable};
@@ -78,14 +79,7 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
     check_table::<M>(table)?;
     let info: &ModelInfo = M::info();
     let states = fmu_decl::continuous_states(table)?;
-    // Per variable: the value reference of the state it is the derivative of, and whether it
-    // is a state.
-    let mut state_of = vec![None; table.len()];
-    let mut is_state = vec![false; table.len()];
-    for &(x, d) in &states {
-        state_of[d] = Some(x as u32);
-        is_state[x] = true;
-    }
+    let (state_of, is_state) = state_roles(table)?;
     let units = unit_definitions(info, table);
     let seconds = units
         .as_ref()
@@ -103,7 +97,7 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
         table
             .iter()
             .enumerate()
-            .map(|(i, v)| var(v, i as u32, state_of[i])),
+            .map(|(i, v)| var(v, i as u32, state_of[i].map(|x| x as u32))),
     );
     // Value references are positions in the table.
     let outputs = output_dependencies(table)?

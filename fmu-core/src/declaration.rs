@@ -82,6 +82,20 @@ pub fn initial(causality: Causality) -> Option<&'static str> {
     }
 }
 
+/// Per variable of `table`: the position of the state it is the derivative of, if it is a
+/// continuous state's derivative, and whether it is a continuous state (the states of
+/// [`fmu_decl::continuous_states`]). Both versions' descriptions name these, each in its own
+/// form (FMI 2.0 a 1-based index, FMI 3.0 a value reference).
+pub fn state_roles(table: &[Variable]) -> Result<(Vec<Option<usize>>, Vec<bool>), String> {
+    let mut state_of = vec![None; table.len()];
+    let mut is_state = vec![false; table.len()];
+    for (x, d) in fmu_decl::continuous_states(table)? {
+        state_of[d] = Some(x);
+        is_state[x] = true;
+    }
+    Ok((state_of, is_state))
+}
+
 /// Per output of `table` (in table order): its position and the positions of the variables
 /// its value depends on directly (the declared `depends`). Both versions' `ModelStructure`.
 pub fn output_dependencies(table: &[Variable]) -> Result<Vec<(usize, Vec<usize>)>, String> {

@@ -85,17 +85,13 @@ pub struct Instance<M: Model> {
 impl<M: Model> Instance<M> {
     /// An FMI 2.0 instance.
     pub fn new(log: Logger, guid: String) -> Self {
-        Self::new_in(Version::Fmi2, log, guid)
+        Self::new_for(Version::Fmi2, Interface::CoSimulation, log, guid)
     }
 
-    /// An instance created through the functions of FMI version `version`; `guid` is the
-    /// GUID (FMI 2.0) or instantiation token (FMI 3.0) its snapshots carry.
-    pub fn new_in(version: Version, log: Logger, guid: String) -> Self {
-        Self::new_for(version, Interface::CoSimulation, log, guid)
-    }
-
-    /// An instance of `interface` (a Model Exchange one only of a model that has it,
-    /// [`Model::MODEL_EXCHANGE`]: the layer checks before).
+    /// An instance of `interface` created through the functions of FMI version `version` (a
+    /// Model Exchange one only of a model that has it, [`Model::MODEL_EXCHANGE`]: the layer
+    /// checks before); `guid` is the GUID (FMI 2.0) or instantiation token (FMI 3.0) its
+    /// snapshots carry.
     pub fn new_for(version: Version, interface: Interface, log: Logger, guid: String) -> Self {
         let info = M::info();
         let table: Arc<[Variable]> = fmu_decl::build_table::<M::Vars>().into();
