@@ -12,7 +12,7 @@ use fmu_core::logger::{LogSink, Logger};
 use fmu_core::snapshot::Snapshot;
 use fmu_core::{
     Capabilities, DefaultExperiment, FmiState, Function, Instance, Interface, Model, ModelError,
-    ModelInfo, StateReader, StateWriter, Status, StepError, StepReport, Version,
+    ModelInfo, StateVisitor, Status, StepError, StepReport, Version,
 };
 
 #[derive(Debug, Clone, PartialEq, Declared)]
@@ -124,12 +124,8 @@ impl Model for Toy {
             Err(format!("|y| = {} > limit", self.y.abs()))
         }
     }
-    fn save_state(&self, w: &mut StateWriter) {
-        w.f64(self.y);
-    }
-    fn load_state(&mut self, r: &mut StateReader) -> Result<(), ModelError> {
-        self.y = r.finite("y")?;
-        Ok(())
+    fn visit_state(&mut self, v: &mut dyn StateVisitor) {
+        v.real("y", &mut self.y);
     }
 }
 

@@ -10,11 +10,11 @@
 //! same result, and a read changes nothing.
 
 use fmu_core::{
-    Capabilities, DefaultExperiment, Model, ModelError, ModelInfo, StateReader, StateWriter,
-    StepError, StepReport,
+    Capabilities, DefaultExperiment, Model, ModelError, ModelInfo, StateVisitor, StepError,
+    StepReport,
 };
 use fmu_decl::Declared;
-use wmr_model::baseline::{Baseline, BaselineParams, BaselineState, STATE_LEN};
+use wmr_model::baseline::{Baseline, BaselineParams};
 use wmr_model::reference::ReferenceSample;
 
 /// Every variable of the baseline (the names the controller uses keep their meaning).
@@ -143,7 +143,9 @@ pub struct WmrBaseline {
 
 impl Model for WmrBaseline {
     type Vars = BaselineVars;
-    const STATE_VERSION: u32 = 1;
+    // 2: the record is the baseline's visit of its fields, the saturated flag a flag (version
+    // 1 read it from past the last value written and lost it).
+    const STATE_VERSION: u32 = 2;
     // advance undoes a step that leaves the finite numbers itself.
     const RESTORES_FAILED_STEPS: bool = true;
 
@@ -183,16 +185,8 @@ impl Model for WmrBaseline {
         self.baseline.health().map_err(str::to_string)
     }
 
-    fn save_state(&self, w: &mut StateWriter) {
-        w.f64s(&self.baseline.state().to_values());
-    }
-
-    fn load_state(&mut self, r: &mut StateReader) -> Result<(), ModelError> {
-        let values = r.f64s(STATE_LEN, "baseline state")?;
-        let state = BaselineState::from_values(&values)
-            .ok_or_else(|| ModelError::new("baseline state is malformed"))?;
-        self.baseline.set_state(state);
-        Ok(())
+    fn visit_state(&mut self, v: &mut dyn StateVisitor) {
+        self.baseline.visit_state(v);
     }
 }
 

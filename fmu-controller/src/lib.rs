@@ -23,10 +23,10 @@
 
 use fmu_core::{
     Capabilities, DefaultExperiment, Environment, Interface, Model, ModelError, ModelInfo,
-    StateReader, StateWriter, StepError, StepReport,
+    StateVisitor, StepError, StepReport,
 };
 use fmu_decl::number;
-use wmr_model::controller::{CONTINUOUS_LEN, Controller, ControllerState, SMALL_STATES, STATE_LEN};
+use wmr_model::controller::{CONTINUOUS_LEN, Controller, SMALL_STATES};
 use wmr_model::fuzzy::RULES6;
 
 mod vars;
@@ -63,7 +63,8 @@ impl Model for WmrController {
     // 4: the held evaluation joined the controller state, the voltages last read left it.
     // 5: the reference inputs joined the variables.
     // 6: the continuous states and their derivatives joined the variables.
-    const STATE_VERSION: u32 = 6;
+    // 7: the record is the controller's visit of its fields, the fuzzy parameters last.
+    const STATE_VERSION: u32 = 7;
     // do_step undoes a step that diverges itself (Controller::advance), so the layer does not
     // copy the ~10 KB of fuzzy parameters before every step.
     const RESTORES_FAILED_STEPS: bool = true;
@@ -168,21 +169,9 @@ impl Model for WmrController {
     }
 
     /// The long-step warning flag and the controller state (with the held evaluation).
-    fn save_state(&self, w: &mut StateWriter) {
-        w.bool(self.warned_long_step);
-        let mut values = Vec::with_capacity(STATE_LEN);
-        self.ctrl.state().to_values(self.ctrl.rules(), &mut values);
-        w.f64s(&values);
-    }
-
-    fn load_state(&mut self, r: &mut StateReader) -> Result<(), ModelError> {
-        let warned = r.bool("long-step warning flag")?;
-        let values = r.f64s(STATE_LEN, "controller state")?;
-        let (state, rules) = ControllerState::from_values(&values)
-            .ok_or_else(|| ModelError::new("controller state is malformed"))?;
-        self.warned_long_step = warned;
-        self.ctrl.set_state(state, rules);
-        Ok(())
+    fn visit_state(&mut self, v: &mut dyn StateVisitor) {
+        v.flag("long-step warning flag", &mut self.warned_long_step);
+        self.ctrl.visit_state(v);
     }
 
     /// Test feature: `eta1` = 0.123456 panics in fmi2DoStep, 0.234567 in the fmi2SetReal that

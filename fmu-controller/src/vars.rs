@@ -103,8 +103,8 @@ pub struct ControllerVars {
     /// The reference robot's angular velocity omega_r (eq. 13), used with reference = 2
     #[var(input, unit = "rad/s", start = 1.0)]
     pub omega_ref: f64,
-    /// The continuous states besides the fuzzy parameters (`wmr_model::controller::SMALL_STATES`,
-    /// in its order): Model Exchange integrates them; in Co-Simulation they read the sampled
+    /// The continuous states besides the fuzzy parameters, in the model's order
+    /// (`wmr_model::controller::small_state_names`, checked by a test below): Model Exchange integrates them; in Co-Simulation they read the sampled
     /// controller's states after the last step.
     #[var(
         local,
@@ -459,6 +459,27 @@ mod tests {
         ControllerParams::default().validate().unwrap();
         let t = ControllerVars::table();
         assert_eq!([t[0].name, t[3].name, t[24].name], ["x", "u1", "v_r"]);
+    }
+
+    /// The state vector the declaration gives Model Exchange (the order of the `der(...)`
+    /// variables) names the model's states in the model's own order: a block of declarations
+    /// moved, or a derivative naming the wrong state, fails here.
+    #[test]
+    fn the_continuous_states_are_named_in_the_models_order() {
+        let t = ControllerVars::table();
+        let states: Vec<&str> = fmu_decl::continuous_states(t)
+            .unwrap()
+            .iter()
+            .map(|&(state, _)| t[state].name)
+            .collect();
+        let theta = |n: usize, k: usize| (1..=k).map(move |i| format!("fuzzy.theta{n}[{i}]"));
+        let expected: Vec<String> = wmr_model::controller::small_state_names()
+            .iter()
+            .map(|s| s.to_string())
+            .chain(theta(1, RULES6))
+            .chain(theta(2, RULES5))
+            .collect();
+        assert_eq!(states, expected);
     }
 
     #[test]

@@ -7,7 +7,7 @@
 use std::marker::PhantomData;
 
 use crate::model::{Model, ModelError, ModelInfo, StepError, StepReport};
-use crate::record::{StateReader, StateWriter};
+use fmu_decl::state::StateVisitor;
 
 pub struct Idle<M>(PhantomData<M>);
 
@@ -39,9 +39,5 @@ impl<M: Model> Model for Idle<M> {
         Ok(())
     }
 
-    fn save_state(&self, _: &mut StateWriter) {}
-
-    fn load_state(&mut self, _: &mut StateReader) -> Result<(), ModelError> {
-        Ok(())
-    }
+    fn visit_state(&mut self, _: &mut dyn StateVisitor) {}
 }

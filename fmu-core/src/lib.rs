@@ -40,6 +40,7 @@ pub mod status;
 pub mod step;
 
 pub use fmu_decl;
+pub use fmu_decl::state::StateVisitor;
 pub use instance::Instance;
 pub use logger::LogCategory;
 pub use model::{

@@ -3,7 +3,7 @@
 
 use fmu_decl::{Declared, Unit};
 
-use crate::record::{StateReader, StateWriter};
+use fmu_decl::state::StateVisitor;
 
 pub use crate::error::ModelError;
 
@@ -124,7 +124,7 @@ pub trait Model: Clone + Send + Sized + 'static {
     /// step is rolled back.
     fn health(&self) -> Result<(), String>;
 
-    /// The version of the record [`Model::save_state`] writes; a buffer of another version is
+    /// The version of the record [`Model::visit_state`] lays out; a buffer of another version is
     /// refused.
     const STATE_VERSION: u32;
 
@@ -134,11 +134,11 @@ pub trait Model: Clone + Send + Sized + 'static {
     /// layer copies the model before every step and restores the copy when the step fails.
     const RESTORES_FAILED_STEPS: bool = false;
 
-    /// Writes the dynamic state (everything [`Model::configure`] does not rebuild).
-    fn save_state(&self, w: &mut StateWriter);
-
-    /// Reads a state written by [`Model::save_state`] into a freshly configured model.
-    fn load_state(&mut self, r: &mut StateReader) -> Result<(), ModelError>;
+    /// The dynamic state (everything [`Model::configure`] does not rebuild), field by field in
+    /// one fixed order: the layer saves it by visiting a copy of the model with a
+    /// [`crate::StateWriter`] and restores it by visiting a freshly configured model with a
+    /// [`crate::StateReader`], so the record's layout is written once, here.
+    fn visit_state(&mut self, v: &mut dyn StateVisitor);
 
     /// Whether the model also offers Model Exchange: the importer's solver integrates its
     /// continuous states, the states of its declared derivatives

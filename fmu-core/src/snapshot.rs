@@ -103,7 +103,7 @@ impl<M: Model> Snapshot<M> {
         w.bool(self.model.is_some());
         let mut model = Vec::new();
         if let Some(m) = &self.model {
-            m.save_state(&mut StateWriter::new(&mut model));
+            m.clone().visit_state(&mut StateWriter::new(&mut model));
         }
         w.u32(M::STATE_VERSION);
         w.bytes(&model);
@@ -217,7 +217,7 @@ impl<M: Model> Snapshot<M> {
         let model = if has_model {
             let mut m = M::configure_in(&vars, start_time, env)?;
             let mut mr = StateReader::new(record);
-            m.load_state(&mut mr)?;
+            m.visit_state(&mut mr);
             mr.finish()?;
             Some(m)
         } else {

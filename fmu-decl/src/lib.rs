@@ -462,6 +462,7 @@ pub fn build_table<T: Declared>() -> Vec<Variable> {
 
 mod check;
 pub use check::{check_table, continuous_states};
+pub mod state;
 
 #[cfg(test)]
 mod tests;

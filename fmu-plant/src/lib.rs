@@ -4,8 +4,8 @@
 //! [`PlantParams`] (the robot block is the same declaration the controller uses).
 
 use fmu_core::{
-    Capabilities, DefaultExperiment, Model, ModelError, ModelInfo, StateReader, StateWriter,
-    StepError, StepReport,
+    Capabilities, DefaultExperiment, Model, ModelError, ModelInfo, StateVisitor, StepError,
+    StepReport,
 };
 use fmu_decl::Declared;
 use wmr_model::plant::{MAX_SUBSTEPS, Plant, PlantParams, State};
@@ -103,7 +103,8 @@ pub struct WmrPlant {
 
 impl Model for WmrPlant {
     type Vars = PlantVars;
-    const STATE_VERSION: u32 = 2;
+    // 3: the record is the plant's visit of its fields (no length before the state).
+    const STATE_VERSION: u32 = 3;
 
     fn info() -> &'static ModelInfo {
         &INFO
@@ -169,20 +170,9 @@ impl Model for WmrPlant {
     }
 
     /// Time, [x, y, phi, v, omega], and whether the last step saturated.
-    fn save_state(&self, w: &mut StateWriter) {
-        w.f64(self.plant.time());
-        w.f64s(self.plant.state().as_slice());
-        w.bool(self.saturated);
-    }
-
-    fn load_state(&mut self, r: &mut StateReader) -> Result<(), ModelError> {
-        let t = r.finite("plant time")?;
-        let s = r.f64s(5, "plant state [x, y, phi, v, omega]")?;
-        let saturated = r.bool("saturated flag")?;
-        self.plant.set_time(t);
-        self.plant.set_state(State::from_column_slice(&s));
-        self.saturated = saturated;
-        Ok(())
+    fn visit_state(&mut self, v: &mut dyn StateVisitor) {
+        self.plant.visit_state(v);
+        v.flag("saturated flag", &mut self.saturated);
     }
 
     /// Test feature: `internal_step` = 0.123456 panics in fmi2DoStep, 0.234567 in fmi2GetReal,

@@ -5,8 +5,8 @@
 //! time since the start, whatever the communication steps.
 
 use fmu_core::{
-    Capabilities, DefaultExperiment, Environment, Model, ModelError, ModelInfo, StateReader,
-    StateWriter, StepError, StepReport,
+    Capabilities, DefaultExperiment, Environment, Model, ModelError, ModelInfo, StateVisitor,
+    StepError, StepReport,
 };
 use fmu_decl::Declared;
 use wmr_model::trajectory::{
@@ -147,24 +147,10 @@ impl Model for WmrReference {
     }
 
     /// The start time, the time and the integration state (grid point and P there).
-    fn save_state(&self, w: &mut StateWriter) {
-        let (k, p) = self.robot.save();
-        w.f64(self.t0);
-        w.f64(self.t);
-        w.u64(k);
-        w.f64(p[0]);
-        w.f64(p[1]);
-    }
-
-    fn load_state(&mut self, r: &mut StateReader) -> Result<(), ModelError> {
-        let t0 = r.finite("start time")?;
-        let t = r.finite("time")?;
-        let k = r.u64("grid point")?;
-        let p = [r.finite("P_x")?, r.finite("P_y")?];
-        self.t0 = t0;
-        self.t = t;
-        self.robot.load(k, p);
-        Ok(())
+    fn visit_state(&mut self, v: &mut dyn StateVisitor) {
+        v.real("start time", &mut self.t0);
+        v.real("time", &mut self.t);
+        self.robot.visit_state(v);
     }
 }
 

@@ -3,8 +3,8 @@
 //! every parameter at its default the outputs equal the inputs exactly.
 
 use fmu_core::{
-    Capabilities, DefaultExperiment, Model, ModelError, ModelInfo, StateReader, StateWriter,
-    StepError, StepReport,
+    Capabilities, DefaultExperiment, Model, ModelError, ModelInfo, StateVisitor, StepError,
+    StepReport,
 };
 use fmu_decl::Declared;
 use wmr_model::sensor::{DELAY_SAMPLES, Sensor, SensorParams};
@@ -79,7 +79,8 @@ fn pose(v: &SensorVars) -> [f64; 3] {
 
 impl Model for WmrSensor {
     type Vars = SensorVars;
-    const STATE_VERSION: u32 = 1;
+    // 2: the record is the sensor's visit of its fields (typed, the delay line counted).
+    const STATE_VERSION: u32 = 2;
 
     fn info() -> &'static ModelInfo {
         &INFO
@@ -117,27 +118,10 @@ impl Model for WmrSensor {
         Ok(())
     }
 
-    /// The warning flag, the RNG state (u64), then the sensor's numbers.
-    fn save_state(&self, w: &mut StateWriter) {
-        w.bool(self.warned);
-        let (rng, values) = self.sensor.save();
-        w.u64(rng);
-        w.u32(values.len() as u32);
-        values.iter().for_each(|x| w.f64(*x));
-    }
-
-    fn load_state(&mut self, r: &mut StateReader) -> Result<(), ModelError> {
-        let warned = r.bool("delay warning flag")?;
-        let rng = r.u64("sensor RNG state")?;
-        let n = r.u32("sensor state length")? as usize;
-        let values = (0..n)
-            .map(|_| r.finite("sensor state"))
-            .collect::<Result<Vec<_>, _>>()?;
-        self.sensor
-            .load(rng, &values)
-            .ok_or_else(|| ModelError::new("sensor state is malformed"))?;
-        self.warned = warned;
-        Ok(())
+    /// The warning flag, then the sensor's state.
+    fn visit_state(&mut self, v: &mut dyn StateVisitor) {
+        v.flag("delay warning flag", &mut self.warned);
+        self.sensor.visit_state(v);
     }
 }
 

@@ -273,7 +273,7 @@ def pattern_points(start, stop, steps):
     reps = int(np.ceil((stop - start) / pattern.sum())) + 1
     hs = np.tile(pattern, reps)
     times = start + np.concatenate([[0.0], np.cumsum(hs)])
-    times = times[times <= stop + 1e-9 * max(1.0, abs(stop))]  # the FMUs' own time tolerance
+    times = times[times <= stop + 1e-9 * (1.0 + abs(stop))]  # the FMUs' own: fmu_core time_tolerance
     return times.tolist(), hs[: len(times) - 1].tolist()
 
 

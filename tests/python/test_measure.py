@@ -63,6 +63,23 @@ def test_the_written_signals_are_the_masters_values_to_the_bit(tmp_path):
     assert written.view(np.uint64).tolist() == sent.view(np.uint64).tolist()
 
 
+def test_the_tail_metrics_are_judged_over_the_last_5_s_exactly():
+    """Errors of 1e-3 but for a peak 0.5 s inside the last 5 s (5e-3 at 15.5 s) and a larger
+    one 0.5 s outside (9e-3 at 14.5 s): a window of 4 s would give 1e-3, one of 6 s 9e-3; an
+    observer bias of 0.2 from 14.5 s to 15 s lies outside it."""
+    t = np.arange(20001) * 1e-3
+    e = np.full(t.size, 1e-3)
+    e[15500], e[14500] = 5e-3, 9e-3
+    bias = np.where((t >= 14.5) & (t < 15.0), 0.2, 0.0)
+    # The robot at x = -e, heading 0, the reference at rest at the origin: e1 = e (14).
+    res = synthetic(n=t.size, x=-e, **{"controller.x_r": np.zeros(t.size), "controller.e_v": e,
+                                       "controller.v_hat": bias, "controller.omega_hat": bias})
+    res.t = t
+    m = metrics.compute(res)
+    assert m["max_e_last_5s"] == 5e-3 and m["max_e_theta_last_5s"] == 5e-3
+    assert m["bias_v_hat_minus_v_last_5s"] == 0.0 and m["bias_omega_hat_minus_omega_last_5s"] == 0.0
+
+
 def test_the_claims_are_those_of_section_v():
     c = cosim.claims()
     assert sorted(c) == ["hgo", "ism", "proposed"]

@@ -19,6 +19,7 @@
 //! zero-order-hold discretisation, stable at any step) and the integrators.
 
 use fmu_decl::Declared;
+use fmu_decl::state::{StateVisitor, all_finite};
 
 use crate::controller_params::ReferenceSource;
 use crate::params::{POSITIVE, ParamError, RobotParams, check};
@@ -171,67 +172,30 @@ pub struct BaselineState {
     pub held: Evaluation,
 }
 
-/// The number of values of [`BaselineState::to_values`].
-pub const STATE_LEN: usize = 1 + 6 + 2 + 18;
-
 impl BaselineState {
-    /// The state as numbers (for FMU-state snapshots); `saturated` as 0 or 1.
-    pub fn to_values(&self) -> [f64; STATE_LEN] {
-        let h = &self.held;
-        let mut v = [0.0; STATE_LEN];
-        let [fx, fy, fphi] = &self.filter;
-        let parts: [&[f64]; 13] = [
-            &[self.t],
-            fx,
-            fy,
-            fphi,
-            &self.integral,
-            &h.u,
-            &h.pose_r,
-            &h.e,
-            &h.vel_hat,
-            &h.vel_c,
-            &h.wheel_hat,
-            &h.wheel_c,
-            &[f64::from(u8::from(h.saturated))],
-        ];
-        let mut k = 0;
-        for p in parts {
-            v[k..k + p.len()].copy_from_slice(p);
-            k += p.len();
+    /// Every field in one order: FMU states save and restore the baseline through it, and
+    /// [`Baseline::health`] checks the numbers it hands over.
+    pub fn visit(&mut self, v: &mut (impl StateVisitor + ?Sized)) {
+        v.real("baseline sample time", &mut self.t);
+        for f in &mut self.filter {
+            v.reals("baseline differentiator state", f);
         }
-        debug_assert_eq!(k, STATE_LEN - 1);
-        v
+        v.reals("baseline PI integrals", &mut self.integral);
+        self.held.visit(v);
     }
+}
 
-    /// [`BaselineState::to_values`] read back; `None` unless every value is finite and the
-    /// flag 0 or 1.
-    pub fn from_values(v: &[f64]) -> Option<Self> {
-        if v.len() != STATE_LEN || !v.iter().all(|x| x.is_finite()) {
-            return None;
-        }
-        let saturated = match v[26] {
-            0.0 => false,
-            1.0 => true,
-            _ => return None,
-        };
-        let a2 = |k: usize| [v[k], v[k + 1]];
-        let a3 = |k: usize| [v[k], v[k + 1], v[k + 2]];
-        Some(Self {
-            t: v[0],
-            filter: [a2(1), a2(3), a2(5)],
-            integral: a2(7),
-            held: Evaluation {
-                u: a2(9),
-                pose_r: a3(11),
-                e: a3(14),
-                vel_hat: a2(17),
-                vel_c: a2(19),
-                wheel_hat: a2(21),
-                wheel_c: a2(23),
-                saturated,
-            },
-        })
+impl Evaluation {
+    /// Every output of the evaluation in one order (the held evaluation is part of the state).
+    pub fn visit(&mut self, v: &mut (impl StateVisitor + ?Sized)) {
+        v.reals("held u", &mut self.u);
+        v.reals("held reference pose", &mut self.pose_r);
+        v.reals("held e", &mut self.e);
+        v.reals("held velocity estimates", &mut self.vel_hat);
+        v.reals("held velocity commands", &mut self.vel_c);
+        v.reals("held wheel speed estimates", &mut self.wheel_hat);
+        v.reals("held wheel speed commands", &mut self.wheel_c);
+        v.flag("held saturated flag", &mut self.saturated);
     }
 }
 
@@ -304,6 +268,11 @@ impl Baseline {
 
     pub fn set_state(&mut self, s: BaselineState) {
         self.state = s;
+    }
+
+    /// [`BaselineState::visit`] of the present state (FMU states save and restore through it).
+    pub fn visit_state(&mut self, v: &mut (impl StateVisitor + ?Sized)) {
+        self.state.visit(v);
     }
 
     /// The evaluation shown at the present communication point.
@@ -420,7 +389,8 @@ impl Baseline {
 
     /// Whether every state is finite.
     pub fn health(&self) -> Result<(), &'static str> {
-        if self.state.to_values().iter().all(|x| x.is_finite()) {
+        let mut s = self.state;
+        if all_finite(|v| s.visit(v)) {
             Ok(())
         } else {
             Err("a state of the baseline is no longer finite")

@@ -16,7 +16,9 @@
 //! * not in the paper, off by default: a prefilter on the measured pose ([`crate::prefilter`]),
 //!   whose output every piece above then uses in place of the measurement.
 
-use crate::fuzzy::RuleBase;
+use fmu_decl::state::StateVisitor;
+
+use crate::fuzzy::{RULES5, RULES6, RuleBase};
 use crate::params::{ParamError, check};
 use crate::prefilter;
 use crate::{sig_pow, sign};
@@ -27,7 +29,7 @@ pub use crate::controller_params::{
 };
 pub use crate::reference::ReferenceSample;
 
-pub use crate::controller_state::{ControllerState, Evaluation, STATE_LEN};
+pub use crate::controller_state::{ControllerState, Evaluation};
 
 /// The controller: parameters, state, and the scratch of the last evaluation (no allocation
 /// after construction).
@@ -173,6 +175,19 @@ impl Controller {
     pub fn set_state(&mut self, s: ControllerState, rules: RuleBase) {
         self.state = s;
         self.rules = rules;
+        self.cache = None;
+    }
+
+    /// The dynamic state in one order, the state's fields ([`ControllerState::visit`]) then
+    /// the fuzzy parameters theta_1 and theta_2 of (19) in rule order: FMU states save and
+    /// restore the controller through it.
+    pub fn visit_state(&mut self, v: &mut (impl StateVisitor + ?Sized)) {
+        self.state.visit(v);
+        let (mut theta1, mut theta2) = ([0.0; RULES6], [0.0; RULES5]);
+        self.rules.write_theta(&mut theta1, &mut theta2);
+        v.reals("fuzzy parameters theta_1", &mut theta1);
+        v.reals("fuzzy parameters theta_2", &mut theta2);
+        self.rules = RuleBase::from_theta(&theta1, &theta2);
         self.cache = None;
     }
 
@@ -395,7 +410,7 @@ impl Controller {
 mod continuous;
 mod update;
 
-pub use continuous::{CONTINUOUS_LEN, SMALL_STATES};
+pub use continuous::{CONTINUOUS_LEN, SMALL_STATES, small_state_names};
 
 #[cfg(test)]
 mod tests;

@@ -1,7 +1,7 @@
 //! What the controller computes at one sample ([`Evaluation`]) and what it carries from one
 //! sample to the next ([`ControllerState`]), with their flat numeric forms for FMU states.
 
-use crate::fuzzy::{RULES5, RULES6, RuleBase};
+use fmu_decl::state::StateVisitor;
 
 /// Everything the controller computes at one sample instant. Public fields are the FMU's
 /// outputs; the rest feeds the Euler update.
@@ -63,71 +63,25 @@ pub struct ControllerState {
     pub held_d2_hat: [f64; 2],
 }
 
-/// Number of f64 values in [`ControllerState::to_values`].
-pub const STATE_LEN: usize = 1 + 3 + 2 + RULES6 + RULES5 + 2 * 5 + 1 + 6 + 6 + EVALUATION_LEN + 2;
-
 impl ControllerState {
-    /// The state and the fuzzy parameters `rules` (theta_1, theta_2 of eq. 19, in rule order)
-    /// as a flat, pointer-free list of numbers (for serialisation), in a fixed order.
-    pub fn to_values(&self, rules: &RuleBase, out: &mut Vec<f64>) {
-        out.push(self.t);
-        out.extend_from_slice(&self.pose_hat);
-        out.extend_from_slice(&self.z);
-        let (mut theta1, mut theta2) = ([0.0; RULES6], [0.0; RULES5]);
-        rules.write_theta(&mut theta1, &mut theta2);
-        out.extend_from_slice(&theta1);
-        out.extend_from_slice(&theta2);
-        for pair in [
-            &self.integral,
-            &self.e_theta0,
-            &self.d2_hat,
-            &self.filt,
-            &self.s_prev,
-        ] {
-            out.extend_from_slice(pair);
-        }
-        out.push(self.t_prev);
-        out.extend_from_slice(&self.hgo_p);
-        out.extend_from_slice(&self.hgo_q);
-        out.extend_from_slice(&self.pf_pose);
-        out.extend_from_slice(&self.pf_rate);
-        self.held.to_values(out);
-        out.extend_from_slice(&self.held_d2_hat);
-    }
-
-    /// The inverse of [`Self::to_values`]; `None` if the length is wrong or a value is not finite.
-    pub fn from_values(v: &[f64]) -> Option<(Self, RuleBase)> {
-        if v.len() != STATE_LEN || v.iter().any(|x| !x.is_finite()) {
-            return None;
-        }
-        let mut it = v.iter().copied();
-        let mut take = |out: &mut [f64]| out.iter_mut().for_each(|o| *o = it.next().unwrap());
-        let mut s = Self::zeroed();
-        let mut t = [0.0];
-        take(&mut t);
-        s.t = t[0];
-        take(&mut s.pose_hat);
-        take(&mut s.z);
-        let (mut theta1, mut theta2) = ([0.0; RULES6], [0.0; RULES5]);
-        take(&mut theta1);
-        take(&mut theta2);
-        let rules = RuleBase::from_theta(&theta1, &theta2);
-        take(&mut s.integral);
-        take(&mut s.e_theta0);
-        take(&mut s.d2_hat);
-        take(&mut s.filt);
-        take(&mut s.s_prev);
-        take(&mut t);
-        s.t_prev = t[0];
-        take(&mut s.hgo_p);
-        take(&mut s.hgo_q);
-        take(&mut s.pf_pose);
-        take(&mut s.pf_rate);
-        let mut held = [0.0; EVALUATION_LEN];
-        take(&mut held);
-        s.held = Evaluation::from_values(&held)?;
-        take(&mut s.held_d2_hat);
-        Some((s, rules))
+    /// Every field in one order (the fuzzy parameters are the rule base's:
+    /// [`crate::controller::Controller::visit_state`] visits both).
+    pub fn visit(&mut self, v: &mut (impl StateVisitor + ?Sized)) {
+        v.real("controller sample time", &mut self.t);
+        v.reals("observer pose estimate", &mut self.pose_hat);
+        v.reals("observer z", &mut self.z);
+        v.reals("sliding integrals", &mut self.integral);
+        v.reals("e_theta(0)", &mut self.e_theta0);
+        v.reals("d2_hat", &mut self.d2_hat);
+        v.reals("filter (57) state", &mut self.filt);
+        v.reals("previous s", &mut self.s_prev);
+        v.real("previous sample time", &mut self.t_prev);
+        v.reals("high-gain observer p", &mut self.hgo_p);
+        v.reals("high-gain observer q", &mut self.hgo_q);
+        v.reals("prefilter pose", &mut self.pf_pose);
+        v.reals("prefilter rate", &mut self.pf_rate);
+        self.held.visit(v);
+        v.reals("held d2_hat", &mut self.held_d2_hat);
     }
 
     pub(crate) fn zeroed() -> Self {
@@ -151,52 +105,19 @@ impl ControllerState {
     }
 }
 
-/// The number of values of an [`Evaluation`] in [`Evaluation::to_values`].
-pub const EVALUATION_LEN: usize = 28;
-
 impl Evaluation {
-    /// Every number, in a fixed order (FMU states of a controller that holds its outputs).
-    pub fn to_values(&self, out: &mut Vec<f64>) {
-        let parts: [&[f64]; 11] = [
-            &self.u,
-            &self.pose_r,
-            &self.estimate,
-            &self.e,
-            &self.e_theta,
-            &self.s,
-            &self.vel_c,
-            &self.tilde,
-            &self.g_hat,
-            &self.big_u,
-            &self.e_pow,
-        ];
-        parts.iter().for_each(|p| out.extend_from_slice(p));
-    }
-
-    /// The inverse of [`Evaluation::to_values`]; `None` unless `v` has [`EVALUATION_LEN`]
-    /// numbers.
-    pub fn from_values(v: &[f64]) -> Option<Self> {
-        if v.len() != EVALUATION_LEN {
-            return None;
-        }
-        let mut ev = Evaluation::default();
-        let mut rest = v;
-        let mut take = |dst: &mut [f64]| {
-            let (a, b) = rest.split_at(dst.len());
-            dst.copy_from_slice(a);
-            rest = b;
-        };
-        take(&mut ev.u);
-        take(&mut ev.pose_r);
-        take(&mut ev.estimate);
-        take(&mut ev.e);
-        take(&mut ev.e_theta);
-        take(&mut ev.s);
-        take(&mut ev.vel_c);
-        take(&mut ev.tilde);
-        take(&mut ev.g_hat);
-        take(&mut ev.big_u);
-        take(&mut ev.e_pow);
-        Some(ev)
+    /// Every number in one order (the evaluation a controller holds is part of its state).
+    pub fn visit(&mut self, v: &mut (impl StateVisitor + ?Sized)) {
+        v.reals("held u", &mut self.u);
+        v.reals("held reference pose", &mut self.pose_r);
+        v.reals("held estimate", &mut self.estimate);
+        v.reals("held e", &mut self.e);
+        v.reals("held e_theta", &mut self.e_theta);
+        v.reals("held s", &mut self.s);
+        v.reals("held velocity commands", &mut self.vel_c);
+        v.reals("held innovations", &mut self.tilde);
+        v.reals("held g_hat", &mut self.g_hat);
+        v.reals("held U", &mut self.big_u);
+        v.reals("held integrands of (29)", &mut self.e_pow);
     }
 }

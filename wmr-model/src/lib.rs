@@ -29,6 +29,8 @@ pub mod plant;
 pub mod prefilter;
 pub mod reference;
 pub mod sensor;
+#[cfg(test)]
+mod testing;
 pub mod trajectory;
 
 pub use params::{Coefficients, ParamError, RobotParams};

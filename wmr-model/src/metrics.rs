@@ -5,6 +5,11 @@
 use crate::closed_loop::Sample;
 use crate::reference::tracking_error;
 
+/// The length of the window at the end of a run over which its tail is judged, "the last 5 s"
+/// [s]: max |e_i| and max |e_theta_i| there, and the observer's bias (the mean of v_hat - v and
+/// omega_hat - omega) there. Every claim of section V, the scorecard and the studies reads it.
+pub const TAIL_WINDOW: f64 = 5.0;
+
 /// What section V reports for one configuration: max_i |e_i| stays below `e_bound` from
 /// `e_from` on, max_i |e_theta_i| below `e_theta_bound` from `e_theta_from` on.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -186,7 +191,7 @@ impl Score {
         let peak_u = u1.iter().chain(u2).fold(0.0_f64, |m, x| m.max(x.abs()));
         Self {
             stop_time: end,
-            max_e_last5: max_from(t, e_max, end - 5.0),
+            max_e_last5: max_from(t, e_max, end - TAIL_WINDOW),
             settle_e_paper: settling_time(t, e_max, PAPER.e_bound),
             rms_e,
             rms_u,
@@ -261,7 +266,7 @@ impl Metrics {
         let n = t.len();
         let (e, eth) = (&errors.e_max, &errors.e_theta_max);
         let end = t.last().copied().unwrap_or(0.0);
-        let last5 = end - 5.0;
+        let last5 = end - TAIL_WINDOW;
         let paper = Against::of(t, errors, PAPER);
         let range = |u: &[f64]| {
             u.iter()
@@ -402,6 +407,56 @@ mod tests {
             "a 2 s run's last 5 s is all of it"
         );
         assert_eq!(s.stop_time, 2.0);
+    }
+
+    /// A 20 s run whose error is 1e-3 but for two peaks, one 0.5 s inside the last 5 s (at
+    /// 15.5 s) and a larger one 0.5 s outside it (at 14.5 s): only a window of 5 s gives the
+    /// inner peak (4 s gives the background, 6 s the outer peak). The same for the bias.
+    fn tail_run() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let t: Vec<f64> = (0..=20_000).map(|k| k as f64 * 1e-3).collect();
+        let peak = |at: f64, x: f64, bg: f64| -> Vec<f64> {
+            t.iter()
+                .map(|ti| if (ti - at).abs() < 1e-9 { x } else { bg })
+                .collect()
+        };
+        let e = peak(15.5, 5e-3, 1e-3);
+        let outer = peak(14.5, 9e-3, 0.0);
+        let e: Vec<f64> = e.iter().zip(&outer).map(|(a, b)| a.max(*b)).collect();
+        // The bias: 0.2 from 14.5 s to 15 s (outside), 0 after: the mean over the last 5 s is 0.
+        let bias = t
+            .iter()
+            .map(|ti| if (14.5..15.0).contains(ti) { 0.2 } else { 0.0 })
+            .collect();
+        (t, e, bias)
+    }
+
+    #[test]
+    fn the_tail_is_the_last_5_s_exactly() {
+        assert_eq!(TAIL_WINDOW, 5.0, "every claim is judged over the last 5 s");
+        let (t, e, bias) = tail_run();
+        let n = t.len();
+        let zeros = vec![0.0; n];
+        let errs = [e.clone(), zeros.clone(), zeros.clone()];
+        let s = Score::of(&t, (&errs, &e), [&zeros, &zeros], true);
+        assert_eq!(s.max_e_last5, Some(5e-3));
+        // Metrics from signals: the robot at x = -e (heading 0, the reference at the origin)
+        // has e1 = e; e_theta the same; v_hat - v the bias.
+        let x: Vec<f64> = e.iter().map(|v| -v).collect();
+        let columns = Columns {
+            t: &t,
+            pose: [&x, &zeros, &zeros],
+            pose_r: [&zeros, &zeros, &zeros],
+            e_theta: [&e, &zeros],
+            u: [&zeros, &zeros],
+            v: &zeros,
+            v_hat: &bias,
+            omega: &zeros,
+            omega_hat: &bias,
+        };
+        let m = Metrics::from_columns(&columns, &columns.errors(), true);
+        assert_eq!(m.max_e_last5, Some(5e-3));
+        assert_eq!(m.max_e_theta_last5, Some(5e-3));
+        assert_eq!((m.bias_v, m.bias_omega), (0.0, 0.0));
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! lumped uncertainty f of section V added as written in eq. (4) (docs/paper-notes.md, item 1).
 
 use fmu_decl::Declared;
+use fmu_decl::state::StateVisitor;
 use nalgebra::Vector5;
 
 use crate::params::{ParamError, RobotParams, check};
@@ -211,6 +212,16 @@ impl Plant {
 
     pub fn set_state(&mut self, s: State) {
         self.state = s;
+    }
+
+    /// The time and [x, y, phi, v, omega], in one order: FMU states save and restore the plant
+    /// through it.
+    pub fn visit_state(&mut self, v: &mut (impl StateVisitor + ?Sized)) {
+        v.real("plant time", &mut self.time);
+        v.reals(
+            "plant state [x, y, phi, v, omega]",
+            self.state.as_mut_slice(),
+        );
     }
 
     /// The measured pose q = [x, y, phi].

@@ -9,6 +9,7 @@
 //! communication steps); before the first such sample, the first sample.
 
 use fmu_decl::Declared;
+use fmu_decl::state::StateVisitor;
 
 use crate::params::{ParamError, check};
 
@@ -217,38 +218,23 @@ impl Sensor {
         &self.p
     }
 
-    /// Everything of the state as numbers, the RNG state as a u64: (rng, numbers).
-    pub fn save(&self) -> (u64, Vec<f64>) {
-        let mut v = vec![self.t, self.lost as u8 as f64];
-        v.extend_from_slice(&self.noise);
-        v.extend_from_slice(&self.previous);
-        v.push(self.len as f64);
-        for k in 0..self.len {
-            let (ts, s) = self.line[(self.head + k) % self.line.len()];
-            v.push(ts);
-            v.extend_from_slice(&s);
-        }
-        (self.rng, v)
-    }
-
-    /// Restores [`Sensor::save`] into a sensor built with the same parameters.
-    pub fn load(&mut self, rng: u64, v: &[f64]) -> Option<()> {
-        let (head, rest) = v.split_at_checked(9)?;
-        let len = head[8] as usize;
-        if len > self.line.len() || rest.len() != 4 * len || head.iter().any(|x| !x.is_finite()) {
-            return None;
-        }
-        self.rng = rng;
-        self.t = head[0];
-        self.lost = head[1] != 0.0;
-        self.noise.copy_from_slice(&head[2..5]);
-        self.previous.copy_from_slice(&head[5..8]);
+    /// Every field of the dynamic state in one order, the delay line oldest first: FMU states
+    /// save and restore the sensor through it (a restore needs a sensor built with the same
+    /// parameters, whose delay line has the same room).
+    pub fn visit_state(&mut self, v: &mut (impl StateVisitor + ?Sized)) {
+        v.word("sensor RNG state", &mut self.rng);
+        v.real("sensor point time", &mut self.t);
+        v.reals("sensor noise", &mut self.noise);
+        v.flag("sensor sample lost", &mut self.lost);
+        v.reals("sensor previous sample", &mut self.previous);
+        // The ring laid out oldest first, so the record does not depend on where it starts.
+        self.line.rotate_left(self.head);
         self.head = 0;
-        self.len = len;
-        for (k, c) in rest.chunks_exact(4).enumerate() {
-            self.line[k] = (c[0], [c[1], c[2], c[3]]);
+        v.count("sensor delay line length", &mut self.len, self.line.len());
+        for (t, sample) in &mut self.line[..self.len] {
+            v.real("sensor delay line time", t);
+            v.reals("sensor delay line sample", sample);
         }
-        Some(())
     }
 }
 
@@ -360,9 +346,9 @@ mod tests {
         for k in 0..10 {
             a.step([k as f64, 0.0, 0.0], (k + 1) as f64 * 1e-3);
         }
-        let (rng, v) = a.save();
         let mut b = Sensor::new(p, 0.0, [0.0; 3]).unwrap();
-        b.load(rng, &v).unwrap();
+        let mut saved = a.clone();
+        crate::testing::copy_state(|v| saved.visit_state(v), |v| b.visit_state(v));
         for k in 10..30 {
             let pose = [k as f64, 1.0, 0.0];
             assert_eq!(a.output(pose), b.output(pose));

@@ -221,22 +221,72 @@ fn the_baseline_tracks_section_vs_circle() {
 }
 
 #[test]
-fn the_state_round_trips_through_its_values() {
-    let mut b = baseline(BaselineParams::default(), [0.1, 0.2, 0.0]);
+fn the_state_with_a_clipped_voltage_copies_through_its_visit_and_goes_on_the_same() {
+    // u_max = 0.5 V clips at once: the saturated flag is set in the held evaluation.
+    let p = BaselineParams {
+        u_max: 0.5,
+        ..Default::default()
+    };
+    let pose = |k: usize| [0.1, 0.2 + 1e-3 * k as f64, 0.01 * k as f64];
+    let mut a = baseline(p, pose(0));
     for k in 0..10 {
-        b.advance(k as f64 * 1e-3, [0.1, 0.2 + 1e-3 * k as f64, 0.0], 1e-3)
-            .unwrap();
+        a.advance(k as f64 * 1e-3, pose(k), 1e-3).unwrap();
     }
-    let s = *b.state();
-    let v = s.to_values();
-    assert_eq!(BaselineState::from_values(&v), Some(s));
-    let mut bad = v;
-    bad[26] = 0.5;
-    assert_eq!(BaselineState::from_values(&bad), None);
-    bad = v;
-    bad[3] = f64::NAN;
-    assert_eq!(BaselineState::from_values(&bad), None);
-    assert_eq!(BaselineState::from_values(&v[1..]), None);
+    assert!(a.held().saturated);
+    // A fresh baseline differs in every field: each one must come across.
+    let mut b = baseline(p, [0.0; 3]);
+    let mut cleared = *b.state();
+    cleared.held.saturated = false;
+    b.set_state(cleared);
+    let mut saved = a.clone();
+    let fields = crate::testing::copy_state(|v| saved.visit_state(v), |v| b.visit_state(v));
+    assert_eq!(fields, 1 + 6 + 2 + 16 + 1);
+    assert_eq!(b.state(), a.state());
+    for k in 10..30 {
+        let t = k as f64 * 1e-3;
+        a.advance(t, pose(k), 1e-3).unwrap();
+        b.advance(t, pose(k), 1e-3).unwrap();
+        assert_eq!(b.state(), a.state());
+    }
+}
+
+#[test]
+fn health_reads_every_number_of_the_state() {
+    let b = baseline(BaselineParams::default(), [0.1, 0.2, 0.0]);
+    let mut n = 0;
+    loop {
+        // The n-th number made NaN: the health check must see it.
+        let mut bad = b.clone();
+        let mut k = 0;
+        let mut state = *bad.state();
+        let mut poison = Poison(n, &mut k);
+        state.visit(&mut poison);
+        if k <= n {
+            break;
+        }
+        bad.set_state(state);
+        assert!(
+            bad.health().is_err(),
+            "number {n} of the state is not checked"
+        );
+        n += 1;
+    }
+    assert_eq!(n, 1 + 6 + 2 + 16);
+}
+
+/// Sets the n-th number it is handed to NaN, counting them in the second field.
+struct Poison<'a>(usize, &'a mut usize);
+
+impl fmu_decl::state::StateVisitor for Poison<'_> {
+    fn real(&mut self, _: &str, x: &mut f64) {
+        if *self.1 == self.0 {
+            *x = f64::NAN;
+        }
+        *self.1 += 1;
+    }
+    fn flag(&mut self, _: &str, _: &mut bool) {}
+    fn word(&mut self, _: &str, _: &mut u64) {}
+    fn count(&mut self, _: &str, _: &mut usize, _: usize) {}
 }
 
 #[test]

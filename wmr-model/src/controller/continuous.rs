@@ -22,10 +22,8 @@ use crate::fuzzy::{RULES5, RULES6, RuleBase};
 use crate::params::ParamError;
 use fmu_decl::Declared;
 
-/// The continuous states besides the fuzzy parameters, in the order of the state vector:
-/// x_hat, y_hat, phi_hat, z1, z2 (10); the integrals of (29); d2hat_1, d2hat_2 (33); v_f,
-/// omega_f (57); the high-gain observer's p and q of x, y, phi; the prefilter's p and q of
-/// x, y, phi.
+/// The number of continuous states besides the fuzzy parameters ([`small_state_names`] in the
+/// order of the state vector).
 pub const SMALL_STATES: usize = 23;
 
 /// The length of the continuous state vector: [`SMALL_STATES`], then theta_1 (729) and
@@ -82,7 +80,7 @@ impl Controller {
     /// Sets the continuous states from `x` (the order of [`Controller::write_continuous_states`]).
     pub fn set_continuous_states(&mut self, x: &[f64; CONTINUOUS_LEN]) {
         let mut k = 0;
-        for part in small_states(&mut self.state) {
+        for (_, part) in small_states(&mut self.state) {
             let n = part.len();
             part.copy_from_slice(&x[k..k + n]);
             k += n;
@@ -135,26 +133,56 @@ impl Controller {
     }
 }
 
+/// A block of continuous states: the names of its numbers and the numbers.
+type Block<'a> = (&'static [&'static str], &'a mut [f64]);
+
 /// The continuous states of `s` besides the fuzzy parameters, in the order of the state vector
-/// ([`SMALL_STATES`]): the one place that order is written.
-fn small_states(s: &mut super::ControllerState) -> [&mut [f64]; 9] {
+/// ([`SMALL_STATES`]), each block with the names its numbers have as the controller FMU's
+/// variables: the one place that order is written (the FMU's declaration is checked against
+/// [`small_state_names`]). x_hat, y_hat, phi_hat, z1, z2 (10); the integrals of (29); d2hat_1,
+/// d2hat_2 (33); v_f, omega_f (57); the high-gain observer's p and q of x, y, phi; the
+/// prefilter's p and q of x, y, phi.
+fn small_states(s: &mut super::ControllerState) -> [Block<'_>; 9] {
     [
-        &mut s.pose_hat,
-        &mut s.z,
-        &mut s.integral,
-        &mut s.d2_hat,
-        &mut s.filt,
-        &mut s.hgo_p,
-        &mut s.hgo_q,
-        &mut s.pf_pose,
-        &mut s.pf_rate,
+        (
+            &["observer.x_hat", "observer.y_hat", "observer.phi_hat"],
+            &mut s.pose_hat,
+        ),
+        (&["observer.z1", "observer.z2"], &mut s.z),
+        (&["sliding.integral1", "sliding.integral2"], &mut s.integral),
+        (&["robust.d2_hat1", "robust.d2_hat2"], &mut s.d2_hat),
+        (&["filter.v_f", "filter.omega_f"], &mut s.filt),
+        (&["hgo.p_x", "hgo.p_y", "hgo.p_phi"], &mut s.hgo_p),
+        (&["hgo.q_x", "hgo.q_y", "hgo.q_phi"], &mut s.hgo_q),
+        (
+            &["prefilter.p_x", "prefilter.p_y", "prefilter.p_phi"],
+            &mut s.pf_pose,
+        ),
+        (
+            &["prefilter.q_x", "prefilter.q_y", "prefilter.q_phi"],
+            &mut s.pf_rate,
+        ),
     ]
+}
+
+/// The names of the [`SMALL_STATES`] continuous states in the order of the state vector, as
+/// [`small_states`] gives them.
+pub fn small_state_names() -> [&'static str; SMALL_STATES] {
+    let mut names = [""; SMALL_STATES];
+    let mut k = 0;
+    for (block, values) in small_states(&mut super::ControllerState::zeroed()) {
+        assert_eq!(block.len(), values.len(), "one name per number: {block:?}");
+        names[k..k + block.len()].copy_from_slice(block);
+        k += block.len();
+    }
+    assert_eq!(k, SMALL_STATES);
+    names
 }
 
 /// [`small_states`] of `s` into the front of `x`.
 fn pack(s: &mut super::ControllerState, x: &mut [f64]) {
     let mut k = 0;
-    for part in small_states(s) {
+    for (_, part) in small_states(s) {
         x[k..k + part.len()].copy_from_slice(part);
         k += part.len();
     }

@@ -33,19 +33,25 @@ fn tracking_errors_hand_computed() {
 }
 
 #[test]
-fn state_round_trips_through_values() {
-    let mut c = Controller::new(ControllerParams::default(), 0.0, [0.1, 0.2, 0.0]).unwrap();
+fn the_state_copies_through_its_visit_and_goes_on_the_same() {
+    let pose = |k: usize| [0.1 + 1e-3 * k as f64, 0.2, 0.01 * k as f64];
+    let mut a = Controller::new(ControllerParams::default(), 0.0, pose(0)).unwrap();
     for k in 0..50 {
-        c.step([0.1 + 1e-3 * k as f64, 0.2, 0.01 * k as f64], 1e-3);
+        a.step(pose(k), 1e-3);
     }
-    let mut v = Vec::new();
-    c.state().to_values(c.rules(), &mut v);
-    assert_eq!(v.len(), STATE_LEN);
-    let (back, rules) = ControllerState::from_values(&v).unwrap();
-    assert_eq!((&back, &rules), (c.state(), c.rules()));
-    assert!(ControllerState::from_values(&v[1..]).is_none());
-    v[7] = f64::NAN;
-    assert!(ControllerState::from_values(&v).is_none());
+    let mut b = Controller::new(ControllerParams::default(), 0.0, [0.0; 3]).unwrap();
+    let mut saved = a.clone();
+    let fields = crate::testing::copy_state(|v| saved.visit_state(v), |v| b.visit_state(v));
+    assert_eq!(
+        fields,
+        1 + 3 + 2 + 2 * 5 + 1 + 6 + 6 + 28 + 2 + RULES6 + RULES5
+    );
+    assert_eq!((b.state(), b.rules()), (a.state(), a.rules()));
+    for k in 50..80 {
+        a.step(pose(k), 1e-3);
+        b.step(pose(k), 1e-3);
+    }
+    assert_eq!((b.state(), b.rules()), (a.state(), a.rules()));
 }
 
 #[test]

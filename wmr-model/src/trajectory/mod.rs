@@ -13,6 +13,7 @@
 //! communication steps that led there.
 
 use fmu_decl::Declared;
+use fmu_decl::state::StateVisitor;
 
 use crate::params::{POSITIVE, ParamError, check};
 use crate::reference::{Reference, ReferenceSample, StartPose};
@@ -395,15 +396,11 @@ impl ReferenceRobot {
         }
     }
 
-    /// The integration state, for an FMU state: the grid point and P there.
-    pub fn save(&self) -> (u64, [f64; 2]) {
-        (self.k, self.state)
-    }
-
-    /// Restores what [`ReferenceRobot::save`] gave.
-    pub fn load(&mut self, k: u64, state: [f64; 2]) {
-        self.k = k;
-        self.state = state;
+    /// The integration state, the grid point and P there, in one order: FMU states save and
+    /// restore the robot through it.
+    pub fn visit_state(&mut self, v: &mut (impl StateVisitor + ?Sized)) {
+        v.word("reference grid point", &mut self.k);
+        v.reals("reference P at the grid point", &mut self.state);
     }
 }
 
