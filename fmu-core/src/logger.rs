@@ -4,6 +4,7 @@
 //! reaches the callback, whatever its status: the status code the call returns is then the
 //! importer's only news of it.
 
+use std::borrow::Cow;
 use std::ffi::{CString, c_void};
 
 use crate::states::Version;
@@ -176,21 +177,23 @@ impl Logger {
         self.enabled[LogCategory::of(status) as usize]
     }
 
-    /// Logs `message` in the category of `status`, if that category is on.
+    /// Logs `message` in the category of `status`, if that category is on, escaped as both
+    /// versions' text asks ([`escape`]): every message of every FMU passes here.
     pub fn log(&mut self, status: Status, message: &str) {
         if !self.is_enabled(status) {
             return;
         }
         let category = LogCategory::of(status).name();
+        let message = escape(message);
         match &mut self.sink {
-            LogSink::Rust(f) => f(status, category, message),
+            LogSink::Rust(f) => f(status, category, &message),
             LogSink::C3 { logger, env } => {
-                let msg = CString::new(message.replace('\0', "?")).unwrap_or_default();
+                let msg = CString::new(message.into_owned()).unwrap_or_default();
                 let cat = CString::new(category).unwrap_or_default();
                 unsafe { logger(*env, status as i32, cat.as_ptr(), msg.as_ptr()) };
             }
             LogSink::C { logger, env } => {
-                let msg = CString::new(message.replace('\0', "?")).unwrap_or_default();
+                let msg = CString::new(message.into_owned()).unwrap_or_default();
                 let cat = CString::new(category).unwrap_or_default();
                 // The message goes through "%s" so a '%' in it is never read as a format.
                 unsafe {
@@ -205,5 +208,44 @@ impl Logger {
                 }
             }
         }
+    }
+}
+
+/// A message as the importer's callback receives it. In both versions '#' is the escape
+/// character of a log message: `#<valueReference>#` stands for a variable's name, and a literal
+/// '#' is written "##" (FMI 2.0 section 2.1.5, the logger function; FMI 3.0 section 2.3.1,
+/// logMessage). These FMUs name variables by their names and write no references, so every '#'
+/// of a message is literal: the instance names, paths, URIs, file names and contents, String
+/// values an importer or a file supplied that messages quote. A NUL, which would end the C
+/// string early, becomes '?'.
+pub fn escape(message: &str) -> Cow<'_, str> {
+    if message.contains(['#', '\0']) {
+        Cow::Owned(message.replace('#', "##").replace('\0', "?"))
+    } else {
+        Cow::Borrowed(message)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_hash_is_doubled_and_a_nul_replaced() {
+        assert_eq!(escape("plain"), "plain");
+        assert!(matches!(escape("plain"), Cow::Borrowed(_)));
+        assert_eq!(escape("res#dir#/a##b"), "res##dir##/a####b");
+        assert_eq!(escape("a\0b#"), "a?b##");
+    }
+
+    #[test]
+    fn a_rust_sink_receives_the_escaped_message() {
+        use std::sync::{Arc, Mutex};
+        let seen: Arc<Mutex<Vec<String>>> = Arc::default();
+        let sink = seen.clone();
+        let rust = LogSink::Rust(Box::new(move |_, _, m| sink.lock().unwrap().push(m.into())));
+        let mut l = Logger::new(Version::Fmi3, rust, "i#1", true);
+        l.log(Status::Error, "file c:/t#1.csv");
+        assert_eq!(*seen.lock().unwrap(), ["file c:/t##1.csv"]);
     }
 }
