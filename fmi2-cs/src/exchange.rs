@@ -8,7 +8,7 @@
 use std::ffi::c_int;
 
 use fmu_core::Model;
-use fmu_core::boundary::{null_arg, with};
+use fmu_core::boundary::{null_arg, out, with};
 use fmu_core::states::Function;
 
 use crate::types::*;
@@ -19,10 +19,9 @@ pub unsafe fn new_discrete_states<M: Model>(c: Fmi2Component, info: *mut EventIn
     const F: Function = Function::NewDiscreteStates;
     unsafe {
         with::<M>(c, F, |inst| {
-            if info.is_null() || !(info as usize).is_multiple_of(std::mem::align_of::<EventInfo>())
-            {
+            let Some(info) = out(info) else {
                 return null_arg(inst, F, "fmi2EventInfo");
-            }
+            };
             let s = inst.new_discrete_states();
             if s == Status::Ok {
                 *info = EventInfo::default();

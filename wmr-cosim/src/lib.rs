@@ -26,7 +26,7 @@ use model_description::{ModelDescription, VariableKind};
 use wmr_system::{Binding, Literal, Scheme, System, Wiring};
 
 pub use fmu_log::capture_fmu_log;
-use fmu_log::{fmi_error, fmu_message};
+use fmu_log::fmu_message;
 pub(crate) use members::err_of;
 pub use members::{Member, Read, Stepping, initialize, wiring};
 
@@ -153,20 +153,10 @@ pub struct Session {
 impl Session {
     /// Instantiates every component and resolves the wiring, reading the outputs `read` says.
     pub fn new(system: &System, fmus: &[Fmu], read: Read) -> Result<Session, UsageError> {
-        capture_fmu_log();
         let (wiring, read) = wiring(system, fmus, read)?;
-        let mut members = Vec::with_capacity(fmus.len());
-        for (c, f) in system.components.iter().zip(fmus) {
-            let inst = f
-                .import
-                .instantiate_cs(&c.name, false, true)
-                .map_err(|e| fmi_error(&c.name, "fmi2Instantiate", e))?;
-            members.push(Member {
-                name: c.name.clone(),
-                inst,
-                discarded: false,
-            });
-        }
+        let members = members::instantiate(system, fmus, |f, name| {
+            f.import.instantiate_cs(name, false, true)
+        })?;
         Ok(Session {
             members,
             wiring,
@@ -251,27 +241,22 @@ impl Session {
         mut pacer: Option<&mut pacing::Pacer>,
     ) -> Result<Trace, UsageError> {
         let t0 = system.experiment.start;
-        let width: usize = self.read.iter().map(Vec::len).sum();
-        let mut rows = Vec::with_capacity(times.len() * width);
+        let mut rec = members::Recording::new(&self.read, times.len());
         for (k, &t) in times.iter().enumerate() {
             if let Some(p) = pacer.as_deref_mut() {
                 p.wait(t, t0);
             }
-            self.exchange_with(scheme)?;
+            self.wiring
+                .exchange_with(scheme, &mut self.members)
+                .map_err(err_of)?;
             self.time = t;
-            for i in 0..self.members.len() {
-                rows.extend_from_slice(self.wiring.outputs(i));
-            }
+            rec.sample(&self.wiring);
             if k + 1 == times.len() {
                 break;
             }
-            self.step(t, step)?;
+            Wiring::step(&mut self.members, t, step).map_err(err_of)?;
         }
-        Ok(Trace {
-            t: times.to_vec(),
-            names: signal_names(system, &self.read),
-            rows,
-        })
+        Ok(rec.trace(system, times.to_vec()))
     }
 
     /// fmi2Terminate of every member (they are freed when the session is dropped).

@@ -6,7 +6,7 @@ use fmi::fmi2::{Fmi2Error, Fmi2Res};
 use wmr_system::{Binding, Slave, System, Wiring};
 
 use crate::fmu_log::fmi_error;
-use crate::{Fmu, UsageError, Value, resolve};
+use crate::{Fmu, Trace, UsageError, Value, resolve};
 
 /// One instance in a session: a Co-Simulation instance, or a Model Exchange one
 /// ([`model_exchange`]).
@@ -77,6 +77,64 @@ pub enum Read {
     All,
     /// Only those that feed a connection (the least a loop needs).
     Connected,
+}
+
+/// One member per component of `system`, each instantiated by `instantiate` (the interface's
+/// own call: Co-Simulation or Model Exchange) under the component's name, with the FMU's log
+/// captured.
+pub(crate) fn instantiate<I, E: std::fmt::Display>(
+    system: &System,
+    fmus: &[Fmu],
+    instantiate: impl Fn(&Fmu, &str) -> Result<I, E>,
+) -> Result<Vec<Member<I>>, UsageError> {
+    crate::capture_fmu_log();
+    system
+        .components
+        .iter()
+        .zip(fmus)
+        .map(|(c, f)| {
+            let inst =
+                instantiate(f, &c.name).map_err(|e| fmi_error(&c.name, "fmi2Instantiate", e))?;
+            Ok(Member {
+                name: c.name.clone(),
+                inst,
+                discarded: false,
+            })
+        })
+        .collect()
+}
+
+/// The signals of a run as it goes: at each point, every output each component's wiring read.
+pub(crate) struct Recording<'a> {
+    read: &'a [Vec<String>],
+    rows: Vec<f64>,
+}
+
+impl<'a> Recording<'a> {
+    /// Room for `points` rows of the outputs `read`.
+    pub fn new(read: &'a [Vec<String>], points: usize) -> Self {
+        let width: usize = read.iter().map(Vec::len).sum();
+        Self {
+            read,
+            rows: Vec::with_capacity(points * width),
+        }
+    }
+
+    /// One row: the outputs the last exchange of `wiring` read, components in order.
+    pub fn sample(&mut self, wiring: &Wiring) {
+        for i in 0..self.read.len() {
+            self.rows.extend_from_slice(wiring.outputs(i));
+        }
+    }
+
+    /// The trace of the rows at `times`, named as [`crate::signal_names`] names them.
+    pub fn trace(self, system: &System, times: Vec<f64>) -> Trace {
+        Trace {
+            t: times,
+            names: crate::signal_names(system, self.read),
+            rows: self.rows,
+        }
+    }
 }
 
 pub(crate) fn err_of((_, e): (usize, UsageError)) -> UsageError {

@@ -17,9 +17,7 @@ use fmi::fmi2::instance::{Common, InstanceME, ModelExchange};
 use wmr_model::ode::Rk4;
 use wmr_system::{Call, Scheme, System, Wiring};
 
-use crate::{
-    Fmu, Member, Read, Trace, UsageError, capture_fmu_log, err_of, fmi_error, signal_names,
-};
+use crate::{Fmu, Member, Read, Trace, UsageError, err_of};
 
 /// The instances of a Model Exchange run, their wiring, and where each one's states sit in
 /// the state vector.
@@ -118,21 +116,11 @@ pub fn run(
     sets: &[String],
 ) -> Result<Trace, UsageError> {
     let (bindings, times) = crate::prepare(system, stop, step, set, sets)?;
-    capture_fmu_log();
     let (wiring, read) = crate::wiring(system, fmus, Read::All)?;
     check(system, fmus, &wiring)?;
-    let mut members = Vec::with_capacity(fmus.len());
-    for (c, f) in system.components.iter().zip(fmus) {
-        let inst = f
-            .import
-            .instantiate_me(&c.name, false, true)
-            .map_err(|e| fmi_error(&c.name, "fmi2Instantiate", e))?;
-        members.push(Member {
-            name: c.name.clone(),
-            inst,
-            discarded: false,
-        });
-    }
+    let members = crate::members::instantiate(system, fmus, |f, name| {
+        f.import.instantiate_me(name, false, true)
+    })?;
     let mut lp = Loop {
         members,
         wiring,
@@ -180,8 +168,7 @@ pub fn run(
             m.check("fmi2GetContinuousStates", s)?;
         }
     }
-    let width: usize = read.iter().map(Vec::len).sum();
-    let mut rows = Vec::with_capacity(times.len() * width);
+    let mut rec = crate::members::Recording::new(&read, times.len());
     let mut rk = Rk4::new(n);
     let at = |t: f64| move |UsageError(e)| UsageError(format!("at t = {t}: {e}"));
     for (k, &t) in times.iter().enumerate() {
@@ -202,9 +189,7 @@ pub fn run(
                 }
             }
         }
-        for i in 0..lp.members.len() {
-            rows.extend_from_slice(lp.wiring.outputs(i));
-        }
+        rec.sample(&lp.wiring);
         if k + 1 == times.len() {
             break;
         }
@@ -214,9 +199,5 @@ pub fn run(
     for m in &mut lp.members {
         let _ = m.inst.terminate();
     }
-    Ok(Trace {
-        t: times,
-        names: signal_names(system, &read),
-        rows,
-    })
+    Ok(rec.trace(system, times))
 }

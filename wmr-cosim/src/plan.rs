@@ -7,9 +7,9 @@
 //! point (the scheme's), and the signal names of a recorded row.
 
 use serde_json::{Value as Json, json};
-use wmr_system::{Binding, Call, Scheme, System, Wiring};
+use wmr_system::{Binding, Call, Scheme, System};
 
-use crate::{Fmu, UsageError, Value, prepare, resolve, signal_names};
+use crate::{Fmu, Read, UsageError, Value, prepare, resolve, signal_names};
 
 fn call_json(call: &Call) -> Json {
     match call {
@@ -50,34 +50,14 @@ pub fn plan(
         .iter()
         .map(|b| binding_json(system, fmus, b))
         .collect::<Result<Vec<_>, _>>()?;
-    let outputs: Vec<Vec<(String, u32)>> = fmus
-        .iter()
-        .map(|f| {
-            f.outputs()
-                .into_iter()
-                .map(|n| (n.clone(), f.vr(&n)))
-                .collect()
-        })
-        .collect();
-    let wiring =
-        Wiring::new(system, outputs.clone(), |i, name| fmus[i].try_vr(name)).map_err(UsageError)?;
+    let (wiring, outputs) = crate::wiring(system, fmus, Read::All)?;
     let components: Vec<Json> = system
         .components
         .iter()
         .zip(&outputs)
-        .map(|(c, outs)| {
-            json!({
-                "name": c.name,
-                "fmu": c.fmu,
-                "outputs": outs.iter().map(|(n, _)| n).collect::<Vec<_>>(),
-            })
-        })
+        .map(|(c, outs)| json!({"name": c.name, "fmu": c.fmu, "outputs": outs}))
         .collect();
-    let names: Vec<Vec<&str>> = outputs
-        .iter()
-        .map(|outs| outs.iter().map(|(n, _)| n.as_str()).collect())
-        .collect();
-    let signals = signal_names(system, &names);
+    let signals = signal_names(system, &outputs);
     let calls = |s: Scheme| wiring.calls(s).iter().map(call_json).collect::<Vec<_>>();
     Ok(json!({
         "system": system.name,
