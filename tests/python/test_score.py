@@ -121,9 +121,49 @@ def test_an_fmu_without_u1_is_refused_with_the_missing_name(foreign, tmp_path):
     assert not (tmp_path / "out").exists()
 
 
-def test_an_fmu_the_engine_cannot_load_is_refused_with_the_reason(foreign, tmp_path):
-    with pytest.raises(MasterError, match=r"no_binary\.fmu: .*binaries/linux64/ZeroController\.so: cannot open"):
+def test_an_fmu_without_a_linux_binary_is_refused_naming_the_file_it_lacks(foreign, tmp_path):
+    with pytest.raises(MasterError, match=r"no_binary\.fmu: no binary for Linux x86-64 "
+                                          r"\(binaries/linux64/ZeroController\.so\), .* the archive has no binaries"):
         score([foreign[2]], str(tmp_path / "out"), FMU_DIR, quick=True, workers=1, progress=False)
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.fixture(scope="module")
+def unloadable(tmp_path_factory):
+    """The zero controller as two binaries the engine cannot load: one that needs a symbol no
+    library defines, one linked against a library that is not installed."""
+    import fmpy
+
+    folder = tmp_path_factory.mktemp("unloadable")
+    headers = os.path.join(os.path.dirname(fmpy.__file__), "c-code")
+    cc = ["cc", "-shared", "-fPIC", "-O1", "-Wall", "-I", headers]
+    gone = folder / "libwmrgone.so"
+    subprocess.run(["cc", "-shared", "-fPIC", "-o", str(gone), "-x", "c", "-"], input=b"int wmr_gone;", check=True)
+    made = {}
+    for name, extra in (("needs_symbol", ["-DWMR_TEST_UNDEFINED=wmr_missing_data"]),
+                        ("needs_library", ["-L", str(folder), "-Wl,--no-as-needed", "-lwmrgone"])):
+        so = folder / f"{name}.so"
+        subprocess.run(cc + ["-o", str(so), SOURCE] + extra, check=True)
+        path = folder / f"{name}.fmu"
+        with zipfile.ZipFile(path, "w") as z:
+            z.writestr("modelDescription.xml", _description(("u1", "u2")))
+            z.write(so, "binaries/linux64/ZeroController.so")
+        made[name] = str(path)
+    gone.unlink()  # the library the second binary needs is not on this machine any more
+    return made
+
+
+@pytest.mark.parametrize("name, needle", [
+    ("needs_symbol", "its binary binaries/linux64/ZeroController.so needs the symbol wmr_missing_data, which no "
+                     "library loaded with it provides"),
+    ("needs_library", "its binary binaries/linux64/ZeroController.so needs the library libwmrgone.so, which is not "
+                      "installed on this machine"),
+])
+def test_a_binary_the_engine_cannot_load_is_refused_in_the_users_terms(unloadable, tmp_path, name, needle):
+    with pytest.raises(MasterError) as e:
+        score([unloadable[name]], str(tmp_path / "out"), FMU_DIR, quick=True, workers=1, progress=False)
+    assert needle in str(e.value) and unloadable[name] in str(e.value)
+    assert "fmi2Instantiate returned" not in str(e.value)
     assert not (tmp_path / "out").exists()
 
 
@@ -156,6 +196,28 @@ def test_a_controller_whose_voltages_are_zero_fails_every_tracking_scenario(loca
     assert len(zero) == len(card.runs) > 10
     assert {r["outcome"] for r in zero} == {"off track"}
     assert {r["peak_u"] for r in zero} == {0.0} and all(r["status"] == "ok" for r in zero)
+
+
+def test_the_fmi3_build_of_the_baseline_scores_the_fmi2_builds_rows_bit_for_bit(local, tmp_path):
+    """The engine loads the FMI 3.0 archive with its own FMI 3.0 loader (wmr-cosim/src/fmi3.rs):
+    the same suite, plants and metrics, and the same numbers as the FMI 2.0 build's."""
+    card, out = local
+    fmi3 = os.path.join(FMU_DIR, "fmi3", "wmr_baseline.fmu")
+    three = score([f"baseline3={fmi3}"], str(tmp_path / "out"), FMU_DIR, quick=True, workers=2, progress=False)
+    assert three.candidates[0].platform == "x86_64-linux"
+    ours = [{k: v for k, v in r.items() if k != "controller"} for r in three.rows]
+    theirs = [{k: v for k, v in r.items() if k != "controller"} for r in card.rows if r["controller"] == "wmr_baseline"]
+    assert ours == theirs and len(ours) == len(card.runs)
+    with open(tmp_path / "out" / "score.csv") as f3, open(out / "score.csv") as f2:
+        rows3 = [line.split(",", 1)[1] for line in f3.read().splitlines()[1:]]
+        rows2 = [line.split(",", 1)[1] for line in f2.read().splitlines()[1:] if line.startswith("wmr_baseline,")]
+    assert rows3 == rows2
+
+
+def test_an_fmi3_candidate_without_the_interface_names_the_fmi3_types(tmp_path):
+    plant3 = os.path.join(FMU_DIR, "fmi3", "wmr_plant.fmu")
+    with pytest.raises(MasterError, match=r"no input x_ref.*\(Real; FMI 3\.0: Float64\), FMI 2\.0 or 3\.0 Co-Simulation"):
+        score([plant3], str(tmp_path / "out"), FMU_DIR, quick=True, workers=1, progress=False)
 
 
 def test_the_baseline_tracks_section_v_circle_within_the_paper_bound(local):

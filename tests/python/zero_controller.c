@@ -7,6 +7,13 @@
 
 #include "fmi2Functions.h"
 
+#ifdef WMR_TEST_UNDEFINED
+/* Built with -DWMR_TEST_UNDEFINED=<name> (test_score.py): a binary that needs a symbol no library
+ * it is loaded with defines, as a controller linked against a runtime the engine lacks. */
+extern int WMR_TEST_UNDEFINED;
+int *wmr_needed = &WMR_TEST_UNDEFINED;
+#endif
+
 #define N_VARS 11 /* value references 0 (unused) to 10 */
 
 typedef struct {

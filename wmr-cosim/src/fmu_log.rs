@@ -45,6 +45,19 @@ pub fn capture_fmu_log() {
     }
 }
 
+/// A message of an FMU this master loads itself (FMI 3.0: [`crate::fmi3`]) with its status
+/// code: kept or shown as the `fmi` crate's messages are (warnings to stderr, discards and
+/// worse kept for the error that follows).
+pub(crate) fn keep(instance: &str, status: std::ffi::c_int, msg: &str) {
+    if status == 1 {
+        eprintln!("warning: {instance}: {msg}");
+    } else if status >= 2
+        && let Ok(mut m) = FMU_LOG.last.lock()
+    {
+        m.insert(instance.to_string(), msg.to_string());
+    }
+}
+
 pub(crate) fn fmu_message(instance: &str) -> Option<String> {
     FMU_LOG.last.lock().ok()?.remove(instance)
 }

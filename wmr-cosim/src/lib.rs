@@ -11,6 +11,7 @@ use std::path::Path;
 
 pub mod batch;
 pub mod describe;
+mod fmi3;
 mod fmu_log;
 mod members;
 pub mod model_exchange;
@@ -21,14 +22,13 @@ pub mod ssp;
 mod trace;
 
 use fmi::fmi2::import::Fmi2Import;
-use fmi::fmi2::instance::Common;
 use model_description::{ModelDescription, VariableKind};
 use wmr_system::{Binding, Literal, Scheme, System, Wiring};
 
 pub use fmu_log::capture_fmu_log;
 use fmu_log::fmu_message;
 pub(crate) use members::err_of;
-pub use members::{Member, Read, Stepping, initialize, wiring};
+pub use members::{Calls, Cs, Member, Read, Stepping, initialize, wiring};
 
 /// A one-line error for the user (exit code 2).
 #[derive(Debug)]
@@ -49,10 +49,19 @@ pub enum Value {
     String(std::ffi::CString),
 }
 
-/// One FMU: its description (read with this project's reader) and its import.
+/// One FMU: its description (read with this project's reader; an FMI 3.0 one in the FMI 2.0
+/// form, see `fmi3.rs`) and its import.
 pub struct Fmu {
     pub md: ModelDescription,
-    pub import: Fmi2Import,
+    pub import: Import,
+}
+
+/// An FMU ready to instantiate: FMI 2.0 through the `fmi` crate, FMI 3.0 Co-Simulation through
+/// this master's own loader. (One per component, so the larger is not boxed.)
+#[allow(clippy::large_enum_variant)]
+pub enum Import {
+    V2(Fmi2Import),
+    V3(fmi3::Import),
 }
 
 impl Fmu {
@@ -63,10 +72,33 @@ impl Fmu {
                 path.display()
             )));
         }
+        let xml = model_description::xml_in_fmu(path).map_err(UsageError)?;
+        if xml_fmi_version(&xml).is_some_and(|v| v.starts_with("3.")) {
+            let md = fmi3::read_description(path, &xml).map_err(UsageError)?;
+            let import = fmi3::Import::open(path, &md).map_err(UsageError)?;
+            return Ok(Self {
+                md,
+                import: Import::V3(import),
+            });
+        }
         let md = ssp::read_description(path).map_err(UsageError)?;
         let import = fmi::import::from_path(path)
             .map_err(|e| UsageError(format!("{}: {e}", path.display())))?;
-        Ok(Self { md, import })
+        Ok(Self {
+            md,
+            import: Import::V2(import),
+        })
+    }
+
+    /// A Co-Simulation instance named `name` (logging on, not visible).
+    pub fn instantiate_cs(&self, name: &str) -> Result<Cs, String> {
+        match &self.import {
+            Import::V2(i) => i
+                .instantiate_cs(name, false, true)
+                .map(Cs::V2)
+                .map_err(|e| e.to_string()),
+            Import::V3(i) => i.instantiate(name).map(Cs::V3),
+        }
     }
 
     /// The FMUs of `system`'s components, `<fmu>.fmu` in `dir`.
@@ -99,6 +131,16 @@ impl Fmu {
             .map(|v| v.name.clone())
             .collect()
     }
+}
+
+/// The `fmiVersion` attribute of a description's root element, read without parsing the rest.
+fn xml_fmi_version(xml: &str) -> Option<&str> {
+    let root = xml.find("<fmiModelDescription")?;
+    let rest = &xml[root..];
+    let at = rest[..rest.find('>')?].find("fmiVersion=")? + "fmiVersion=".len();
+    let quote = rest[at..].chars().next()?;
+    let value = &rest[at + 1..];
+    value.find(quote).map(|end| &value[..end])
 }
 
 /// A binding checked against the component's description: the value reference and a value of
@@ -154,9 +196,7 @@ impl Session {
     /// Instantiates every component and resolves the wiring, reading the outputs `read` says.
     pub fn new(system: &System, fmus: &[Fmu], read: Read) -> Result<Session, UsageError> {
         let (wiring, read) = wiring(system, fmus, read)?;
-        let members = members::instantiate(system, fmus, |f, name| {
-            f.import.instantiate_cs(name, false, true)
-        })?;
+        let members = members::instantiate(system, fmus, Fmu::instantiate_cs)?;
         Ok(Session {
             members,
             wiring,
@@ -204,8 +244,9 @@ impl Session {
         for m in &mut self.members {
             fmu_message(&m.name);
             m.discarded = false;
-            let r = m.inst.reset();
-            m.check("fmi2Reset", r)?;
+            let r = m.inst.reset_instance();
+            let call = m.inst.named("fmi2Reset", "fmi3Reset");
+            m.check(call, r)?;
         }
         Ok(())
     }
@@ -262,7 +303,7 @@ impl Session {
     /// fmi2Terminate of every member (they are freed when the session is dropped).
     pub fn terminate(&mut self) {
         for m in &mut self.members {
-            let _ = m.inst.terminate();
+            let _ = m.inst.terminate_instance();
         }
     }
 }

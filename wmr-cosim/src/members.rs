@@ -1,5 +1,6 @@
 //! The instances of a session and what every master does with them before a run: the member
-//! type over either interface, the wiring of a system over its FMUs, and initialisation.
+//! type over either interface and either FMI version, the wiring of a system over its FMUs,
+//! and initialisation.
 
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::fmi2::{Fmi2Error, Fmi2Res};
@@ -8,9 +9,9 @@ use wmr_system::{Binding, Slave, System, Wiring};
 use crate::fmu_log::fmi_error;
 use crate::{Fmu, Trace, UsageError, Value, resolve};
 
-/// One instance in a session: a Co-Simulation instance, or a Model Exchange one
-/// ([`model_exchange`]).
-pub struct Member<I = InstanceCS> {
+/// One instance in a session: a Co-Simulation instance of either version ([`Cs`]), or a Model
+/// Exchange one ([`model_exchange`]).
+pub struct Member<I = Cs> {
     pub name: String,
     pub inst: I,
     /// Whether the last refused call of this instance returned fmi2Discard (the FMU could not
@@ -49,19 +50,154 @@ impl Stepping for fmi::fmi2::instance::InstanceME {
     }
 }
 
-impl<I: Common + Stepping> Slave for Member<I> {
+/// The calls a session makes of an instance, in the `fmi` crate's FMI 2.0 results: every
+/// instance of the `fmi` crate (FMI 2.0), and an FMI 3.0 Co-Simulation one ([`Cs::V3`]).
+pub trait Calls {
+    /// The function's name in this instance's version: `fmi2` (FMI 2.0) or `fmi3` (FMI 3.0).
+    fn named(&self, fmi2: &'static str, fmi3: &'static str) -> &'static str;
+    /// The start and stop time (fmi2SetupExperiment; FMI 3.0 takes them at initialisation).
+    fn setup(&mut self, start: f64, stop: Option<f64>) -> Result<Fmi2Res, Fmi2Error>;
+    fn set_value(&mut self, vr: u32, v: &Value) -> Result<Fmi2Res, Fmi2Error>;
+    fn enter_initialization(&mut self) -> Result<Fmi2Res, Fmi2Error>;
+    fn exit_initialization(&mut self) -> Result<Fmi2Res, Fmi2Error>;
+    fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<Fmi2Res, Fmi2Error>;
+    fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Res, Fmi2Error>;
+    /// A Co-Simulation step; `None` for an instance without one (Model Exchange).
+    fn step(&mut self, t: f64, h: f64) -> Option<Result<Fmi2Res, Fmi2Error>>;
+    fn reset_instance(&mut self) -> Result<Fmi2Res, Fmi2Error>;
+    fn terminate_instance(&mut self) -> Result<Fmi2Res, Fmi2Error>;
+}
+
+impl<I: Common + Stepping> Calls for I {
+    fn named(&self, fmi2: &'static str, _: &'static str) -> &'static str {
+        fmi2
+    }
+    fn setup(&mut self, start: f64, stop: Option<f64>) -> Result<Fmi2Res, Fmi2Error> {
+        self.setup_experiment(None, start, stop)
+    }
+    fn set_value(&mut self, vr: u32, v: &Value) -> Result<Fmi2Res, Fmi2Error> {
+        match v {
+            Value::Real(v) => self.set_real(&[vr], &[*v]),
+            Value::Integer(v) => self.set_integer(&[vr], &[*v]),
+            Value::Boolean(v) => self.set_boolean(&[vr], &[*v as i32]),
+            Value::String(v) => self
+                .set_string(&[vr], std::slice::from_ref(v))
+                .map(|()| Fmi2Res::OK),
+        }
+    }
+    fn enter_initialization(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        Common::enter_initialization_mode(self)
+    }
+    fn exit_initialization(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        Common::exit_initialization_mode(self)
+    }
+    fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<Fmi2Res, Fmi2Error> {
+        self.get_real(vrs, out)
+    }
+    fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Res, Fmi2Error> {
+        self.set_real(vrs, values)
+    }
+    fn step(&mut self, t: f64, h: f64) -> Option<Result<Fmi2Res, Fmi2Error>> {
+        Stepping::step(self, t, h)
+    }
+    fn reset_instance(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        Common::reset(self)
+    }
+    fn terminate_instance(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        Common::terminate(self)
+    }
+}
+
+/// A Co-Simulation instance of either FMI version. (The `fmi` crate's instance is the larger by
+/// far; a session holds a few, so neither is boxed.)
+#[allow(clippy::large_enum_variant)]
+pub enum Cs {
+    V2(InstanceCS),
+    V3(crate::fmi3::Instance),
+}
+
+impl Calls for Cs {
+    fn named(&self, fmi2: &'static str, fmi3: &'static str) -> &'static str {
+        match self {
+            Cs::V2(_) => fmi2,
+            Cs::V3(_) => fmi3,
+        }
+    }
+    fn setup(&mut self, start: f64, stop: Option<f64>) -> Result<Fmi2Res, Fmi2Error> {
+        match self {
+            Cs::V2(i) => i.setup(start, stop),
+            Cs::V3(i) => i.setup(start, stop),
+        }
+    }
+    fn set_value(&mut self, vr: u32, v: &Value) -> Result<Fmi2Res, Fmi2Error> {
+        match (self, v) {
+            (Cs::V2(i), v) => i.set_value(vr, v),
+            (Cs::V3(i), Value::Real(x)) => i.set_real(&[vr], &[*x]),
+            (Cs::V3(i), Value::Integer(x)) => i.set_integer(vr, *x),
+            (Cs::V3(i), Value::Boolean(x)) => i.set_boolean(vr, *x),
+            (Cs::V3(i), Value::String(x)) => i.set_string(vr, x),
+        }
+    }
+    fn enter_initialization(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        match self {
+            Cs::V2(i) => i.enter_initialization(),
+            Cs::V3(i) => i.enter_initialization(),
+        }
+    }
+    fn exit_initialization(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        match self {
+            Cs::V2(i) => i.exit_initialization(),
+            Cs::V3(i) => i.exit_initialization(),
+        }
+    }
+    fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<Fmi2Res, Fmi2Error> {
+        match self {
+            Cs::V2(i) => i.get_reals(vrs, out),
+            Cs::V3(i) => i.get_real(vrs, out),
+        }
+    }
+    fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Res, Fmi2Error> {
+        match self {
+            Cs::V2(i) => i.set_reals(vrs, values),
+            Cs::V3(i) => i.set_real(vrs, values),
+        }
+    }
+    fn step(&mut self, t: f64, h: f64) -> Option<Result<Fmi2Res, Fmi2Error>> {
+        match self {
+            Cs::V2(i) => Calls::step(i, t, h),
+            Cs::V3(i) => Some(i.do_step(t, h)),
+        }
+    }
+    fn reset_instance(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        match self {
+            Cs::V2(i) => i.reset_instance(),
+            Cs::V3(i) => i.reset(),
+        }
+    }
+    fn terminate_instance(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        match self {
+            Cs::V2(i) => i.terminate_instance(),
+            Cs::V3(i) => i.terminate(),
+        }
+    }
+}
+
+impl<I: Calls> Slave for Member<I> {
     type Error = UsageError;
     fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), UsageError> {
-        let r = self.inst.get_real(vrs, out);
-        self.check("fmi2GetReal", r)
+        let r = self.inst.get_reals(vrs, out);
+        let call = self.inst.named("fmi2GetReal", "fmi3GetFloat64");
+        self.check(call, r)
     }
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), UsageError> {
-        let r = self.inst.set_real(vrs, values);
-        self.check("fmi2SetReal", r)
+        let r = self.inst.set_reals(vrs, values);
+        let call = self.inst.named("fmi2SetReal", "fmi3SetFloat64");
+        self.check(call, r)
     }
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), UsageError> {
+        let call = self.inst.named("fmi2DoStep", "fmi3DoStep");
         match self.inst.step(t, h) {
-            Some(r) => self.check("fmi2DoStep", r),
+            Some(r) => self.check(call, r),
             None => Err(UsageError(format!(
                 "{}: a Model Exchange instance has no fmi2DoStep",
                 self.name
@@ -176,7 +312,7 @@ pub fn wiring(
 /// Sets up the experiment of `members` (stop time `stop`), applies the `bindings`, and
 /// initialises with one Gauss-Seidel exchange over `wiring` in initialisation mode; the
 /// instances must be freshly instantiated or reset.
-pub fn initialize<I: Common + Stepping>(
+pub fn initialize<I: Calls>(
     members: &mut [Member<I>],
     wiring: &mut Wiring,
     (system, fmus): (&System, &[Fmu]),
@@ -188,27 +324,29 @@ pub fn initialize<I: Common + Stepping>(
         .map(|b| resolve(system, fmus, b))
         .collect::<Result<Vec<_>, _>>()?;
     for m in members.iter_mut() {
-        let r = m.inst.setup_experiment(None, system.experiment.start, stop);
+        let r = m.inst.setup(system.experiment.start, stop);
         m.check("fmi2SetupExperiment", r)?;
     }
     for (i, vr, value) in values {
         let m = &mut members[i];
-        let r = match value {
-            Value::Real(v) => m.inst.set_real(&[vr], &[v]),
-            Value::Integer(v) => m.inst.set_integer(&[vr], &[v]),
-            Value::Boolean(v) => m.inst.set_boolean(&[vr], &[v as i32]),
-            Value::String(v) => m.inst.set_string(&[vr], &[v]).map(|()| Fmi2Res::OK),
-        };
-        m.check("fmi2Set", r)?;
+        let r = m.inst.set_value(vr, &value);
+        let call = m.inst.named("fmi2Set", "fmi3Set");
+        m.check(call, r)?;
     }
     for m in members.iter_mut() {
-        let r = Common::enter_initialization_mode(&mut m.inst);
-        m.check("fmi2EnterInitializationMode", r)?;
+        let r = m.inst.enter_initialization();
+        let call = m
+            .inst
+            .named("fmi2EnterInitializationMode", "fmi3EnterInitializationMode");
+        m.check(call, r)?;
     }
     wiring.exchange(members).map_err(err_of)?;
     for m in members.iter_mut() {
-        let r = Common::exit_initialization_mode(&mut m.inst);
-        m.check("fmi2ExitInitializationMode", r)?;
+        let r = m.inst.exit_initialization();
+        let call = m
+            .inst
+            .named("fmi2ExitInitializationMode", "fmi3ExitInitializationMode");
+        m.check(call, r)?;
     }
     Ok(())
 }

@@ -59,6 +59,12 @@ impl Loop {
 /// set after its component was read that one of its outputs depends on.
 fn check(system: &System, fmus: &[Fmu], wiring: &Wiring) -> Result<(), UsageError> {
     for (c, f) in system.components.iter().zip(fmus) {
+        if f.md.fmi_version.starts_with("3.") {
+            return Err(UsageError(format!(
+                "--interface me: component {} ({}.fmu) is FMI {}; this Model Exchange master runs FMI 2.0 FMUs (the FMI 2.0 build of the same model, target/fmu/, has the same interface)",
+                c.name, c.fmu, f.md.fmi_version
+            )));
+        }
         if f.md.model_exchange.is_none() {
             return Err(UsageError(format!(
                 "--interface me: component {} ({}.fmu) has no Model Exchange interface",
@@ -118,8 +124,11 @@ pub fn run(
     let (bindings, times) = crate::prepare(system, stop, step, set, sets)?;
     let (wiring, read) = crate::wiring(system, fmus, Read::All)?;
     check(system, fmus, &wiring)?;
-    let members = crate::members::instantiate(system, fmus, |f, name| {
-        f.import.instantiate_me(name, false, true)
+    let members = crate::members::instantiate(system, fmus, |f, name| match &f.import {
+        crate::Import::V2(i) => i
+            .instantiate_me(name, false, true)
+            .map_err(|e| e.to_string()),
+        crate::Import::V3(_) => Err("this Model Exchange master runs FMI 2.0 FMUs".to_string()),
     })?;
     let mut lp = Loop {
         members,

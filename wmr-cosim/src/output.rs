@@ -207,11 +207,41 @@ pub fn claims() -> serde_json::Value {
         .into()
 }
 
+/// What a run whose controller has not the paper's diagnostics (`e_v`, `e_omega`, `v_hat`,
+/// `omega_hat`: a controller of the user's own, in the controller's place) is measured by: the
+/// [`score`], from the pose, the reference and the voltages every controller has. Any other
+/// missing signal, or a claim of section V to compare with, is [`measure`]'s error.
+fn measure_any_controller(trace: &Trace, against: Option<&str>) -> Result<Measured, UsageError> {
+    let full = measure(trace, against);
+    let diagnostics = ["e_v", "e_omega", "v_hat", "omega_hat"];
+    let lacks = |n: &str| !trace.names.iter().any(|s| *s == format!("controller.{n}"));
+    if full.is_ok() || against.is_some() || !diagnostics.iter().any(|n| lacks(n)) {
+        return full;
+    }
+    let mut metrics = score(trace)?;
+    metrics["measured_by"] = "the scorecard's score: the controller has not the paper's diagnostics (e_v, e_omega, v_hat, omega_hat)".into();
+    let pose = [trace.column("x")?, trace.column("y")?, trace.column("phi")?];
+    let pose_r = reference_pose(trace)?;
+    let (e, e_max) = position_errors(
+        [&pose[0], &pose[1], &pose[2]],
+        [&pose_r[0], &pose_r[1], &pose_r[2]],
+    );
+    let e_theta_max = vec![f64::NAN; e_max.len()];
+    Ok(Measured {
+        metrics,
+        errors: Errors {
+            e,
+            e_max,
+            e_theta_max,
+        },
+    })
+}
+
 /// Writes `signals.csv` and `metrics.json` into `out`, all or nothing (a temporary folder beside
-/// it is renamed into place).
-/// `against` as [`measure`]'s.
+/// it is renamed into place). `against` as [`measure`]'s; a controller without the paper's
+/// diagnostics is measured by its score ([`measure_any_controller`]), so its run is kept.
 pub fn write_run(trace: &Trace, out: &Path, against: Option<&str>) -> Result<Measured, UsageError> {
-    let mut measured = measure(trace, against)?;
+    let mut measured = measure_any_controller(trace, against)?;
     let m = &mut measured.metrics;
     let io = |e: std::io::Error| UsageError(format!("{}: {e}", out.display()));
     let parent = out

@@ -96,6 +96,33 @@ def _check_sets(sets):
             raise MasterError(f"--set {s}: a candidate's own values go with it: --controller PATH,NAME=VALUE")
 
 
+def _probe(suite, c, fmu_dir, packages, request):
+    """Candidate `c` and the engine's answer to `request` for one step on this machine, the
+    candidate's loop packed into `packages` (by file) on the way. A binary that asks for the
+    Python runtime's symbols is tried again with a Python runtime lent to it; the candidate
+    returned says whether it needed one."""
+    from dataclasses import replace
+
+    def run(cand):
+        pkg = packages.get(cand.path)
+        if pkg is None or pkg.python != cand.python:
+            with tempfile.TemporaryDirectory(prefix="wmr-score-") as folder:
+                pkg = packages[cand.path] = candidates.package(suite, cand, fmu_dir, folder)
+        probe = engine.Engine(pkg.unpack(), pkg.python)
+        try:
+            return probe.run({**request, "stop": request["step"]})
+        finally:
+            probe.close()
+
+    if c.path in packages and packages[c.path].python:
+        c = replace(c, python=True)
+    a = run(c)
+    if not c.python and a["status"] in ("refused", "invalid", "crashed") and candidates.needs_python(a["message"]):
+        c = replace(c, python=True)
+        a = run(c)
+    return c, a
+
+
 def score(controllers, out, fmu_dir, sets=(), suite_path=None, quick=False, scheduler=None, workers=None,
           batch=None, progress=True) -> Scorecard:
     """Scores each `--controller` text of `controllers` ([`candidate.parse`]) on the suite at
@@ -118,25 +145,20 @@ def score(controllers, out, fmu_dir, sets=(), suite_path=None, quick=False, sche
     runs = suite.runs(quick)
     e_bound = bound()
     requests = {}  # package digest -> (Package, [request])
-    with tempfile.TemporaryDirectory(prefix="wmr-score-") as folder:
-        packages = {}
-        for c in chosen:  # candidates of one file share its loop
-            if c.path not in packages:
-                packages[c.path] = candidates.package(suite, c, fmu_dir, folder)
+    packages = {}  # candidate file -> its loop's Package (candidates of one file share it)
     for ci, c in enumerate(chosen):
-        pkg = packages[c.path]
         reqs = [{"id": ci * len(runs) + ri, "parameter_set": "candidate",
                  "set": [*r.items, *sets, *c.items_for(r.scenario)], "stop": r.stop, "step": r.step,
                  "measure": "score"} for ri, r in enumerate(runs)]
         # A value the candidate or the loop refuses in every run is one error now: the first run's
-        # values, one step long, on an engine of this machine.
-        probe = engine.Engine(pkg.unpack())
-        try:
-            a = probe.run({**reqs[0], "stop": reqs[0]["step"]})
-        finally:
-            probe.close()
+        # values, one step long, on an engine of this machine. A binary that asks for the Python
+        # runtime's symbols runs again with them lent (a Python FMU PythonFMU did not build).
+        c, a = _probe(suite, c, fmu_dir, packages, reqs[0])
+        chosen[ci] = c
         if a["status"] in ("refused", "invalid", "crashed"):
-            raise MasterError(f"--controller {controllers[ci]}: {a['message']}")
+            raise MasterError(f"--controller {controllers[ci]}: "
+                              f"{candidates.load_error(c, a['message']) or a['message']}")
+        pkg = packages[c.path]
         requests.setdefault(pkg.digest, (pkg, []))[1].extend(reqs)
     work = list(requests.values())
     with connect(scheduler, workers) as (client, n_workers):

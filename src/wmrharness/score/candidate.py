@@ -1,12 +1,15 @@
-"""A controller to score: any FMI 2.0 Co-Simulation FMU with the controller's interface (the
-measured pose and the reference robot in, two voltages out), checked when it is named, and the
+"""A controller to score: any FMI 2.0 or 3.0 Co-Simulation FMU with the controller's interface
+(the measured pose and the reference robot in, two voltages out), checked when it is named, and the
 loop it is scored in (the suite's system with the candidate in the controller's place), packed
-for the cluster."""
+for the cluster. A candidate written in Python (PythonFMU) runs in the same engine with a
+Python runtime lent to it ([`engine.python_runtime`])."""
 from __future__ import annotations
 
 import hashlib
 import json
 import os
+import re
+import zipfile
 from dataclasses import dataclass
 
 from ..cosim import MasterError
@@ -19,7 +22,11 @@ OUTPUTS = ("u1", "u2")
 # With an Integer parameter of this name, the candidate is told to follow the reference inputs
 # (the paper's controller and the baseline: 1 = their own reference robot, 2 = the inputs).
 FOLLOW = ("reference", 2)
-INTERFACE = (f"inputs {', '.join(INPUTS)} and outputs {', '.join(OUTPUTS)} (Real), FMI 2.0 Co-Simulation")
+INTERFACE = (f"inputs {', '.join(INPUTS)} and outputs {', '.join(OUTPUTS)} (Real; FMI 3.0: Float64), "
+             f"FMI 2.0 or 3.0 Co-Simulation")
+# Per FMI version: the type names of a number and of an integer, and the folder of the Linux
+# x86-64 binary the engine loads.
+VERSIONS = {"2.0": ("Real", "Integer", "linux64"), "3.0": ("Float64", "Int32", "x86_64-linux")}
 
 
 @dataclass(frozen=True)
@@ -30,6 +37,8 @@ class Candidate:
     model_identifier: str
     parameters: frozenset  # names of its parameters
     sha256: str
+    python: bool = False  # its binary needs a Python host
+    platform: str = "linux64"  # the folder of binaries/ the engine loads (FMI 2.0: linux64)
 
     @property
     def fmu_name(self) -> str:
@@ -70,9 +79,10 @@ def check(text: str, suite: Suite) -> Candidate:
         md = read_model_description(path)
     except Exception as e:  # a broken archive or description, in any of fmpy's words
         raise MasterError(f"{path}: not an FMU fmpy can read ({e})") from None
-    if md.fmiVersion != "2.0" or md.coSimulation is None:
+    if md.fmiVersion not in VERSIONS or md.coSimulation is None:
         raise MasterError(f"{path}: FMI {md.fmiVersion} {'Co-Simulation' if md.coSimulation else 'without Co-Simulation'}; "
-                          f"the scorecard runs FMI 2.0 Co-Simulation FMUs (the FMI 2.0 build of a controller)")
+                          f"the scorecard runs FMI 2.0 and 3.0 Co-Simulation FMUs")
+    real, integer, platform = VERSIONS[md.fmiVersion]
     by_name = {v.name: v for v in md.modelVariables}
     wrong = []
     for names, causality in ((INPUTS, "input"), (OUTPUTS, "output")):
@@ -80,25 +90,67 @@ def check(text: str, suite: Suite) -> Candidate:
             v = by_name.get(n)
             if v is None:
                 wrong.append(f"no {causality} {n}")
-            elif v.causality != causality or v.type != "Real":
-                wrong.append(f"{n} is a {v.type} {v.causality}, not a Real {causality}")
+            elif v.causality != causality or v.type != real:
+                wrong.append(f"{n} is a {v.type} {v.causality}, not a {real} {causality}")
     if wrong:
         raise MasterError(f"{path}: not a controller the scorecard can run: {'; '.join(wrong)} (needs {INTERFACE})")
     parameters = frozenset(v.name for v in md.modelVariables if v.causality == "parameter")
     follow = by_name.get(FOLLOW[0])
-    if follow is not None and (follow.causality != "parameter" or follow.type != "Integer"):
-        raise MasterError(f"{path}: {FOLLOW[0]} is a {follow.type} {follow.causality}; the scorecard sets an Integer "
+    if follow is not None and (follow.causality != "parameter" or follow.type != integer):
+        raise MasterError(f"{path}: {FOLLOW[0]} is a {follow.type} {follow.causality}; the scorecard sets an {integer} "
                           f"parameter {FOLLOW[0]} = {FOLLOW[1]} (follow the reference inputs)")
     for i in items:
         if i.split("=", 1)[0] not in parameters:
             raise MasterError(f"--controller {text}: {path} has no parameter {i.split('=', 1)[0]!r}")
+    identifier = md.coSimulation.modelIdentifier
+    with zipfile.ZipFile(path) as z:
+        names = set(z.namelist())
+    binary = f"binaries/{platform}/{identifier}.so"
+    if binary not in names:
+        has = sorted(n for n in names if n.startswith("binaries/") and not n.endswith("/"))
+        raise MasterError(f"{path}: no binary for Linux x86-64 ({binary}), which the scorecard's engine loads; "
+                          f"the archive has {', '.join(has) or 'no binaries'}")
     others = {c.fmu for c in suite.system.components if c.name != CONTROLLER}
     stem = os.path.basename(path)[:-4]
     if stem in others:
         raise MasterError(f"{path}: named like the loop's {stem}.fmu; rename the candidate's file")
     with open(path, "rb") as f:
         digest = hashlib.sha256(f.read()).hexdigest()
-    return Candidate(label, os.path.abspath(path), items, md.coSimulation.modelIdentifier, parameters, digest)
+    return Candidate(label, os.path.abspath(path), items, identifier, parameters, digest, PYTHONFMU_MARK in names,
+                     platform)
+
+
+# What every FMU PythonFMU builds carries: the name of its Python class, beside the script.
+PYTHONFMU_MARK = "resources/slavemodule.txt"
+_UNDEFINED = re.compile(r"returned (?P<lib>\S+): undefined symbol: (?P<symbol>\S+)")
+_MISSING = re.compile(r"(?P<lib>[^\s:]+): cannot open shared object file")
+
+
+def needs_python(message: str) -> bool:
+    """Whether an engine's refusal is a binary asking for the Python runtime's symbols."""
+    m = _UNDEFINED.search(message or "")
+    return bool(m) and m.group("symbol").lstrip("_").startswith("Py")
+
+
+def load_error(c: Candidate, message: str) -> str | None:
+    """A binary that did not load, said in the user's terms (which file, which symbol or
+    library, what to do), or None if `message` is not a loader's."""
+    binary = f"binaries/{c.platform}/{c.model_identifier}.so"
+    m = _UNDEFINED.search(message or "")
+    if m:
+        symbol = m.group("symbol")
+        if symbol.lstrip("_").startswith("Py"):
+            host = ("even with this Python's runtime lent to it" if c.python else "")
+            return (f"{c.path}: its binary {binary} needs the Python runtime's symbol {symbol} {host}".rstrip()
+                    + ": it was built for another Python; rebuild it (pythonfmu build) with the Python that runs the "
+                      "scorecard")
+        return (f"{c.path}: its binary {binary} needs the symbol {symbol}, which no library loaded with it provides: "
+                f"link the binary with the library that defines it")
+    m = _MISSING.search(message or "")
+    if m:
+        return (f"{c.path}: its binary {binary} needs the library {m.group('lib')}, which is not installed on this "
+                f"machine (nor on the workers, presumably): install it, or link the binary without it")
+    return None
 
 
 def _toml(v) -> str:
@@ -132,4 +184,4 @@ def package(suite: Suite, candidate: Candidate, fmu_dir: str, folder: str) -> en
     with open(path, "w") as f:
         f.write(system_text(suite, candidate))
     fmus = [os.path.join(fmu_dir, f"{c.fmu}.fmu") for c in suite.system.components if c.name != CONTROLLER]
-    return engine.Package.of(path, fmus + [candidate.path])
+    return engine.Package.of(path, fmus + [candidate.path], python=candidate.python)

@@ -135,7 +135,7 @@ def dispatch(client, n_workers, work, batch=None, progress=True):
     size = batch or max(1, min(50, total // (4 * max(1, n_workers)) or 1))
     holds, futures = [], {}
     for k, (package, requests) in enumerate(work):
-        pkg = client.submit(by_value(engine.hold), package.files, package.digest,
+        pkg = client.submit(by_value(engine.hold), package.files, package.digest, package.python,
                             key=f"wmr-package-{package.digest[:16]}", pure=False)
         holds.append(pkg)
         for chunk in _batches(requests, size):

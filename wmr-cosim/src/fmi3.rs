@@ -1,0 +1,401 @@
+//! FMI 3.0 Co-Simulation FMUs in this master: the archive unpacked, its library loaded with
+//! `libloading`, the functions a Co-Simulation session calls (FMI 3.0 section 4), and its
+//! description read into the form the master reads every description in.
+//!
+//! The `fmi` crate's FMI 3.0 import cannot read these FMUs' descriptions (its schema names the
+//! BaseUnit exponent `A` as `a`, and V, Ohm and N.m/A need it: tests/rust/fmi3_import.rs), so
+//! this module reads them with the project's own FMI 3.0 types (`model_description::fmi3`):
+//! scalar Float64, Int32, Boolean and String variables, which is what a controller, a plant or
+//! a sensor of these loops declares. Each variable becomes the FMI 2.0 form's
+//! (`ScalarVariable`: Float64 as Real, Int32 as Integer), so names, value references,
+//! causalities and types are looked up one way whatever the version. Statuses map to the `fmi`
+//! crate's FMI 2.0 results (OK and Warning succeed; Discard, Error and Fatal fail), and the
+//! FMU's messages go where FMI 2.0 FMUs' go ([`crate::fmu_log`]).
+
+use std::ffi::{CStr, CString, c_char, c_int, c_void};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use fmi::fmi2::{Fmi2Error, Fmi2Res};
+use model_description::{
+    BooleanType, CoSimulation, IntegerType, ModelDescription, ModelStructure, ModelVariables,
+    RealType, ScalarVariable, StringType, Unknown, Unknowns, VariableKind, fmi3,
+};
+
+type Instance3 = *mut c_void;
+type LogMessage = unsafe extern "C" fn(*mut c_void, c_int, *const c_char, *const c_char);
+type Instantiate = unsafe extern "C" fn(
+    *const c_char,
+    *const c_char,
+    *const c_char,
+    bool,
+    bool,
+    bool,
+    bool,
+    *const u32,
+    usize,
+    *mut c_void,
+    Option<LogMessage>,
+    *const c_void,
+) -> Instance3;
+type Free = unsafe extern "C" fn(Instance3);
+type EnterInit = unsafe extern "C" fn(Instance3, bool, f64, f64, bool, f64) -> c_int;
+type Plain = unsafe extern "C" fn(Instance3) -> c_int;
+type GetF64 = unsafe extern "C" fn(Instance3, *const u32, usize, *mut f64, usize) -> c_int;
+type Set<T> = unsafe extern "C" fn(Instance3, *const u32, usize, *const T, usize) -> c_int;
+type DoStep = unsafe extern "C" fn(
+    Instance3,
+    f64,
+    f64,
+    bool,
+    *mut bool,
+    *mut bool,
+    *mut bool,
+    *mut f64,
+) -> c_int;
+
+/// The functions of one loaded library.
+struct Api {
+    instantiate: Instantiate,
+    free: Free,
+    enter_init: EnterInit,
+    exit_init: Plain,
+    terminate: Plain,
+    reset: Plain,
+    get_f64: GetF64,
+    set_f64: Set<f64>,
+    set_i32: Set<i32>,
+    set_bool: Set<bool>,
+    set_string: Set<*const c_char>,
+    do_step: DoStep,
+    /// Keeps the functions above loaded.
+    _lib: libloading::Library,
+}
+
+/// An FMI 3.0 FMU ready to instantiate: the unpacked archive (removed when the import is
+/// dropped), its library, its instantiation token.
+pub struct Import {
+    dir: PathBuf,
+    api: Arc<Api>,
+    token: CString,
+    resources: CString,
+}
+
+impl Drop for Import {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// The FMI 3.0 description of the archive at `path`, read into the FMI 2.0 form (see the
+/// module's documentation), or why it cannot be.
+pub fn read_description(path: &Path, xml: &str) -> Result<ModelDescription, String> {
+    let md = fmi3::ModelDescription::from_xml(xml).map_err(|e| {
+        format!(
+            "{}: {e} (this master reads FMI 3.0 descriptions of scalar Float64, Int32, Boolean and String variables)",
+            path.display()
+        )
+    })?;
+    let variables: Vec<ScalarVariable> = md
+        .model_variables
+        .variables
+        .iter()
+        .map(|v| {
+            let a = v.var();
+            let num = |s: &Option<String>| s.as_deref().and_then(|t| t.parse::<f64>().ok());
+            let int = |s: &Option<String>| s.as_deref().and_then(|t| t.parse::<i32>().ok());
+            let kind = match v {
+                fmi3::Variable::Float64(_) => VariableKind::Real(RealType {
+                    min: num(&a.min),
+                    max: num(&a.max),
+                    start: num(&a.start),
+                    ..Default::default()
+                }),
+                fmi3::Variable::Int32(_) => VariableKind::Integer(IntegerType {
+                    min: int(&a.min),
+                    max: int(&a.max),
+                    start: int(&a.start),
+                }),
+                fmi3::Variable::Boolean(_) => VariableKind::Boolean(BooleanType {
+                    start: a.start.as_deref().map(|s| s == "true" || s == "1"),
+                }),
+                fmi3::Variable::String(_) => VariableKind::String(StringType {
+                    start: a.start_element.as_ref().map(|s| s.value.clone()),
+                }),
+            };
+            ScalarVariable {
+                name: a.name.clone(),
+                value_reference: a.value_reference,
+                description: a.description.clone(),
+                causality: a.causality.clone(),
+                variability: a.variability.clone(),
+                initial: a.initial.clone(),
+                kind,
+            }
+        })
+        .collect();
+    let index = |vr: u32| {
+        variables
+            .iter()
+            .position(|v| v.value_reference == vr)
+            .map(|i| i as u32 + 1)
+    };
+    let outputs = md
+        .model_structure
+        .outputs
+        .iter()
+        .filter_map(|u| {
+            Some(Unknown {
+                index: index(u.value_reference)?,
+                dependencies: u
+                    .dependencies
+                    .as_ref()
+                    .map(|d| d.iter().filter_map(|vr| index(*vr)).collect()),
+            })
+        })
+        .collect();
+    let cs = &md.co_simulation;
+    Ok(ModelDescription {
+        fmi_version: md.fmi_version.clone(),
+        model_name: md.model_name.clone(),
+        guid: md.instantiation_token.clone(),
+        description: md.description.clone(),
+        version: md.version.clone(),
+        generation_tool: md.generation_tool.clone(),
+        variable_naming_convention: md.variable_naming_convention.clone(),
+        number_of_event_indicators: 0,
+        model_exchange: None,
+        co_simulation: CoSimulation {
+            model_identifier: cs.model_identifier.clone(),
+            needs_execution_tool: cs.needs_execution_tool,
+            can_handle_variable_communication_step_size: cs
+                .can_handle_variable_communication_step_size,
+            can_interpolate_inputs: false,
+            max_output_derivative_order: cs.max_output_derivative_order,
+            can_run_asynchronuously: false,
+            can_be_instantiated_only_once_per_process: cs.can_be_instantiated_only_once_per_process,
+            can_not_use_memory_management_functions: true,
+            can_get_and_set_fmu_state: cs.can_get_and_set_fmu_state,
+            can_serialize_fmu_state: cs.can_serialize_fmu_state,
+            provides_directional_derivative: cs.provides_directional_derivatives,
+        },
+        unit_definitions: None,
+        log_categories: None,
+        default_experiment: md.default_experiment.clone(),
+        model_variables: ModelVariables { variables },
+        model_structure: ModelStructure {
+            outputs: Some(Unknowns { unknowns: outputs }),
+            derivatives: None,
+            initial_unknowns: None,
+        },
+    })
+}
+
+impl Import {
+    /// The archive at `path` (with the description `md` read from it) unpacked into a folder of
+    /// its own, its library for this platform loaded.
+    pub fn open(path: &Path, md: &ModelDescription) -> Result<Import, String> {
+        use std::sync::atomic::{AtomicU64, Ordering};
+        static N: AtomicU64 = AtomicU64::new(0);
+        let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+        let dir = std::env::temp_dir().join(format!(
+            "wmr-fmi3-{}-{}",
+            std::process::id(),
+            N.fetch_add(1, Ordering::Relaxed)
+        ));
+        let file = std::fs::File::open(path).map_err(|e| fail(&e))?;
+        let mut zip = zip::ZipArchive::new(file).map_err(|e| fail(&e))?;
+        zip.extract(&dir).map_err(|e| fail(&e))?;
+        let id = &md.co_simulation.model_identifier;
+        let lib_path = dir
+            .join("binaries")
+            .join("x86_64-linux")
+            .join(format!("{id}.so"));
+        // FMI 3.0 section 2.3.1: the resources folder's native path, with a trailing separator.
+        let resources = format!("{}/", dir.join("resources").display());
+        let api = unsafe { Api::load(&lib_path) };
+        let made = api.map_err(|e| fail(&e)).and_then(|api| {
+            Ok(Import {
+                api: Arc::new(api),
+                token: CString::new(md.guid.as_str()).map_err(|e| fail(&e))?,
+                resources: CString::new(resources).map_err(|e| fail(&e))?,
+                dir: dir.clone(),
+            })
+        });
+        if made.is_err() {
+            let _ = std::fs::remove_dir_all(&dir);
+        }
+        made
+    }
+
+    /// A Co-Simulation instance named `name`, logging on, no event mode, no early return.
+    pub fn instantiate(&self, name: &str) -> Result<Instance, String> {
+        let cname = CString::new(name).map_err(|e| e.to_string())?;
+        let raw = unsafe {
+            (self.api.instantiate)(
+                cname.as_ptr(),
+                self.token.as_ptr(),
+                self.resources.as_ptr(),
+                false,
+                true,
+                false,
+                false,
+                std::ptr::null(),
+                0,
+                // The callback's environment: the name, whose bytes stay where they are while
+                // the instance lives (the CString moves with it, its buffer does not).
+                cname.as_ptr() as *mut c_void,
+                Some(log_message),
+                std::ptr::null(),
+            )
+        };
+        if raw.is_null() {
+            return Err("fmi3InstantiateCoSimulation returned NULL".into());
+        }
+        Ok(Instance {
+            api: self.api.clone(),
+            raw,
+            name: cname,
+            start: 0.0,
+            stop: None,
+        })
+    }
+}
+
+impl Api {
+    unsafe fn load(path: &Path) -> Result<Api, libloading::Error> {
+        unsafe {
+            let lib = libloading::Library::new(path)?;
+            macro_rules! f {
+                ($name:literal) => {
+                    *lib.get(concat!($name, "\0").as_bytes())?
+                };
+            }
+            Ok(Api {
+                instantiate: f!("fmi3InstantiateCoSimulation"),
+                free: f!("fmi3FreeInstance"),
+                enter_init: f!("fmi3EnterInitializationMode"),
+                exit_init: f!("fmi3ExitInitializationMode"),
+                terminate: f!("fmi3Terminate"),
+                reset: f!("fmi3Reset"),
+                get_f64: f!("fmi3GetFloat64"),
+                set_f64: f!("fmi3SetFloat64"),
+                set_i32: f!("fmi3SetInt32"),
+                set_bool: f!("fmi3SetBoolean"),
+                set_string: f!("fmi3SetString"),
+                do_step: f!("fmi3DoStep"),
+                _lib: lib,
+            })
+        }
+    }
+}
+
+/// fmi3LogMessageCallback: the message kept for the instance named by `env` (its name, a C
+/// string).
+unsafe extern "C" fn log_message(
+    env: *mut c_void,
+    status: c_int,
+    _category: *const c_char,
+    message: *const c_char,
+) {
+    if env.is_null() || message.is_null() {
+        return;
+    }
+    let name = unsafe { CStr::from_ptr(env as *const c_char) }.to_string_lossy();
+    let text = unsafe { CStr::from_ptr(message) }.to_string_lossy();
+    crate::fmu_log::keep(&name, status, &text);
+}
+
+/// An FMI 3.0 status as the `fmi` crate's FMI 2.0 result.
+fn result(status: c_int) -> Result<Fmi2Res, Fmi2Error> {
+    match status {
+        0 => Ok(Fmi2Res::OK),
+        1 => Ok(Fmi2Res::Warning),
+        2 => Err(Fmi2Error::Discard),
+        3 => Err(Fmi2Error::Error),
+        _ => Err(Fmi2Error::Fatal),
+    }
+}
+
+/// One FMI 3.0 Co-Simulation instance (freed when dropped).
+pub struct Instance {
+    api: Arc<Api>,
+    raw: Instance3,
+    /// The instance name its log messages are kept under (the callback's environment).
+    name: CString,
+    /// FMI 3.0 has no fmi2SetupExperiment: the times go to fmi3EnterInitializationMode.
+    start: f64,
+    stop: Option<f64>,
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        unsafe { (self.api.free)(self.raw) };
+    }
+}
+
+impl Instance {
+    pub fn setup(&mut self, start: f64, stop: Option<f64>) -> Result<Fmi2Res, Fmi2Error> {
+        self.start = start;
+        self.stop = stop;
+        Ok(Fmi2Res::OK)
+    }
+    pub fn enter_initialization(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        let (defined, stop) = (self.stop.is_some(), self.stop.unwrap_or(0.0));
+        result(unsafe { (self.api.enter_init)(self.raw, false, 0.0, self.start, defined, stop) })
+    }
+    pub fn exit_initialization(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        result(unsafe { (self.api.exit_init)(self.raw) })
+    }
+    pub fn terminate(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        result(unsafe { (self.api.terminate)(self.raw) })
+    }
+    pub fn reset(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        result(unsafe { (self.api.reset)(self.raw) })
+    }
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<Fmi2Res, Fmi2Error> {
+        let n = vrs.len().min(out.len());
+        result(unsafe { (self.api.get_f64)(self.raw, vrs.as_ptr(), n, out.as_mut_ptr(), n) })
+    }
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Res, Fmi2Error> {
+        let n = vrs.len().min(values.len());
+        result(unsafe { (self.api.set_f64)(self.raw, vrs.as_ptr(), n, values.as_ptr(), n) })
+    }
+    pub fn set_integer(&mut self, vr: u32, v: i32) -> Result<Fmi2Res, Fmi2Error> {
+        result(unsafe { (self.api.set_i32)(self.raw, &vr, 1, &v, 1) })
+    }
+    pub fn set_boolean(&mut self, vr: u32, v: bool) -> Result<Fmi2Res, Fmi2Error> {
+        result(unsafe { (self.api.set_bool)(self.raw, &vr, 1, &v, 1) })
+    }
+    pub fn set_string(&mut self, vr: u32, v: &CStr) -> Result<Fmi2Res, Fmi2Error> {
+        let p = v.as_ptr();
+        result(unsafe { (self.api.set_string)(self.raw, &vr, 1, &p, 1) })
+    }
+    /// fmi3DoStep from `t` by `h`; an FMU that asks to terminate fails the step (Discard), with
+    /// that said in its log.
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<Fmi2Res, Fmi2Error> {
+        let (mut event, mut terminate, mut early, mut last) = (false, false, false, t);
+        let s = unsafe {
+            (self.api.do_step)(
+                self.raw,
+                t,
+                h,
+                true,
+                &mut event,
+                &mut terminate,
+                &mut early,
+                &mut last,
+            )
+        };
+        let r = result(s)?;
+        if terminate {
+            crate::fmu_log::keep(
+                &self.name.to_string_lossy(),
+                2,
+                &format!("fmi3DoStep from t = {t}: the FMU asked to terminate the simulation"),
+            );
+            return Err(Fmi2Error::Discard);
+        }
+        Ok(r)
+    }
+}
