@@ -59,7 +59,6 @@ static INFO: ModelInfo = ModelInfo {
     model_name: "Toy",
     model_identifier: "toy",
     description: "an integrator",
-    version: "0",
     default_experiment: DefaultExperiment {
         start: 0.0,
         stop: 1.0,

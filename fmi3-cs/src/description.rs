@@ -139,7 +139,9 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
         model_name: info.model_name.into(),
         instantiation_token: String::new(),
         description: Some(info.description.into()),
-        version: Some(info.version.into()),
+        version: Some(fmu_core::release::VERSION.into()),
+        copyright: Some(fmu_core::release::COPYRIGHT.into()),
+        license: Some(fmu_core::release::LICENSE.into()),
         generation_tool: Some(format!("fmi3-cs {}", env!("CARGO_PKG_VERSION"))),
         variable_naming_convention: "flat".into(),
         model_exchange: M::MODEL_EXCHANGE.then(|| md::ModelExchange {

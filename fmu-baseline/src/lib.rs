@@ -123,7 +123,6 @@ static INFO: ModelInfo = ModelInfo {
     model_name: "WmrBaseline",
     model_identifier: "wmr_baseline",
     description: "Baseline tracking controller of a wheeled mobile robot: kinematic controller (Kanayama et al.), velocities from a filtered differentiator of the measured pose, a PI loop per wheel with anti-windup; measured pose in, actuator voltages out",
-    version: env!("CARGO_PKG_VERSION"),
     default_experiment: DefaultExperiment {
         start: 0.0,
         stop: 20.0,

@@ -36,7 +36,6 @@ static INFO: ModelInfo = ModelInfo {
     model_name: "WmrController",
     model_identifier: "wmr_controller",
     description: "Adaptive fuzzy output-feedback controller of a nonholonomic wheeled mobile robot (Peng & Shi): adaptive fuzzy observer and integral terminal sliding mode control; measured pose in, actuator voltages out",
-    version: env!("CARGO_PKG_VERSION"),
     default_experiment: DefaultExperiment {
         start: 0.0,
         stop: 20.0,

@@ -37,7 +37,7 @@ pub fn documentation_html<M: Model>(interface: &str) -> String {
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{name}</title>\n<style>body{{font-family:sans-serif;max-width:60em;margin:auto}}td,th{{border-bottom:1px solid #ccc;padding:2px 6px;text-align:left}}</style></head><body>\n<h1>{name} <small>({id}.fmu, version {ver})</small></h1>\n<p>{desc}</p>\n<p>{interface}. Default experiment: {t0} s to {t1} s, step {h} s.</p>\n{doc}\n<h2>Variables</h2>\n<table><tr><th>name</th><th>value reference</th><th>causality</th><th>type</th><th>unit</th><th>start</th><th>description</th><th>direct feedthrough from</th></tr>\n{rows}</table>\n</body></html>\n",
         name = escape(info.model_name),
         id = info.model_identifier,
-        ver = info.version,
+        ver = crate::release::VERSION,
         desc = escape(info.description),
         t0 = info.default_experiment.start,
         t1 = info.default_experiment.stop,

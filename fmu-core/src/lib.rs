@@ -17,7 +17,8 @@
 //! [`snapshot`] and [`record`] (FMU states and their bytes), [`boundary`] and [`fmu_state`] (the
 //! version-free half of the C boundary), [`exchange`] and [`exchange_boundary`] (Model Exchange
 //! and its C boundary), [`declaration`] and [`archive`] (what both versions'
-//! descriptions and archives share), [`idle`] (a model that does nothing, for tests).
+//! descriptions and archives share), [`release`] (the version, licence and copyright every FMU
+//! states), [`idle`] (a model that does nothing, for tests).
 
 pub mod access;
 pub mod archive;
@@ -34,6 +35,7 @@ pub mod io;
 pub mod logger;
 pub mod model;
 pub mod record;
+pub mod release;
 pub mod snapshot;
 pub mod states;
 pub mod status;

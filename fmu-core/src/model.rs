@@ -60,7 +60,6 @@ pub struct ModelInfo {
     /// Also the name of the shared library and of the .fmu file.
     pub model_identifier: &'static str,
     pub description: &'static str,
-    pub version: &'static str,
     pub default_experiment: DefaultExperiment,
     pub capabilities: Capabilities,
     /// The units the variables use (every variable's unit must be one of them).

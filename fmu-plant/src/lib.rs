@@ -81,7 +81,6 @@ static INFO: ModelInfo = ModelInfo {
     model_name: "WmrPlant",
     model_identifier: "wmr_plant",
     description: "Nonholonomic Type (2,0) wheeled mobile robot driven by two DC motors (Peng & Shi, eq. 1-4): actuator voltages in, pose out",
-    version: env!("CARGO_PKG_VERSION"),
     default_experiment: DefaultExperiment {
         start: 0.0,
         stop: 20.0,

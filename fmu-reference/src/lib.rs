@@ -39,7 +39,6 @@ static INFO: ModelInfo = ModelInfo {
     model_name: "WmrReference",
     model_identifier: "wmr_reference",
     description: "Reference robot of a wheeled mobile robot tracking problem (Peng & Shi, eq. 13) driven by a velocity profile: constant, sinusoidal turn rate, sinusoidal speed, a table, or a smooth path through waypoints; its pose and velocities feed wmr_controller.fmu with reference = 2",
-    version: env!("CARGO_PKG_VERSION"),
     default_experiment: DefaultExperiment {
         start: 0.0,
         stop: 20.0,

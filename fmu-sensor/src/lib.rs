@@ -38,7 +38,6 @@ static INFO: ModelInfo = ModelInfo {
     model_name: "WmrSensor",
     model_identifier: "wmr_sensor",
     description: "Pose sensor of a wheeled mobile robot bench: white Gaussian noise, resolution, transport delay and lost samples on x, y, phi; an exact copy by default",
-    version: env!("CARGO_PKG_VERSION"),
     default_experiment: DefaultExperiment {
         start: 0.0,
         stop: 20.0,

@@ -27,6 +27,14 @@ pub struct ModelDescription {
     #[serde(rename = "@version", skip_serializing_if = "Option::is_none", default)]
     pub version: Option<String>,
     #[serde(
+        rename = "@copyright",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
+    pub copyright: Option<String>,
+    #[serde(rename = "@license", skip_serializing_if = "Option::is_none", default)]
+    pub license: Option<String>,
+    #[serde(
         rename = "@generationTool",
         skip_serializing_if = "Option::is_none",
         default

@@ -8,6 +8,8 @@ fn sample() -> ModelDescription {
         guid: String::new(),
         description: Some("a sample & <test>".into()),
         version: Some("0.1.0".into()),
+        copyright: Some("Copyright (c) 2026 the wmr-fmu developers".into()),
+        license: Some("MIT OR Apache-2.0".into()),
         generation_tool: Some("test".into()),
         variable_naming_convention: "flat".into(),
         number_of_event_indicators: 0,

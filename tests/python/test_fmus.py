@@ -4,13 +4,38 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from conftest import CONTROLLER, PLANT, REFERENCE
+from conftest import CONTROLLER, FMU_DIR, FMUS, PLANT, REFERENCE, ROOT
 
 
 def test_validate_fmu_reports_no_problem():
     assert validate_fmu(PLANT) == []
     assert validate_fmu(CONTROLLER) == []
     assert validate_fmu(REFERENCE) == []
+
+
+def test_one_version_and_one_licence_for_the_workspace_the_package_and_every_fmu():
+    """The workspace's version and licence (Cargo.toml) are the Python package's and every
+    FMU's, in both FMI versions, beside one copyright notice and the licence files."""
+    import importlib.metadata
+    import os
+    import re
+
+    manifest = open(os.path.join(ROOT, "Cargo.toml")).read()
+    package = manifest[manifest.index("[workspace.package]"):]
+    version = re.search(r'^version = "([^"]+)"', package, re.M).group(1)
+    licence = re.search(r'^license = "([^"]+)"', package, re.M).group(1)
+    assert licence == "MIT OR Apache-2.0"
+    assert importlib.metadata.version("wmrharness") == version
+    assert importlib.metadata.metadata("wmrharness")["License"] == licence
+    seen = set()
+    for fmu in FMUS:
+        for path in (os.path.join(FMU_DIR, f"{fmu}.fmu"), os.path.join(FMU_DIR, "fmi3", f"{fmu}.fmu")):
+            md = read_model_description(path)
+            assert (md.version, md.license) == (version, licence), path
+            seen.add(md.copyright)
+    assert len(seen) == 1 and seen.pop().startswith("Copyright (c) ")
+    for name in ("LICENSE-MIT", "LICENSE-APACHE", "CHANGELOG.md"):
+        assert os.path.isfile(os.path.join(ROOT, name)), name
 
 
 def _deps(path):

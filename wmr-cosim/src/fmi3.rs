@@ -161,6 +161,8 @@ pub fn read_description(path: &Path, xml: &str) -> Result<ModelDescription, Stri
         guid: md.instantiation_token.clone(),
         description: md.description.clone(),
         version: md.version.clone(),
+        copyright: md.copyright.clone(),
+        license: md.license.clone(),
         generation_tool: md.generation_tool.clone(),
         variable_naming_convention: md.variable_naming_convention.clone(),
         number_of_event_indicators: 0,
