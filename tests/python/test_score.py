@@ -149,6 +149,16 @@ def unloadable(tmp_path_factory):
             z.writestr("modelDescription.xml", _description(("u1", "u2")))
             z.write(so, "binaries/linux64/ZeroController.so")
         made[name] = str(path)
+    # The FMI 3.0 baseline's archive with the first binary in its place: the engine's FMI 3.0
+    # loader reports the same loader error.
+    path = folder / "needs_symbol_fmi3.fmu"
+    with zipfile.ZipFile(os.path.join(FMU_DIR, "fmi3", "wmr_baseline.fmu")) as src, zipfile.ZipFile(path, "w") as z:
+        for item in src.infolist():
+            if item.filename == "binaries/x86_64-linux/wmr_baseline.so":
+                z.write(folder / "needs_symbol.so", item.filename)
+            else:
+                z.writestr(item, src.read(item))
+    made["needs_symbol_fmi3"] = str(path)
     gone.unlink()  # the library the second binary needs is not on this machine any more
     return made
 
@@ -158,6 +168,8 @@ def unloadable(tmp_path_factory):
                      "library loaded with it provides"),
     ("needs_library", "its binary binaries/linux64/ZeroController.so needs the library libwmrgone.so, which is not "
                       "installed on this machine"),
+    ("needs_symbol_fmi3", "its binary binaries/x86_64-linux/wmr_baseline.so needs the symbol wmr_missing_data, which "
+                          "no library loaded with it provides"),
 ])
 def test_a_binary_the_engine_cannot_load_is_refused_in_the_users_terms(unloadable, tmp_path, name, needle):
     with pytest.raises(MasterError) as e:

@@ -122,7 +122,8 @@ def check(text: str, suite: Suite) -> Candidate:
 
 # What every FMU PythonFMU builds carries: the name of its Python class, beside the script.
 PYTHONFMU_MARK = "resources/slavemodule.txt"
-_UNDEFINED = re.compile(r"returned (?P<lib>\S+): undefined symbol: (?P<symbol>\S+)")
+# The dynamic loader's words, as either version's import reports them.
+_UNDEFINED = re.compile(r"(?P<lib>\S+?): undefined symbol: (?P<symbol>\S+)")
 _MISSING = re.compile(r"(?P<lib>[^\s:]+): cannot open shared object file")
 
 
