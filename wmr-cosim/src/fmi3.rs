@@ -252,7 +252,7 @@ impl Import {
             )
         };
         if raw.is_null() {
-            return Err("fmi3InstantiateCoSimulation returned NULL".into());
+            return Err("NULL".into());
         }
         Ok(Instance {
             api: self.api.clone(),

@@ -229,8 +229,12 @@ pub(crate) fn instantiate<I, E: std::fmt::Display>(
         .iter()
         .zip(fmus)
         .map(|(c, f)| {
-            let inst =
-                instantiate(f, &c.name).map_err(|e| fmi_error(&c.name, "fmi2Instantiate", e))?;
+            let call = if f.md.fmi_version.starts_with("3.") {
+                "fmi3InstantiateCoSimulation"
+            } else {
+                "fmi2Instantiate"
+            };
+            let inst = instantiate(f, &c.name).map_err(|e| fmi_error(&c.name, call, e))?;
             Ok(Member {
                 name: c.name.clone(),
                 inst,
