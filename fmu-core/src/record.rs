@@ -38,13 +38,6 @@ impl<'a> StateWriter<'a> {
         self.u32(b.len() as u32);
         self.buf.extend_from_slice(b);
     }
-    /// A length-prefixed list of numbers.
-    pub fn f64s(&mut self, xs: &[f64]) {
-        self.u32(xs.len() as u32);
-        for x in xs {
-            self.f64(*x);
-        }
-    }
 }
 
 /// A model's fields, visited to be saved: each value is appended.
@@ -135,16 +128,6 @@ impl<'a> StateReader<'a> {
     pub fn bytes(&mut self, what: &str) -> Result<&'a [u8], ModelError> {
         let n = self.u32(what)? as usize;
         self.take(n, what)
-    }
-    /// A length-prefixed list of finite numbers of exactly `len` entries.
-    pub fn f64s(&mut self, len: usize, what: &str) -> Result<Vec<f64>, ModelError> {
-        let n = self.u32(what)? as usize;
-        if n != len {
-            return Err(ModelError::new(format!(
-                "{what}: {n} numbers where this model has {len}"
-            )));
-        }
-        (0..n).map(|_| self.finite(what)).collect()
     }
     /// Ok when every byte was read and no visited field was refused (the first refusal
     /// otherwise).

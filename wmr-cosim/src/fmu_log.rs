@@ -17,6 +17,17 @@ static FMU_LOG: FmuLog = FmuLog {
     last: Mutex::new(BTreeMap::new()),
 };
 
+impl FmuLog {
+    /// A warning goes to stderr at once; anything worse is kept for the error that follows.
+    fn note(&self, instance: &str, warning: bool, msg: &str) {
+        if warning {
+            eprintln!("warning: {instance}: {msg}");
+        } else if let Ok(mut m) = self.last.lock() {
+            m.insert(instance.to_string(), msg.to_string());
+        }
+    }
+}
+
 impl log::Log for FmuLog {
     fn enabled(&self, m: &log::Metadata) -> bool {
         m.level() != log::Level::Info && m.level() != log::Level::Debug
@@ -25,12 +36,8 @@ impl log::Log for FmuLog {
         if r.module_path() != Some("logger") || !self.enabled(r.metadata()) {
             return;
         }
-        let msg = r.args().to_string();
-        if r.level() == log::Level::Warn {
-            eprintln!("warning: {}: {msg}", r.target());
-        } else if let Ok(mut m) = self.last.lock() {
-            m.insert(r.target().to_string(), msg);
-        }
+        let warning = r.level() == log::Level::Warn;
+        self.note(r.target(), warning, &r.args().to_string());
     }
     fn flush(&self) {}
 }
@@ -49,12 +56,10 @@ pub fn capture_fmu_log() {
 /// code: kept or shown as the `fmi` crate's messages are (warnings to stderr, discards and
 /// worse kept for the error that follows).
 pub(crate) fn keep(instance: &str, status: std::ffi::c_int, msg: &str) {
-    if status == 1 {
-        eprintln!("warning: {instance}: {msg}");
-    } else if status >= 2
-        && let Ok(mut m) = FMU_LOG.last.lock()
-    {
-        m.insert(instance.to_string(), msg.to_string());
+    // FMI 3.0 statuses: 0 OK (not kept, as the fmi crate's info lines), 1 Warning, 2 Discard
+    // and worse.
+    if status >= 1 {
+        FMU_LOG.note(instance, status == 1, msg);
     }
 }
 

@@ -133,14 +133,22 @@ impl Fmu {
     }
 }
 
-/// The `fmiVersion` attribute of a description's root element, read without parsing the rest.
-fn xml_fmi_version(xml: &str) -> Option<&str> {
-    let root = xml.find("<fmiModelDescription")?;
-    let rest = &xml[root..];
-    let at = rest[..rest.find('>')?].find("fmiVersion=")? + "fmiVersion=".len();
-    let quote = rest[at..].chars().next()?;
-    let value = &rest[at + 1..];
-    value.find(quote).map(|end| &value[..end])
+/// The `fmiVersion` attribute of a description's root element (the first element), read with
+/// quick-xml without parsing the rest.
+fn xml_fmi_version(xml: &str) -> Option<String> {
+    use quick_xml::events::Event;
+    let mut reader = quick_xml::Reader::from_str(xml);
+    loop {
+        match reader.read_event().ok()? {
+            Event::Start(e) | Event::Empty(e) => {
+                let a = e.try_get_attribute("fmiVersion").ok()??;
+                // A version number has no entity to unescape.
+                return Some(a.value.into_owned());
+            }
+            Event::Eof => return None,
+            _ => {}
+        }
+    }
 }
 
 /// A binding checked against the component's description: the value reference and a value of
@@ -287,17 +295,15 @@ impl Session {
             if let Some(p) = pacer.as_deref_mut() {
                 p.wait(t, t0);
             }
-            self.wiring
-                .exchange_with(scheme, &mut self.members)
-                .map_err(err_of)?;
+            self.exchange_with(scheme)?;
             self.time = t;
             rec.sample(&self.wiring);
             if k + 1 == times.len() {
                 break;
             }
-            Wiring::step(&mut self.members, t, step).map_err(err_of)?;
+            self.step(t, step)?;
         }
-        Ok(rec.trace(system, times.to_vec()))
+        Ok(rec.trace(system, &self.read, times.to_vec()))
     }
 
     /// fmi2Terminate of every member (they are freed when the session is dropped).

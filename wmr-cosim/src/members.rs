@@ -244,34 +244,36 @@ pub(crate) fn instantiate<I, E: std::fmt::Display>(
         .collect()
 }
 
-/// The signals of a run as it goes: at each point, every output each component's wiring read.
-pub(crate) struct Recording<'a> {
-    read: &'a [Vec<String>],
+/// The signals of a run as it goes: at each point, every output each component's wiring read
+/// (the outputs `read`, per component, that the wiring was built to read).
+pub(crate) struct Recording {
+    components: usize,
     rows: Vec<f64>,
 }
 
-impl<'a> Recording<'a> {
+impl Recording {
     /// Room for `points` rows of the outputs `read`.
-    pub fn new(read: &'a [Vec<String>], points: usize) -> Self {
+    pub fn new(read: &[Vec<String>], points: usize) -> Self {
         let width: usize = read.iter().map(Vec::len).sum();
         Self {
-            read,
+            components: read.len(),
             rows: Vec::with_capacity(points * width),
         }
     }
 
     /// One row: the outputs the last exchange of `wiring` read, components in order.
     pub fn sample(&mut self, wiring: &Wiring) {
-        for i in 0..self.read.len() {
+        for i in 0..self.components {
             self.rows.extend_from_slice(wiring.outputs(i));
         }
     }
 
-    /// The trace of the rows at `times`, named as [`crate::signal_names`] names them.
-    pub fn trace(self, system: &System, times: Vec<f64>) -> Trace {
+    /// The trace of the rows at `times`, named as [`crate::signal_names`] names the outputs
+    /// `read`.
+    pub fn trace(self, system: &System, read: &[Vec<String>], times: Vec<f64>) -> Trace {
         Trace {
             t: times,
-            names: crate::signal_names(system, self.read),
+            names: crate::signal_names(system, read),
             rows: self.rows,
         }
     }

@@ -208,5 +208,5 @@ pub fn run(
     for m in &mut lp.members {
         let _ = m.inst.terminate();
     }
-    Ok(rec.trace(system, times))
+    Ok(rec.trace(system, &read, times))
 }

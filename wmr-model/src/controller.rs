@@ -171,13 +171,6 @@ impl Controller {
         &self.rules
     }
 
-    /// Replaces the dynamic state (e.g. from a deserialised snapshot).
-    pub fn set_state(&mut self, s: ControllerState, rules: RuleBase) {
-        self.state = s;
-        self.rules = rules;
-        self.cache = None;
-    }
-
     /// The dynamic state in one order, the state's fields ([`ControllerState::visit`]) then
     /// the fuzzy parameters theta_1 and theta_2 of (19) in rule order: FMU states save and
     /// restore the controller through it.
