@@ -141,7 +141,9 @@ def unloadable(tmp_path_factory):
     subprocess.run(["cc", "-shared", "-fPIC", "-o", str(gone), "-x", "c", "-"], input=b"int wmr_gone;", check=True)
     made = {}
     for name, extra in (("needs_symbol", ["-DWMR_TEST_UNDEFINED=wmr_missing_data"]),
-                        ("needs_library", ["-L", str(folder), "-Wl,--no-as-needed", "-lwmrgone"])):
+                        ("needs_library", ["-L", str(folder), "-Wl,--no-as-needed", "-lwmrgone"]),
+                        # A binary that needs the Python runtime without being PythonFMU's.
+                        ("needs_python", ["-DWMR_TEST_UNDEFINED=_Py_NoneStruct"])):
         so = folder / f"{name}.so"
         subprocess.run(cc + ["-o", str(so), SOURCE] + extra, check=True)
         path = folder / f"{name}.fmu"
@@ -161,6 +163,15 @@ def unloadable(tmp_path_factory):
     made["needs_symbol_fmi3"] = str(path)
     gone.unlink()  # the library the second binary needs is not on this machine any more
     return made
+
+
+def test_a_binary_that_asks_for_python_symbols_is_run_again_with_the_python_runtime(unloadable, tmp_path):
+    """No PythonFMU marker: the first run's "undefined symbol: _Py_NoneStruct" makes the
+    scorecard lend this Python's runtime, and the candidate (the zero controller) is scored."""
+    card = score([unloadable["needs_python"]], str(tmp_path / "out"), FMU_DIR, quick=True, workers=1,
+                 progress=False)
+    assert card.candidates[0].python
+    assert {r["status"] for r in card.rows} == {"ok"} and {r["peak_u"] for r in card.rows} == {0.0}
 
 
 @pytest.mark.parametrize("name, needle", [
