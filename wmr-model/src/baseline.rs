@@ -18,6 +18,7 @@
 //! from the pose set there, shows that evaluation from t + h on, and advances the filter (exact
 //! zero-order-hold discretisation, stable at any step) and the integrators.
 
+use crate::math;
 use fmu_decl::Declared;
 use fmu_decl::state::{StateVisitor, all_finite};
 
@@ -97,8 +98,8 @@ impl BaselineParams {
         // F(j w_b) of the Butterworth differentiator, x = w_b / w_f: |F|^2 = 1 / (1 + x^4).
         let x = bandwidth / filter;
         let (f2, b) = (
-            1.0 / (1.0 + x.powi(4)),
-            -2.0 * FILTER_DAMPING * x / (1.0 + x.powi(4)),
+            1.0 / (1.0 + math::powi(x, 4)),
+            -2.0 * FILTER_DAMPING * x / (1.0 + math::powi(x, 4)),
         );
         let loop_gain = bandwidth * (b + (b * b + 2.0 - f2).sqrt()) / (2.0 - f2);
         // Volts to acceleration per unit of kp and wheel speed, and the motor pole, of the
@@ -206,8 +207,8 @@ impl Evaluation {
 pub fn filter_transition(w: f64, h: f64) -> [[f64; 2]; 2] {
     let z = FILTER_DAMPING;
     let wd = w * (1.0 - z * z).sqrt();
-    let (s, c) = (wd * h).sin_cos();
-    let decay = (-z * w * h).exp();
+    let (s, c) = math::sin_cos(wd * h);
+    let decay = math::exp(-z * w * h);
     let s = s / wd;
     [
         [decay * (c + s * z * w), decay * s],
@@ -300,14 +301,14 @@ impl Baseline {
     /// voltages; the velocity command is that of (16), or `command` when given.
     fn evaluate(&self, pose: [f64; 3], command: Option<[f64; 2]>) -> (Evaluation, [f64; 2]) {
         let [fx, fy, fphi] = self.state.filter;
-        let (sp, cp) = fphi[0].sin_cos();
+        let (sp, cp) = math::sin_cos(fphi[0]);
         let vel_hat = [fx[1] * cp + fy[1] * sp, fphi[1]];
         let r = self.reference();
-        let e = tracking_error_with(r.pose, pose, pose[2].sin_cos());
+        let e = tracking_error_with(r.pose, pose, math::sin_cos(pose[2]));
         let vel_c = command.unwrap_or_else(|| {
             self.p
                 .kinematic
-                .commands(&r, e, e[2].sin_cos(), self.p.robot.d)
+                .commands(&r, e, math::sin_cos(e[2]), self.p.robot.d)
         });
         let (wheel_c, wheel_hat) = (self.wheels(vel_c), self.wheels(vel_hat));
         let unclipped =

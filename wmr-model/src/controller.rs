@@ -16,6 +16,7 @@
 //! * not in the paper, off by default: a prefilter on the measured pose ([`crate::prefilter`]),
 //!   whose output every piece above then uses in place of the measurement.
 
+use crate::math;
 use fmu_decl::state::StateVisitor;
 
 use crate::fuzzy::{RULES5, RULES6, RuleBase};
@@ -145,7 +146,7 @@ impl Controller {
             cache: None,
             continuous: false,
         };
-        let trig = pose[2].sin_cos();
+        let trig = math::sin_cos(pose[2]);
         let tilde = ctrl.observe(pose, trig).tilde;
         ctrl.state.z = [-p.l2 * tilde[0], -p.l2 * tilde[2]];
         let vel_hat = ctrl.observe(pose, trig).vel_hat;
@@ -263,7 +264,7 @@ impl Controller {
         let r = self.reference();
         let pose_r = r.pose;
         let e = crate::reference::tracking_error_with(pose_r, pose, (sp, cp));
-        let trig3 = e[2].sin_cos();
+        let trig3 = math::sin_cos(e[2]);
         Kinematic {
             pose_r,
             e,
@@ -276,7 +277,7 @@ impl Controller {
     fn power_term(&self, i: usize, s: f64) -> f64 {
         let (k, rho, s0) = (self.p.k_pow[i], self.p.rho, self.p.s0);
         if s.abs() < s0 {
-            k * s0.powf(rho) * s / s0
+            k * math::powf(s0, rho) * s / s0
         } else {
             k * sig_pow(s, rho)
         }
@@ -335,7 +336,7 @@ impl Controller {
             None if p.prefilter > 0.0 => self.state.pf_pose,
             None => measured,
         };
-        let trig_phi = pose[2].sin_cos();
+        let trig_phi = math::sin_cos(pose[2]);
         let obs = self.observe(pose, trig_phi);
         let kin = self.kinematic(pose, trig_phi);
         let d = p.robot.d;

@@ -22,6 +22,7 @@ pub mod controller;
 pub mod controller_params;
 pub mod controller_state;
 pub mod fuzzy;
+pub mod math;
 pub mod metrics;
 pub mod ode;
 pub mod params;
@@ -73,7 +74,7 @@ pub fn sig_pow(x: f64, gamma: f64) -> f64 {
     if x == 0.0 {
         0.0
     } else {
-        x.abs().powf(gamma).copysign(x)
+        math::powf(x.abs(), gamma).copysign(x)
     }
 }
 
@@ -102,7 +103,7 @@ mod tests {
     #[test]
     fn terminal_attractor_reaches_zero_at_eq7_time() {
         let (beta, gamma, e0) = (1.0, 0.8, 0.5_f64);
-        let ts = e0.abs().powf(1.0 - gamma) / (beta * (1.0 - gamma)); // eq. (7)
+        let ts = math::powf(e0.abs(), 1.0 - gamma) / (beta * (1.0 - gamma)); // eq. (7)
         let f = |e: f64| -beta * sig_pow(e, gamma);
         let h = 1e-5;
         let (mut e, mut k) = (e0, 0_u64);
@@ -120,8 +121,11 @@ mod tests {
             if let Some(&tc) = check_at.first()
                 && t >= tc
             {
-                let analytic = e0.powf(1.0 - gamma) - beta * (1.0 - gamma) * t;
-                assert!((e.powf(1.0 - gamma) - analytic).abs() < 1e-6, "t = {t}");
+                let analytic = math::powf(e0, 1.0 - gamma) - beta * (1.0 - gamma) * t;
+                assert!(
+                    (math::powf(e, 1.0 - gamma) - analytic).abs() < 1e-6,
+                    "t = {t}"
+                );
                 check_at.remove(0);
             }
         }

@@ -51,6 +51,7 @@ impl Rk4 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math;
 
     /// x' = -x and y' = cos t: the error of 100 steps over [0, 1] is fourth order.
     #[test]
@@ -62,16 +63,20 @@ mod tests {
             for k in 0..n {
                 rk.step(k as f64 * h, &mut x, h, |t, x, dx| {
                     dx[0] = -x[0];
-                    dx[1] = t.cos();
+                    dx[1] = math::cos(t);
                     Ok::<(), ()>(())
                 })
                 .unwrap();
             }
-            ((x[0] - (-1.0f64).exp()).abs()).max((x[1] - 1.0f64.sin()).abs())
+            ((x[0] - math::exp(-1.0f64)).abs()).max((x[1] - math::sin(1.0f64)).abs())
         };
         let (e1, e2) = (error(50), error(100));
         assert!(e2 < 1e-9, "{e2}");
-        assert!((e1 / e2 - 16.0).abs() < 1.0, "order: {}", (e1 / e2).log2());
+        assert!(
+            (e1 / e2 - 16.0).abs() < 1.0,
+            "order: {}",
+            math::log2(e1 / e2)
+        );
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! The Type (2,0) robot driven by two DC motors: kinematics (1) and dynamics (4), with the
 //! lumped uncertainty f of section V added as written in eq. (4) (docs/paper-notes.md, item 1).
 
+use crate::math;
 use fmu_decl::Declared;
 use fmu_decl::state::StateVisitor;
 use nalgebra::Vector5;
@@ -38,7 +39,7 @@ impl Uncertainty {
     /// f_i(t, vel_i) of section V.
     #[inline]
     pub fn f(&self, t: f64, vel: f64) -> f64 {
-        self.c_v * vel + self.c_c * sign(vel) + self.a_d * (self.w_d * t).sin()
+        self.c_v * vel + self.c_c * sign(vel) + self.a_d * math::sin(self.w_d * t)
     }
 }
 
@@ -131,7 +132,7 @@ impl Plant {
     pub fn derivative(&self, t: f64, s: &State, u: [f64; 2]) -> State {
         let (phi, v, w) = (s[2], s[3], s[4]);
         let d = self.params.robot.d;
-        let (sin, cos) = phi.sin_cos();
+        let (sin, cos) = math::sin_cos(phi);
         let big_u1 = u[0] + u[1];
         let big_u2 = u[0] - u[1];
         let f = &self.params.uncertainty;
@@ -262,7 +263,7 @@ mod tests {
         let u = 1.5;
         let v_inf = c.a11 * (2.0 * u) / c.a12;
         p.step([u, u], 0.5);
-        let v_half = v_inf * (1.0 - (-c.a12 * 0.5).exp());
+        let v_half = v_inf * (1.0 - math::exp(-c.a12 * 0.5));
         assert!(
             (p.state()[3] - v_half).abs() < 1e-9,
             "{} vs {v_half}",

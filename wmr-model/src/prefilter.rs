@@ -10,6 +10,8 @@
 //! ramp (phi on a circle, a straight run) without steady-state lag; a constant acceleration a
 //! lags by a / omega^2 in the continuous limit p' = q + 2 omega r, q' = omega^2 r.
 
+use crate::math;
+
 /// One sample of the filter: the filtered pose handed to the controller, and what its state
 /// becomes when the sample is committed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -26,7 +28,7 @@ fn gains(omega: f64, dt: f64) -> (f64, f64) {
     if dt <= 0.0 {
         return (0.0, 0.0);
     }
-    let theta = (-omega * dt).exp();
+    let theta = math::exp(-omega * dt);
     let one_minus = 1.0 - theta;
     (one_minus * (1.0 + theta), one_minus * one_minus / dt)
 }
@@ -76,7 +78,7 @@ mod tests {
     fn lags_a_constant_acceleration_by_a_over_omega_squared() {
         let (a, omega) = (0.5, 20.0);
         let s = run(omega, 1e-4, 20_000, |t| [0.5 * a * t * t, 0.0, 0.0]);
-        let lag = 0.5 * a * 2.0_f64.powi(2) - s.pose[0];
+        let lag = 0.5 * a * math::powi(2.0_f64, 2) - s.pose[0];
         let want = a / (omega * omega);
         assert!((lag - want).abs() < 0.02 * want, "lag {lag}, want {want}");
     }
@@ -85,7 +87,7 @@ mod tests {
     fn passes_a_fraction_g_of_a_measurement_step() {
         let (omega, h) = (20.0, 1e-3);
         let s = sample(omega, h, [0.0; 3], [0.0; 3], [1.0, 0.0, 0.0]);
-        let theta = (-omega * h).exp();
+        let theta = math::exp(-omega * h);
         assert!((s.pose[0] - (1.0 - theta * theta)).abs() < 1e-15);
         assert!(s.pose[0] < 0.04);
         // The first sample (dt = 0) keeps the state.

@@ -2,6 +2,7 @@
 //! integrator drift, exact at any time), and the sample of a reference robot the controller
 //! tracks (from this closed form, or from outside: `crate::trajectory`).
 
+use crate::math;
 use fmu_decl::Declared;
 
 use crate::params::{POSITIVE, ParamError, check};
@@ -48,7 +49,7 @@ fn sinc(x: f64) -> f64 {
     if x.abs() < 1e-4 {
         1.0 - x * x / 6.0
     } else {
-        x.sin() / x
+        math::sin(x) / x
     }
 }
 
@@ -81,10 +82,10 @@ impl Reference {
         let phi = p0 + self.omega_r * tau;
         let half = 0.5 * self.omega_r * tau;
         let chord = self.v_r * tau * sinc(half);
-        let (sa, ca) = (p0 + half).sin_cos();
+        let (sa, ca) = math::sin_cos(p0 + half);
         [
-            x0 + chord * ca + d * (phi.cos() - p0.cos()),
-            y0 + chord * sa + d * (phi.sin() - p0.sin()),
+            x0 + chord * ca + d * (math::cos(phi) - math::cos(p0)),
+            y0 + chord * sa + d * (math::sin(phi) - math::sin(p0)),
             phi,
         ]
     }
@@ -144,7 +145,7 @@ impl KinematicGains {
 
 /// [`tracking_error_with`] for any pose (e.g. the plant's true pose, for metrics).
 pub fn tracking_error(pose_r: [f64; 3], pose: [f64; 3]) -> [f64; 3] {
-    tracking_error_with(pose_r, pose, pose[2].sin_cos())
+    tracking_error_with(pose_r, pose, math::sin_cos(pose[2]))
 }
 
 #[cfg(test)]
@@ -164,7 +165,7 @@ mod tests {
         for k in 0..2000 {
             let tau = k as f64 * 0.01;
             let [x, y, phi] = r.pose(tau, d);
-            let dist = ((x - centre.0).powi(2) + (y - centre.1).powi(2)).sqrt();
+            let dist = (math::powi(x - centre.0, 2) + math::powi(y - centre.1, 2)).sqrt();
             assert!((dist - radius).abs() < 1e-12, "t={tau}: {dist} vs {radius}");
             assert!((phi - tau).abs() < 1e-15);
         }
@@ -186,8 +187,8 @@ mod tests {
             let b = r.pose(tau - h, d);
             let dt = 2.0 * h;
             let phi = r.pose(tau, d)[2];
-            let xd = r.v_r * phi.cos() - r.omega_r * d * phi.sin();
-            let yd = r.v_r * phi.sin() + r.omega_r * d * phi.cos();
+            let xd = r.v_r * math::cos(phi) - r.omega_r * d * math::sin(phi);
+            let yd = r.v_r * math::sin(phi) + r.omega_r * d * math::cos(phi);
             assert!(((a[0] - b[0]) / dt - xd).abs() < 1e-6);
             assert!(
                 ((a[1] - b[1]) / dt - yd).abs() < 1e-6,
@@ -198,8 +199,8 @@ mod tests {
         // A straight line when omega_r = 0.
         let s = Reference { omega_r: 0.0, ..r };
         let [x, y, _] = s.pose(2.0, d);
-        assert!((x - (1.0 + 1.4 * 0.3_f64.cos())).abs() < 1e-12);
-        assert!((y - (-2.0 + 1.4 * 0.3_f64.sin())).abs() < 1e-12);
+        assert!((x - (1.0 + 1.4 * math::cos(0.3_f64))).abs() < 1e-12);
+        assert!((y - (-2.0 + 1.4 * math::sin(0.3_f64))).abs() < 1e-12);
     }
 
     #[test]

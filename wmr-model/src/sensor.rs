@@ -8,6 +8,7 @@
 //! point t is the newest sample taken at or before t - delay (the delay is realised in whole
 //! communication steps); before the first such sample, the first sample.
 
+use crate::math;
 use fmu_decl::Declared;
 use fmu_decl::state::StateVisitor;
 
@@ -77,7 +78,7 @@ fn uniform(state: &mut u64) -> f64 {
 fn normal(state: &mut u64) -> f64 {
     let u1 = 1.0 - uniform(state); // (0, 1]
     let u2 = uniform(state);
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    (-2.0 * math::ln(u1)).sqrt() * math::cos(std::f64::consts::TAU * u2)
 }
 
 fn quantize(x: f64, q: f64) -> f64 {
@@ -309,7 +310,7 @@ mod tests {
         let out = run(p, n, 1e-3);
         let e: Vec<f64> = out.iter().map(|o| o[1] - 0.5).collect();
         let mean = e.iter().sum::<f64>() / n as f64;
-        let sd = (e.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
+        let sd = (e.iter().map(|x| math::powi(x - mean, 2)).sum::<f64>() / (n - 1) as f64).sqrt();
         // Standard errors: sigma / sqrt(n) = 7e-6 on the mean, sigma / sqrt(2n) = 5e-6 on sd.
         assert!(mean.abs() < 4.0 * 1e-3 / (n as f64).sqrt(), "{mean}");
         assert!(

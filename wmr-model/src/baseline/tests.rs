@@ -1,4 +1,5 @@
 use super::*;
+use crate::math;
 use crate::plant::{Plant, PlantParams, Uncertainty};
 use crate::reference::tracking_error;
 
@@ -121,7 +122,7 @@ fn the_velocity_loops_have_the_designed_bandwidth() {
                 amplitude = amplitude.max(s[3 + channel].abs());
             }
             let mut command = [0.0; 2];
-            command[channel] = 0.1 * (w * t).sin();
+            command[channel] = 0.1 * math::sin(w * t);
             b.advance_commanded(t, [s[0], s[1], s[2]], h, command)
                 .unwrap();
             plant.step(u, h);

@@ -1,4 +1,5 @@
 use super::*;
+use crate::math;
 use fmu_decl::Declared;
 
 #[test]
@@ -119,7 +120,7 @@ fn the_prefilter_passes_a_fraction_g_of_a_measurement_change() {
         (raw + 1.0).abs() < 1e-6,
         "e1 = (x_r - x) cos phi + ...: {raw}"
     );
-    let theta = (-10.0 * h).exp();
+    let theta = math::exp(-10.0 * h);
     let g = 1.0 - theta * theta;
     let filtered = e1_change(10.0);
     assert!(

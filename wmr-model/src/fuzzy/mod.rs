@@ -8,6 +8,7 @@
 //! of per-input normalised memberships. Those are computed as a softmax of the exponents, which
 //! is exact and never underflows to 0/0.
 
+use crate::math;
 use fmu_decl::Declared;
 
 mod simd;
@@ -46,15 +47,17 @@ impl FuzzySets {
     /// The raw memberships mu_j(x) (they underflow for large |x|; used by tests and docs).
     pub fn memberships(&self, x: f64) -> [f64; SETS] {
         self.centres
-            .map(|c| (-0.5 * ((x - c) / self.width).powi(2)).exp())
+            .map(|c| math::exp(-0.5 * math::powi((x - c) / self.width, 2)))
     }
 
     /// mu_j(x) / sum_k mu_k(x), computed from the exponents relative to their maximum, so the
     /// largest term is exp(0) = 1 (set without calling `exp`) and the sum is at least 1.
     pub fn normalised(&self, x: f64) -> [f64; SETS] {
-        let a = self.centres.map(|c| -0.5 * ((x - c) / self.width).powi(2));
+        let a = self
+            .centres
+            .map(|c| -0.5 * math::powi((x - c) / self.width, 2));
         let max = a[0].max(a[1]).max(a[2]);
-        let e = a.map(|ai| if ai == max { 1.0 } else { (ai - max).exp() });
+        let e = a.map(|ai| if ai == max { 1.0 } else { math::exp(ai - max) });
         let inv = 1.0 / (e[0] + e[1] + e[2]);
         e.map(|ei| ei * inv)
     }

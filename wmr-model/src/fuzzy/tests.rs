@@ -1,4 +1,5 @@
 use super::*;
+use crate::math;
 
 /// Eq. (8) evaluated literally: products of raw memberships over their sum.
 fn literal_basis(sets: &FuzzySets, inputs: &[f64], rules: usize) -> Vec<f64> {
@@ -72,11 +73,11 @@ fn basis_survives_where_eq8_underflows() {
 fn varied() -> ([f64; RULES6], [f64; RULES5]) {
     let mut t6 = [0.0; RULES6];
     for (l, t) in t6.iter_mut().enumerate() {
-        *t = (l as f64 * 0.37).sin();
+        *t = math::sin(l as f64 * 0.37);
     }
     let mut t5 = [0.0; RULES5];
     for (l, t) in t5.iter_mut().enumerate() {
-        *t = (l as f64 * 0.11).cos();
+        *t = math::cos(l as f64 * 0.11);
     }
     (t6, t5)
 }
@@ -152,12 +153,12 @@ fn every_path_gives_the_same_bits() {
     for k in 0..200 {
         let q = k as f64 * 0.05;
         let inputs = [
-            q.sin(),
-            (1.3 * q).cos(),
+            math::sin(q),
+            math::cos(1.3 * q),
             q,
-            0.5 * q.cos(),
-            -(0.7 * q).sin(),
-            0.02 * q.sin(),
+            0.5 * math::cos(q),
+            -math::sin(0.7 * q),
+            0.02 * math::sin(q),
         ];
         let gs: Vec<[f64; 2]> = runs
             .iter_mut()

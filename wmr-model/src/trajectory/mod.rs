@@ -12,6 +12,7 @@
 //! remaining length. The pose at an instant therefore depends on the instant only, never on the
 //! communication steps that led there.
 
+use crate::math;
 use fmu_decl::Declared;
 use fmu_decl::state::StateVisitor;
 
@@ -244,8 +245,11 @@ impl Profile {
         let p = &self.p;
         match p.kind {
             ProfileKind::Constant => (p.v_0, p.omega_0),
-            ProfileKind::SineTurn => (p.v_0, p.omega_0 + p.omega_a * (TAU * tau / p.t_omega).sin()),
-            ProfileKind::SineSpeed => (p.v_0 + p.v_a * (TAU * tau / p.t_v).sin(), p.omega_0),
+            ProfileKind::SineTurn => (
+                p.v_0,
+                p.omega_0 + p.omega_a * math::sin(TAU * tau / p.t_omega),
+            ),
+            ProfileKind::SineSpeed => (p.v_0 + p.v_a * math::sin(TAU * tau / p.t_v), p.omega_0),
             ProfileKind::Table => self.table().velocities(tau),
             ProfileKind::Waypoints => {
                 let (_, _, v, omega) = self.waypoints().state(tau);
@@ -274,7 +278,7 @@ impl Profile {
             ProfileKind::Constant | ProfileKind::SineSpeed => p.omega_0 * tau,
             ProfileKind::SineTurn => {
                 let w = TAU / p.t_omega;
-                p.omega_0 * tau + p.omega_a / w * (1.0 - (w * tau).cos())
+                p.omega_0 * tau + p.omega_a / w * (1.0 - math::cos(w * tau))
             }
             ProfileKind::Table => self.table().turned(tau),
             ProfileKind::Waypoints => return self.waypoints().state(tau).1,
@@ -323,7 +327,7 @@ impl ReferenceRobot {
     fn restart(&mut self) {
         let p = &self.p.p;
         let [x0, y0, phi0] = p.start.pose;
-        let (s, c) = phi0.sin_cos();
+        let (s, c) = math::sin_cos(phi0);
         self.k = 0;
         self.state = [x0 - p.d * c, y0 - p.d * s];
     }
@@ -331,7 +335,7 @@ impl ReferenceRobot {
     /// P' of (13) at `tau`: v_r (cos phi_r, sin phi_r).
     fn rate(&self, tau: f64) -> [f64; 2] {
         let (v, _) = self.p.velocities(tau);
-        let (s, c) = self.p.heading(tau).sin_cos();
+        let (s, c) = math::sin_cos(self.p.heading(tau));
         [v * c, v * s]
     }
 
@@ -360,7 +364,7 @@ impl ReferenceRobot {
             ProfileKind::Constant => return self.p.constant().sample(tau, d),
             ProfileKind::Waypoints => {
                 let ([px, py], phi, v_r, omega_r) = self.p.waypoints().state(tau);
-                let (s, c) = phi.sin_cos();
+                let (s, c) = math::sin_cos(phi);
                 return ReferenceSample {
                     pose: [px + d * c, py + d * s, phi],
                     v_r,
@@ -388,7 +392,7 @@ impl ReferenceRobot {
         };
         let phi = self.p.heading(tau);
         let (v_r, omega_r) = self.p.velocities(tau);
-        let (s, c) = phi.sin_cos();
+        let (s, c) = math::sin_cos(phi);
         ReferenceSample {
             pose: [px + d * c, py + d * s, phi],
             v_r,

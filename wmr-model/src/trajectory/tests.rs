@@ -1,13 +1,14 @@
 //! The reference robot's profiles against (13), their grid, their files and their limits.
 
 use super::*;
+use crate::math;
 
 /// (13) at `tau`: central differences of the pose over +-h against v_r, omega_r, within
 /// `tol`.
 fn assert_13(r: &mut ReferenceRobot, tau: f64, h: f64, d: f64, tol: f64) {
     let (a, m, b) = (r.sample(tau - h), r.sample(tau), r.sample(tau + h));
     let dq = [0, 1, 2].map(|i| (b.pose[i] - a.pose[i]) / (2.0 * h));
-    let (s, c) = m.pose[2].sin_cos();
+    let (s, c) = math::sin_cos(m.pose[2]);
     let want = [
         m.v_r * c - m.omega_r * d * s,
         m.v_r * s + m.omega_r * d * c,

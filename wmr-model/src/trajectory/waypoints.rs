@@ -14,6 +14,7 @@
 //! (acceleration `a_max` up to `v_cruise`, down again at the same rate to stop at the end), so
 //! P' = v_r (cos phi_r, sin phi_r) holds exactly: (13) in closed form, no integration.
 
+use crate::math;
 use nalgebra::{DMatrix, DVector};
 
 /// 8-point Gauss-Legendre nodes and weights on [-1, 1] (for the arc length).
@@ -45,7 +46,7 @@ fn derivative_row(t: f64, m: usize) -> [f64; 6] {
     let mut row = [0.0; 6];
     for (j, r) in row.iter_mut().enumerate().skip(m) {
         let falling: f64 = (0..m).map(|i| (j - i) as f64).product();
-        *r = falling * t.powi((j - m) as i32);
+        *r = falling * math::powi(t, (j - m) as i32);
     }
     row
 }
@@ -143,7 +144,7 @@ impl Waypoints {
         let (mut points, mut lines) = (Vec::<[f64; 2]>::new(), Vec::new());
         for (n, row) in super::csv::rows::<2>(text, origin, "x, y")? {
             if let Some(last) = points.last() {
-                let gap = (row[0] - last[0]).hypot(row[1] - last[1]);
+                let gap = math::hypot(row[0] - last[0], row[1] - last[1]);
                 let closes = points.len() >= 3 && row == points[0];
                 if gap < 1e-3 && !closes {
                     return Err(format!(
@@ -171,7 +172,7 @@ impl Waypoints {
         let mut u = vec![0.0];
         for k in 1..points.len() {
             let [a, b] = [points[k - 1], points[k]];
-            u.push(u[k - 1] + (b[0] - a[0]).hypot(b[1] - a[1]));
+            u.push(u[k - 1] + math::hypot(b[0] - a[0], b[1] - a[1]));
         }
         let xs: Vec<f64> = points.iter().map(|p| p[0]).collect();
         let ys: Vec<f64> = points.iter().map(|p| p[1]).collect();
@@ -275,13 +276,13 @@ impl Waypoints {
 
     fn angle(&self, k: usize, t: f64) -> f64 {
         let (x, y) = self.derivatives(k, t);
-        y[1].atan2(x[1])
+        math::atan2(y[1], x[1])
     }
 
     /// The signed curvature on segment `k` at `t`.
     fn curvature(&self, k: usize, t: f64) -> f64 {
         let (x, y) = self.derivatives(k, t);
-        (x[1] * y[2] - y[1] * x[2]) / x[1].hypot(y[1]).powi(3)
+        (x[1] * y[2] - y[1] * x[2]) / math::powi(math::hypot(x[1], y[1]), 3)
     }
 
     /// The arc length of segment `k` from its start to `t` (Gauss-Legendre).
@@ -291,7 +292,7 @@ impl Waypoints {
             .iter()
             .map(|(node, weight)| {
                 let (x, y) = self.derivatives(k, half * (1.0 + node));
-                weight * x[1].hypot(y[1])
+                weight * math::hypot(x[1], y[1])
             })
             .sum::<f64>()
             * half
@@ -308,7 +309,7 @@ impl Waypoints {
         let mut t = (h * want / seg).clamp(0.0, h);
         for _ in 0..30 {
             let (x, y) = self.derivatives(k, t);
-            let next = (t - (self.arc(k, t) - want) / x[1].hypot(y[1])).clamp(0.0, h);
+            let next = (t - (self.arc(k, t) - want) / math::hypot(x[1], y[1])).clamp(0.0, h);
             let done = (next - t).abs() <= 1e-15 * h.max(1.0);
             t = next;
             if done {
@@ -409,7 +410,7 @@ mod tests {
         let mut prev = w.state(0.0).0;
         for k in 1..=n {
             let p = w.state(k as f64 * dt).0;
-            travelled += (p[0] - prev[0]).hypot(p[1] - prev[1]);
+            travelled += math::hypot(p[0] - prev[0], p[1] - prev[1]);
             prev = p;
         }
         assert!(
