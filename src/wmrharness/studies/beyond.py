@@ -27,8 +27,8 @@ TRAJECTORY = "wmr_trajectory_loop"
 
 
 def monte_carlo_spec() -> str:
-    """examples/sweep-monte-carlo.toml of the project (beside its systems/)."""
-    return os.path.join(os.path.dirname(paths.systems_dir()), "examples", "sweep-monte-carlo.toml")
+    """examples/sweep-monte-carlo.toml of the project (beside its systems/, or the release's)."""
+    return os.path.join(paths.examples_dir(), "sweep-monte-carlo.toml")
 NOISE = ["sensor.sigma_xy=1e-3", "sensor.sigma_phi=1e-3"]
 
 

@@ -229,6 +229,14 @@ def read_toml(path: str, error=None) -> dict:
 
 
 def load(path: str) -> Spec:
+    """The specification at `path`, or, for a bare file name that is no file here, the shipped
+    example of that name (`examples/` of the checkout or of the installed release)."""
+    if not os.path.exists(path) and os.path.basename(path) == path:
+        from .. import paths
+
+        shipped = os.path.join(paths.examples_dir(), path)
+        if os.path.exists(shipped):
+            path = shipped
     return parse(read_toml(path), path)
 
 
