@@ -189,8 +189,8 @@ impl Model for WmrBaseline {
     }
 }
 
-fmi2_cs::export_fmi2!(WmrBaseline);
-fmi3_cs::export_fmi3!(WmrBaseline);
+fmi2_export::export_fmi2!(WmrBaseline);
+fmi3_export::export_fmi3!(WmrBaseline);
 
 #[cfg(test)]
 mod tests {

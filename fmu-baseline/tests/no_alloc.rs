@@ -1,9 +1,9 @@
 //! fmi2SetReal, fmi2GetReal and fmi2DoStep allocate nothing after initialisation (HIL benches
 //! need bounded latency), with the reference of the inputs and a voltage limit that clips.
 #[global_allocator]
-static ALLOC: fmi2_cs::testing::CountingAllocator = fmi2_cs::testing::CountingAllocator;
+static ALLOC: fmi2_export::testing::CountingAllocator = fmi2_export::testing::CountingAllocator;
 
-use fmi2_cs::testing::vr;
+use fmi2_export::testing::vr;
 use wmr_baseline::WmrBaseline;
 
 #[test]
@@ -15,7 +15,7 @@ fn hot_path_allocates_nothing() {
         (v("phi"), 0.0),
         (v("x_ref"), 0.3),
     ];
-    let n = fmi2_cs::testing::hot_path_allocations::<WmrBaseline>(
+    let n = fmi2_export::testing::hot_path_allocations::<WmrBaseline>(
         &[(v("u_max"), 0.5)],
         &inputs,
         1e-3,

@@ -187,8 +187,8 @@ impl Model for WmrController {
 }
 
 #[cfg(not(feature = "idle"))]
-fmi2_cs::export_fmi2!(WmrController);
+fmi2_export::export_fmi2!(WmrController);
 #[cfg(not(feature = "idle"))]
-fmi3_cs::export_fmi3!(WmrController);
+fmi3_export::export_fmi3!(WmrController);
 #[cfg(feature = "idle")]
-fmi2_cs::export_fmi2!(fmu_core::idle::Idle<WmrController>);
+fmi2_export::export_fmi2!(fmu_core::idle::Idle<WmrController>);

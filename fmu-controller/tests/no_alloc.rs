@@ -1,18 +1,20 @@
 //! fmi2SetReal, fmi2GetReal and fmi2DoStep allocate nothing after initialisation (HIL benches
 //! need bounded latency), with and without the |s|^rho smoothing.
 #[global_allocator]
-static ALLOC: fmi2_cs::testing::CountingAllocator = fmi2_cs::testing::CountingAllocator;
+static ALLOC: fmi2_export::testing::CountingAllocator = fmi2_export::testing::CountingAllocator;
 
-use fmi2_cs::testing::vr;
+use fmi2_export::testing::vr;
 use wmr_controller::WmrController;
 
 #[test]
 fn hot_path_allocates_nothing() {
-    assert!(fmi2_cs::testing::count_allocations(|| drop(std::hint::black_box(vec![1u8; 64]))) >= 1);
+    assert!(
+        fmi2_export::testing::count_allocations(|| drop(std::hint::black_box(vec![1u8; 64]))) >= 1
+    );
     let v = vr::<WmrController>;
     let pose = [(v("x"), 0.1), (v("y"), 0.2), (v("phi"), 0.0)];
     for smoothing in [0.0, 1e-3] {
-        let n = fmi2_cs::testing::hot_path_allocations::<WmrController>(
+        let n = fmi2_export::testing::hot_path_allocations::<WmrController>(
             &[(v("s0"), smoothing)],
             &pose,
             1e-3,
@@ -32,7 +34,8 @@ fn hot_path_allocates_nothing() {
 fn model_exchange_evaluations_allocate_nothing() {
     let v = vr::<WmrController>;
     let pose = [(v("x"), 0.1), (v("y"), 0.2), (v("phi"), 0.0)];
-    let (n, x) = fmi2_cs::testing::model_exchange_allocations::<WmrController>(&pose, 1e-3, 2_000);
+    let (n, x) =
+        fmi2_export::testing::model_exchange_allocations::<WmrController>(&pose, 1e-3, 2_000);
     assert_eq!(n, 0, "{n} allocations in 2,000 evaluations");
     assert!(
         x.iter().all(|v| v.is_finite()) && x[7] > 0.0,

@@ -1,5 +1,5 @@
 //! One FMU instance: the Co-Simulation state machine over a [`Model`], in safe Rust, for the
-//! FMI version it was created through. The layers fmi2-cs and fmi3-cs turn C calls into calls of
+//! FMI version it was created through. The layers fmi2-export and fmi3-export turn C calls into calls of
 //! these methods; getters and setters are in [`crate::io`], the step and its rollback in
 //! [`crate::step`], the guard every entry point passes in [`crate::guard`].
 //!

@@ -1,9 +1,9 @@
-//! The FMI-version-free core of the FMU layers `fmi2-cs` and `fmi3-cs`.
+//! The FMI-version-free core of the FMU layers `fmi2-export` and `fmi3-export`.
 //!
 //! A model declares its variables once (a struct deriving [`fmu_decl::Declared`]), implements
 //! [`Model`] (how it is built from parameter values, how it computes outputs and steps, how it
-//! saves its state) and invokes each version's export macro (`fmi2_cs::export_fmi2!`,
-//! `fmi3_cs::export_fmi3!`) once in a `cdylib` crate. This crate supplies what every version
+//! saves its state) and invokes each version's export macro (`fmi2_export::export_fmi2!`,
+//! `fmi3_export::export_fmi3!`) once in a `cdylib` crate. This crate supplies what every version
 //! shares: the instance and its life cycle, the state machine (one table with a column per FMI
 //! version, [`states`], and what an error does to the state), the logger with categories, the
 //! checks of every value reference, type, causality, variability and value, rollback of a

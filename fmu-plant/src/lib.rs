@@ -188,11 +188,11 @@ impl Model for WmrPlant {
 }
 
 #[cfg(not(feature = "idle"))]
-fmi2_cs::export_fmi2!(WmrPlant);
+fmi2_export::export_fmi2!(WmrPlant);
 #[cfg(not(feature = "idle"))]
-fmi3_cs::export_fmi3!(WmrPlant);
+fmi3_export::export_fmi3!(WmrPlant);
 #[cfg(feature = "idle")]
-fmi2_cs::export_fmi2!(fmu_core::idle::Idle<WmrPlant>);
+fmi2_export::export_fmi2!(fmu_core::idle::Idle<WmrPlant>);
 
 #[cfg(test)]
 mod tests {

@@ -6,5 +6,5 @@
 fn two_builds_write_the_same_model_description() {
     let packed =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/fmu/wmr_plant.fmu");
-    fmi2_cs::testing::assert_packed_description_is_generated::<wmr_plant::WmrPlant>(&packed);
+    fmi2_export::testing::assert_packed_description_is_generated::<wmr_plant::WmrPlant>(&packed);
 }

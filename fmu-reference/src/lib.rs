@@ -153,8 +153,8 @@ impl Model for WmrReference {
     }
 }
 
-fmi2_cs::export_fmi2!(WmrReference);
-fmi3_cs::export_fmi3!(WmrReference);
+fmi2_export::export_fmi2!(WmrReference);
+fmi3_export::export_fmi3!(WmrReference);
 
 #[cfg(test)]
 mod tests {

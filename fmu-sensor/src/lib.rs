@@ -124,8 +124,8 @@ impl Model for WmrSensor {
     }
 }
 
-fmi2_cs::export_fmi2!(WmrSensor);
-fmi3_cs::export_fmi3!(WmrSensor);
+fmi2_export::export_fmi2!(WmrSensor);
+fmi3_export::export_fmi3!(WmrSensor);
 
 #[cfg(test)]
 mod tests {

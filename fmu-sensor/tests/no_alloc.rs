@@ -1,9 +1,9 @@
 //! fmi2SetReal, fmi2GetReal and fmi2DoStep allocate nothing after initialisation, with noise,
 //! delay and losses on.
 #[global_allocator]
-static ALLOC: fmi2_cs::testing::CountingAllocator = fmi2_cs::testing::CountingAllocator;
+static ALLOC: fmi2_export::testing::CountingAllocator = fmi2_export::testing::CountingAllocator;
 
-use fmi2_cs::testing::vr;
+use fmi2_export::testing::vr;
 use wmr_sensor::WmrSensor;
 
 #[test]
@@ -15,7 +15,8 @@ fn hot_path_allocates_nothing() {
         (v("dropout"), 0.1),
     ];
     let pose = [(v("x"), 0.1), (v("y"), 0.2), (v("phi"), 0.0)];
-    let n = fmi2_cs::testing::hot_path_allocations::<WmrSensor>(&params, &pose, 1e-3, 10, 5_000);
+    let n =
+        fmi2_export::testing::hot_path_allocations::<WmrSensor>(&params, &pose, 1e-3, 10, 5_000);
     assert_eq!(
         n, 0,
         "{n} allocations in 5,000 rounds of SetReal + GetReal + DoStep"
@@ -29,6 +30,7 @@ fn the_short_delay_line_warning_comes_once_and_allocates_nothing_after() {
     // 1 s of delay at 0.1 ms steps needs 10,000 samples: more than the line keeps.
     let params = [(v("delay"), 1.0)];
     let pose = [(v("x"), 0.1)];
-    let n = fmi2_cs::testing::hot_path_allocations::<WmrSensor>(&params, &pose, 1e-4, 10, 5_000);
+    let n =
+        fmi2_export::testing::hot_path_allocations::<WmrSensor>(&params, &pose, 1e-4, 10, 5_000);
     assert_eq!(n, 0, "{n} allocations after the warning");
 }

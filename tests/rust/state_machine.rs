@@ -1,5 +1,5 @@
 //! The FMI 2.0 state machine of both built FMUs through the raw C ABI: the table of allowed
-//! states that fmi2-cs's guard reads, checked against the standard, and every function called in
+//! states that fmi2-export's guard reads, checked against the standard, and every function called in
 //! every state the table forbids.
 use std::ffi::{c_char, c_int};
 
@@ -10,7 +10,7 @@ use wmr_fmu_tests::raw::{Api, Comp, DISCARD, ERROR, Log, OK, St, Vr, instance_in
 
 type Call = fn(&Api, Comp, Vr) -> c_int;
 
-/// The states of a Co-Simulation instance in which fmi2-cs's table (the one its guard reads)
+/// The states of a Co-Simulation instance in which fmi2-export's table (the one its guard reads)
 /// allows `name`.
 fn allowed(name: &str) -> Vec<St> {
     let f = Function::by_name(name).unwrap_or_else(|| panic!("{name} is not in the table"));

@@ -2,7 +2,7 @@
 fn main() -> std::process::ExitCode {
     type M = wmr_reference::WmrReference;
     fmu_core::archive::pack_main::<M>(&[
-        fmi2_cs::pack::pack_into::<M>,
-        fmi3_cs::pack::pack_into::<M>,
+        fmi2_export::pack::pack_into::<M>,
+        fmi3_export::pack::pack_into::<M>,
     ])
 }

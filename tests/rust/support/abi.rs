@@ -74,7 +74,7 @@ impl Abi for Api {
     type Log = Log;
     const VERSION: &'static str = "fmi2";
     fn create(&self, log: &Log, logging_on: bool) -> Handle {
-        // fmi2-cs copies the callback functions at fmi2Instantiate (src/ffi.rs), so they need
+        // fmi2-export copies the callback functions at fmi2Instantiate (src/ffi.rs), so they need
         // not outlive this call.
         let cb = log.callbacks();
         self.new_instance(c"prop", &cb, logging_on)

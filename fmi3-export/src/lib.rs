@@ -2,7 +2,7 @@
 //! it.
 //!
 //! The [`fmu_core::Model`] a model implements is exported as FMI 3.0 by invoking
-//! [`export_fmi3!`] beside `fmi2_cs::export_fmi2!` in its `cdylib` crate: one library then has
+//! [`export_fmi3!`] beside `fmi2_export::export_fmi2!` in its `cdylib` crate: one library then has
 //! both function sets, and its `pack` binary writes an archive per version around it, each
 //! with its own `modelDescription.xml`. Everything version-independent is the core's: the
 //! instance and its life cycle, the one state table (with an FMI 3.0 column), the checks of

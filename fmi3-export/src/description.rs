@@ -74,7 +74,7 @@ fn var(v: &Variable, vr: u32, state: Option<u32>) -> md::Variable {
 
 /// The FMI 3.0 model description with its content-derived instantiation token.
 pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
-    // Built here, not taken from a process-wide cache (see fmi2-cs's description).
+    // Built here, not taken from a process-wide cache (see fmi2-export's description).
     let table = &fmu_decl::build_table::<M::Vars>();
     check_table::<M>(table)?;
     let info: &ModelInfo = M::info();
@@ -142,7 +142,7 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
         version: Some(fmu_core::release::VERSION.into()),
         copyright: Some(fmu_core::release::COPYRIGHT.into()),
         license: Some(fmu_core::release::LICENSE.into()),
-        generation_tool: Some(format!("fmi3-cs {}", env!("CARGO_PKG_VERSION"))),
+        generation_tool: Some(format!("fmi3-export {}", env!("CARGO_PKG_VERSION"))),
         variable_naming_convention: "flat".into(),
         model_exchange: M::MODEL_EXCHANGE.then(|| md::ModelExchange {
             model_identifier: info.model_identifier.into(),

@@ -109,7 +109,7 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
         version: Some(fmu_core::release::VERSION.into()),
         copyright: Some(fmu_core::release::COPYRIGHT.into()),
         license: Some(fmu_core::release::LICENSE.into()),
-        generation_tool: Some(format!("fmi2-cs {}", env!("CARGO_PKG_VERSION"))),
+        generation_tool: Some(format!("fmi2-export {}", env!("CARGO_PKG_VERSION"))),
         variable_naming_convention: "flat".into(),
         number_of_event_indicators: 0,
         model_exchange: M::MODEL_EXCHANGE.then(|| md::ModelExchange {

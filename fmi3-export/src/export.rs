@@ -5,7 +5,7 @@
 //! and adjoint derivatives) as fmi3Error with the reason.
 
 /// Emits all FMI 3.0 functions for one [`fmu_core::Model`] type. Invoke once, in the `cdylib`
-/// crate of the FMU, beside `fmi2_cs::export_fmi2!`: one library then serves both versions.
+/// crate of the FMU, beside `fmi2_export::export_fmi2!`: one library then serves both versions.
 #[macro_export]
 macro_rules! export_fmi3 {
     ($model:ty) => {

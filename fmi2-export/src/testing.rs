@@ -6,7 +6,7 @@
 //!
 //! ```ignore
 //! #[global_allocator]
-//! static ALLOC: fmi2_cs::testing::CountingAllocator = fmi2_cs::testing::CountingAllocator;
+//! static ALLOC: fmi2_export::testing::CountingAllocator = fmi2_export::testing::CountingAllocator;
 //! ```
 
 use std::alloc::{GlobalAlloc, Layout, System};
