@@ -165,3 +165,15 @@ def test_score_and_sweep_run_from_the_installed_release(installed, tmp_path):
     out = user(installed, str(venv / "bin" / "python"), "-c",
                "from wmrharness.sweep import spec; print(spec.load('sweep-grid.toml').path)")
     assert out.strip().startswith(str(venv))
+
+
+def test_interface_and_trajectories_run_from_the_installed_release(installed):
+    """`interface` prints the tables of the shipped FMUs (the checkout's, to the character) and
+    `trajectories` runs the trajectory loop of the shipped system file."""
+    venv, env, work, _ = installed
+    theirs = user(installed, str(venv / "bin" / "wmrharness"), "interface")
+    ours = subprocess.run([os.path.join(ROOT, ".venv", "bin", "wmrharness"), "interface"], cwd=ROOT, check=True,
+                          capture_output=True, text=True).stdout
+    assert theirs == ours and "wmr_controller" in theirs
+    user(installed, str(venv / "bin" / "wmrharness"), "trajectories", "--stop", "2", "--out", "trajectories")
+    assert (work / "trajectories" / "TRAJECTORIES.md").is_file()
