@@ -177,3 +177,14 @@ def test_interface_and_trajectories_run_from_the_installed_release(installed):
     assert theirs == ours and "wmr_controller" in theirs
     user(installed, str(venv / "bin" / "wmrharness"), "trajectories", "--stop", "2", "--out", "trajectories")
     assert (work / "trajectories" / "TRAJECTORIES.md").is_file()
+
+
+def test_a_user_s_own_fmu_folder_overrides_the_shipped_one(installed, tmp_path):
+    """With the FMUs of another folder named (`--fmu-dir`), the installed harness runs those:
+    a folder without the controller is an error naming that folder, not a quiet fallback."""
+    venv, env, work, _ = installed
+    mine = tmp_path / "my-fmus"
+    mine.mkdir()
+    done = subprocess.run([str(venv / "bin" / "wmrharness"), "run", "--stop", "0.1", "--fmu-dir", str(mine), "--out",
+                           "mine"], cwd=work, env=env, capture_output=True, text=True)
+    assert done.returncode != 0 and str(mine) in done.stderr, done.stderr
