@@ -157,9 +157,10 @@ def test_the_closed_loop_gives_the_same_bits_on_every_platform(work, fmi, interf
     for p in PLATFORMS[1:]:
         theirs = signals(work, p, fmi, interface)
         if theirs != native:
-            first = next(k for k, (a, b) in enumerate(zip(native.splitlines(), theirs.splitlines())) if a != b)
-            raise AssertionError(f"{p.tuple} differs from {NATIVE.tuple} first at point {first}: "
-                                 f"{theirs.splitlines()[first]} vs {rows[first]}")
+            other = theirs.splitlines()
+            first = next((k for k, (a, b) in enumerate(zip(rows, other)) if a != b), min(len(rows), len(other)))
+            raise AssertionError(f"{p.tuple} differs from {NATIVE.tuple} first at point {first} of {len(rows)}: "
+                                 f"{other[first:first + 1]} vs {rows[first:first + 1]}")
 
 
 def struct_double(hex_bits):
