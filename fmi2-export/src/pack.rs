@@ -6,28 +6,24 @@
 use std::path::{Path, PathBuf};
 
 use fmu_core::Model;
-use fmu_core::archive::{Binary, Platform, documentation_html, write_fmu};
+use fmu_core::archive::{
+    Binary, Platform, documentation_html, write_description_beside, write_fmu,
+};
 
 use crate::description::model_description_xml;
 
-/// Writes `<out_dir>/<model_identifier>.fmu` from the libraries `binaries` and returns its
-/// path. Entries have fixed time stamps so the same inputs give the same archive.
+/// Writes `<out_dir>/<model_identifier>.fmu` from the libraries `binaries` and
+/// `<out_dir>/<id>.modelDescription.xml` beside it for inspection; returns the archive's path.
+/// Entries have fixed time stamps so the same inputs give the same archive.
 pub fn pack<M: Model>(binaries: &[Binary], out_dir: &Path) -> Result<PathBuf, String> {
     let (xml, guid) = model_description_xml::<M>()?;
     let html = documentation_html::<M>(&format!("FMI 2.0 Co-Simulation, GUID <code>{guid}</code>"));
-    write_fmu::<M>(binaries, |p: &Platform| p.fmi2_folder, out_dir, &xml, &html)
+    let fmu = write_fmu::<M>(binaries, |p: &Platform| p.fmi2_folder, out_dir, &xml, &html)?;
+    write_description_beside::<M>(out_dir, &xml)?;
+    Ok(fmu)
 }
 
-/// Packs the FMI 2.0 archive into `out` and writes `out/<id>.modelDescription.xml` beside it
-/// for inspection; returns the archive's path.
+/// [`pack`] into `out`, the place of the FMI 2.0 archives.
 pub fn pack_into<M: Model>(binaries: &[Binary], out: &Path) -> Result<PathBuf, String> {
-    let fmu = pack::<M>(binaries, out)?;
-    let (xml, _) = model_description_xml::<M>()?;
-    let xml_path = out.join(format!(
-        "{}.modelDescription.xml",
-        M::info().model_identifier
-    ));
-    std::fs::write(&xml_path, xml)
-        .map_err(|e| format!("cannot write {}: {e}", xml_path.display()))?;
-    Ok(fmu)
+    pack::<M>(binaries, out)
 }

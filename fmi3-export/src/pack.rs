@@ -5,7 +5,9 @@
 use std::path::{Path, PathBuf};
 
 use fmu_core::Model;
-use fmu_core::archive::{Binary, Platform, documentation_html, write_fmu};
+use fmu_core::archive::{
+    Binary, Platform, documentation_html, write_description_beside, write_fmu,
+};
 
 use crate::description::model_description_xml;
 
@@ -16,12 +18,7 @@ pub fn pack<M: Model>(binaries: &[Binary], out_dir: &Path) -> Result<PathBuf, St
         "FMI 3.0 Co-Simulation, instantiation token <code>{token}</code>"
     ));
     let fmu = write_fmu::<M>(binaries, |p: &Platform| p.tuple, out_dir, &xml, &html)?;
-    let xml_path = out_dir.join(format!(
-        "{}.modelDescription.xml",
-        M::info().model_identifier
-    ));
-    std::fs::write(&xml_path, xml)
-        .map_err(|e| format!("cannot write {}: {e}", xml_path.display()))?;
+    write_description_beside::<M>(out_dir, &xml)?;
     Ok(fmu)
 }
 

@@ -187,6 +187,16 @@ pub fn write_fmu<M: Model>(
     Ok(path)
 }
 
+/// Writes `xml` as `<out_dir>/<model_identifier>.modelDescription.xml`, the copy beside each
+/// archive for inspection.
+pub fn write_description_beside<M: Model>(out_dir: &Path, xml: &str) -> Result<(), String> {
+    let path = out_dir.join(format!(
+        "{}.modelDescription.xml",
+        M::info().model_identifier
+    ));
+    std::fs::write(&path, xml).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
 /// The shared library of `M` for `platform`, as `scripts/build-fmus` leaves it: the native one
 /// beside the running executable (cargo's `target/release`), the others under
 /// `target/cross/<rust target>/release/`.

@@ -431,7 +431,6 @@ static void record(System *sys, long k, FILE *out) {
     const Plan *p = sys->plan;
     double t = (double)k * p->step;
     uint64_t bits;
-    if (!out) return;
     memcpy(&bits, &t, 8);
     fprintf(out, "%016llx", (unsigned long long)bits);
     for (int r = 0; r < p->n_probes; r++) {
@@ -460,7 +459,7 @@ static void advance(System *sys, long k) {
         exchange(sys);
         return;
     }
-    int n = sys->n_x, offset = 0;
+    int n = sys->n_x;
     double *x = sys->x, *x0 = sys->x0, **kk = sys->k;
     memcpy(x0, x, (size_t)n * sizeof(double));
     me_derivatives(sys, t, x0, kk[0]);
@@ -477,9 +476,7 @@ static void advance(System *sys, long k) {
         check(sys->api[i].completed_step(sys->inst[i], 1, &enter_event, &terminate), "fmi2CompletedIntegratorStep",
               p->fmu[i].name);
         if (enter_event || terminate) die("%s asked for an event at t = %g; this master has none", p->fmu[i].name, t + h);
-        offset += p->fmu[i].n_states;
     }
-    (void)offset;
 }
 
 static void load_all(const Plan *p, Api *api) {
@@ -659,6 +656,7 @@ static int check_panic(const Plan *p, fmiValueReference trigger) {
     sys.plan = p;
     sys.api = api;
     sys.inst[0] = instantiate(&sys, 0, "_victim");
+    if (!sys.inst[0]) die("instantiating %s failed (last log: %s)", p->fmu[0].name, last_log);
     check(api[0].set_real(sys.inst[0], &trigger, 1, &marker), "fmi2SetReal", p->fmu[0].name);
     check(api[0].setup_experiment(sys.inst[0], 0, 0.0, 0.0, 0, 0.0), "fmi2SetupExperiment", p->fmu[0].name);
     check(api[0].enter_init2(sys.inst[0]), "fmi2EnterInitializationMode", p->fmu[0].name);
@@ -672,6 +670,7 @@ static int check_panic(const Plan *p, fmiValueReference trigger) {
     ok &= s == FMI_ERROR;
     api[0].free2(sys.inst[0]);
     sys.inst[0] = instantiate(&sys, 0, "_next");
+    if (!sys.inst[0]) die("instantiating %s again failed (last log: %s)", p->fmu[0].name, last_log);
     check(api[0].setup_experiment(sys.inst[0], 0, 0.0, 0.0, 0, 0.0), "fmi2SetupExperiment", p->fmu[0].name);
     check(api[0].enter_init2(sys.inst[0]), "fmi2EnterInitializationMode", p->fmu[0].name);
     check(api[0].exit_init2(sys.inst[0]), "fmi2ExitInitializationMode", p->fmu[0].name);

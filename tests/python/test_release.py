@@ -2,6 +2,7 @@
 check, two builds give the same bytes, and the harness wheel, installed into a fresh virtual
 environment outside the checkout with its dependencies from the registry, runs every command
 there with nothing of the checkout in reach."""
+import csv
 import hashlib
 import json
 import os
@@ -160,7 +161,9 @@ def test_score_and_sweep_run_from_the_installed_release(installed, tmp_path):
     assert (work / "score" / "SCORECARD.md").is_file()
     (work / "sweep.toml").write_text(SWEEP)
     user(installed, str(venv / "bin" / "wmrharness"), "sweep", "--spec", "sweep.toml", "--workers", "1", "--out", "sweep")
-    assert sorted(os.listdir(work / "sweep"))
+    with open(work / "sweep" / "runs.csv") as f:
+        runs = list(csv.DictReader(f))
+    assert [(r["controller.k1"], r["status"]) for r in runs] == [("1.0", "ok"), ("2.0", "ok")], runs
     # a shipped example is found by its name alone
     out = user(installed, str(venv / "bin" / "python"), "-c",
                "from wmrharness.sweep import spec; print(spec.load('sweep-grid.toml').path)")

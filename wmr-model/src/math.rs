@@ -88,7 +88,7 @@ mod tests {
     }
 
     #[test]
-    fn agrees_with_the_platform_to_an_ulp() {
+    fn agrees_with_the_platform_to_a_few_ulps() {
         for k in 0..200 {
             let x = -7.0 + 0.07 * k as f64;
             #[allow(clippy::disallowed_methods)]
