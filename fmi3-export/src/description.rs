@@ -6,7 +6,8 @@
 //! do, rather than as a `unit` attribute on the variable. A model with Model Exchange has its
 //! `<ModelExchange>` element beside `<CoSimulation>`, each derivative names its state's value
 //! reference (`derivative`), and `ModelStructure` lists the derivatives in the order of the
-//! state vector (`ContinuousStateDerivative`).
+//! state vector (`ContinuousStateDerivative`). A model with Scheduled Execution has its
+//! `<ScheduledExecution>` element and its clock `sample` after `time`.
 
 use fmu_core::declaration::{
     check_table, default_experiment, initial, log_categories, output_dependencies, state_roles,
@@ -20,6 +21,12 @@ use model_description::fmi3 as md;
 /// variables.
 pub fn time_reference(n: usize) -> u32 {
     n as u32
+}
+
+/// The value reference of the clock `sample` of a model with Scheduled Execution and `n`
+/// declared variables: after `time`.
+pub fn clock_reference(n: usize) -> u32 {
+    n as u32 + 1
 }
 
 fn number(x: f64) -> String {
@@ -99,6 +106,27 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
             .enumerate()
             .map(|(i, v)| var(v, i as u32, state_of[i].map(|x| x as u32))),
     );
+    if M::SCHEDULED_EXECUTION {
+        // Scheduled Execution's task clock (fmu_core::scheduled): a fixed periodic input clock
+        // whose partition is one sample of the model; the variables stay unclocked, as one
+        // description serves Co-Simulation, whose master reads them in Step Mode, and Model
+        // Exchange, where the outputs are continuous-time (docs/design.md, "Scheduled
+        // Execution").
+        variables.push(md::Variable::Clock(md::Var {
+            name: fmu_core::scheduled::CLOCK_NAME.into(),
+            value_reference: clock_reference(table.len()),
+            description: Some(format!(
+                "The sample: Scheduled Execution activates one sample update at each tick, every {} s from the start time unless fmi3SetIntervalDecimal sets another interval in Initialization Mode",
+                number(info.default_experiment.step)
+            )),
+            causality: "input".into(),
+            variability: "discrete".into(),
+            interval_variability: Some("fixed".into()),
+            interval_decimal: Some(number(info.default_experiment.step)),
+            priority: Some(0),
+            ..md::Var::default()
+        }));
+    }
     // Value references are positions in the table.
     let outputs = output_dependencies(table)?
         .into_iter()
@@ -171,6 +199,15 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
             has_event_mode: false,
             provides_evaluate_discrete_states: false,
         },
+        scheduled_execution: M::SCHEDULED_EXECUTION.then(|| md::ScheduledExecution {
+            model_identifier: info.model_identifier.into(),
+            needs_execution_tool: false,
+            can_be_instantiated_only_once_per_process: false,
+            can_get_and_set_fmu_state: caps.get_set_state,
+            can_serialize_fmu_state: caps.serialize_state,
+            provides_directional_derivatives: false,
+            provides_adjoint_derivatives: false,
+        }),
         type_definitions: units.as_ref().map(|u| md::TypeDefinitions {
             float64: u
                 .units

@@ -23,7 +23,8 @@ pub unsafe fn enter_event_mode<M: Model>(c: Fmi3Instance) -> c_int {
     unsafe {
         with::<M>(c, F, |inst| match inst.interface() {
             Interface::CoSimulation => not_provided(inst, "fmi3EnterEventMode", NO_EVENT_MODE),
-            Interface::ModelExchange => inst.enter_event_mode(),
+            // Model Exchange's; refused by the table on a Scheduled Execution instance.
+            Interface::ModelExchange | Interface::ScheduledExecution => inst.enter_event_mode(),
         })
     }
 }
@@ -105,7 +106,7 @@ pub unsafe fn get_number_of<M: Model>(c: Fmi3Instance, f: Function, n: *mut usiz
 
 /// A Co-Simulation function these FMUs do not provide (fmi3EnterStepMode,
 /// fmi3GetOutputDerivatives): refused with `why` on a Co-Simulation instance, and as a function
-/// of the other interface on a Model Exchange one.
+/// of another interface on a Model Exchange or Scheduled Execution one.
 pub unsafe fn co_simulation_only<M: Model>(
     c: Fmi3Instance,
     name: &'static str,
@@ -117,12 +118,13 @@ pub unsafe fn co_simulation_only<M: Model>(
             |_| name,
             |inst| {
                 let why = match inst.interface() {
-                    Interface::CoSimulation => why,
-                    Interface::ModelExchange => {
-                        "illegal call: a Co-Simulation function, and this instance was instantiated for Model Exchange"
-                    }
+                    Interface::CoSimulation => why.to_string(),
+                    other => format!(
+                        "illegal call: a Co-Simulation function, and this instance was instantiated for {}",
+                        other.name()
+                    ),
                 };
-                not_provided(inst, name, why)
+                not_provided(inst, name, &why)
             },
         )
     }

@@ -1,8 +1,9 @@
 //! [`export_fmi3!`](crate::export_fmi3): the `#[no_mangle] extern "C"` symbols of FMI 3.0 for one model type.
-//! Every function of `fmi3Functions.h` is exported: Co-Simulation and (for a model that has it)
-//! Model Exchange over the shared instance, the FMU-state functions of the core, and the rest
-//! (Scheduled Execution, Co-Simulation's event mode, clocks, configuration mode, directional
-//! and adjoint derivatives) as fmi3Error with the reason.
+//! Every function of `fmi3Functions.h` is exported: Co-Simulation and (for a model that has
+//! them) Model Exchange and Scheduled Execution with its clock's interval over the shared
+//! instance, the FMU-state functions of the core, and the rest (Co-Simulation's event mode,
+//! the other clock functions, configuration mode, directional and adjoint derivatives) as
+//! fmi3Error with the reason.
 
 /// Emits all FMI 3.0 functions for one [`fmu_core::Model`] type. Invoke once, in the `cdylib`
 /// crate of the FMU, beside `fmi2_export::export_fmi2!`: one library then serves both versions.
@@ -69,17 +70,18 @@ macro_rules! export_fmi3 {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
                 name: *const c_char,
-                _token: *const c_char,
-                _res: *const c_char,
+                token: *const c_char,
+                resource_path: *const c_char,
                 _visible: bool,
-                log: bool,
+                logging_on: bool,
                 env: *mut c_void,
                 logger: Option<LogMessage3>,
                 _clock_update: *const c_void,
                 _lock: *const c_void,
                 _unlock: *const c_void,
             ) -> Fmi3Instance {
-                unsafe { ffi::instantiate_other::<M>("ScheduledExecution", name, log, env, logger) }
+                let a = Instantiation { name, token, resource_path, logging_on, env, logger };
+                unsafe { ffi::instantiate_scheduled_execution::<M>(a) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3FreeInstance(c: Fmi3Instance) {
@@ -259,11 +261,11 @@ macro_rules! export_fmi3 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetClock(c: Fmi3Instance, _vr: Vr, _n: usize, _v: *mut bool) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3GetClock", "this FMU has no clocks") }
+                unsafe { ffi::clock_refusal::<M>(c, "fmi3GetClock", ffi::ClockCall::GetClock) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetClock(c: Fmi3Instance, _vr: Vr, _n: usize, _v: *const bool) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3SetClock", "this FMU has no clocks") }
+                unsafe { ffi::clock_refusal::<M>(c, "fmi3SetClock", ffi::ClockCall::SetClock) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(c: Fmi3Instance, _vr: Fmi3ValueReference, _n: *mut usize) -> c_int {
@@ -291,35 +293,35 @@ macro_rules! export_fmi3 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetIntervalDecimal(c: Fmi3Instance, _vr: Vr, _n: usize, _i: *mut f64, _q: *mut c_int) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3GetIntervalDecimal", "this FMU has no clocks") }
+                unsafe { ffi::clock_refusal::<M>(c, "fmi3GetIntervalDecimal", ffi::ClockCall::GetInterval) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetIntervalFraction(c: Fmi3Instance, _vr: Vr, _n: usize, _counters: *mut u64, _r: *mut u64, _q: *mut c_int) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3GetIntervalFraction", "this FMU has no clocks") }
+                unsafe { ffi::clock_refusal::<M>(c, "fmi3GetIntervalFraction", ffi::ClockCall::GetInterval) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetShiftDecimal(c: Fmi3Instance, _vr: Vr, _n: usize, _s: *mut f64) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3GetShiftDecimal", "this FMU has no clocks") }
+                unsafe { ffi::clock_refusal::<M>(c, "fmi3GetShiftDecimal", ffi::ClockCall::GetShift) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetShiftFraction(c: Fmi3Instance, _vr: Vr, _n: usize, _counters: *mut u64, _r: *mut u64) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3GetShiftFraction", "this FMU has no clocks") }
+                unsafe { ffi::clock_refusal::<M>(c, "fmi3GetShiftFraction", ffi::ClockCall::GetShift) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetIntervalDecimal(c: Fmi3Instance, _vr: Vr, _n: usize, _i: *const f64) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3SetIntervalDecimal", "this FMU has no clocks") }
+            pub unsafe extern "C" fn fmi3SetIntervalDecimal(c: Fmi3Instance, vr: Vr, n: usize, intervals: *const f64) -> c_int {
+                unsafe { ffi::set_interval_decimal::<M>(c, vr, n, intervals) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetIntervalFraction(c: Fmi3Instance, _vr: Vr, _n: usize, _counters: *const u64, _r: *const u64) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3SetIntervalFraction", "this FMU has no clocks") }
+                unsafe { ffi::clock_refusal::<M>(c, "fmi3SetIntervalFraction", ffi::ClockCall::SetIntervalFraction) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetShiftDecimal(c: Fmi3Instance, _vr: Vr, _n: usize, _s: *const f64) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3SetShiftDecimal", "this FMU has no clocks") }
+                unsafe { ffi::clock_refusal::<M>(c, "fmi3SetShiftDecimal", ffi::ClockCall::SetShift) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetShiftFraction(c: Fmi3Instance, _vr: Vr, _n: usize, _counters: *const u64, _r: *const u64) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3SetShiftFraction", "this FMU has no clocks") }
+                unsafe { ffi::clock_refusal::<M>(c, "fmi3SetShiftFraction", ffi::ClockCall::SetShift) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(c: Fmi3Instance) -> c_int {
@@ -378,8 +380,8 @@ macro_rules! export_fmi3 {
                 unsafe { me::co_simulation_only::<M>(c, "fmi3GetOutputDerivatives", "not provided (maxOutputDerivativeOrder = 0)") }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3ActivateModelPartition(c: Fmi3Instance, _clock: Fmi3ValueReference, _t: f64) -> c_int {
-                unsafe { ffi::unsupported::<M>(c, "fmi3ActivateModelPartition", "this FMU provides Co-Simulation only, not Scheduled Execution") }
+            pub unsafe extern "C" fn fmi3ActivateModelPartition(c: Fmi3Instance, clock: Fmi3ValueReference, t: f64) -> c_int {
+                unsafe { ffi::activate_model_partition::<M>(c, clock, t) }
             }
         }
     };

@@ -23,7 +23,7 @@ use fmu_core::states::{FmiState, Function, Interface, Version};
 use fmu_core::{Instance, Model, Status};
 use fmu_decl::{Kind, Value};
 
-use crate::description::{model_description_xml, time_reference};
+use crate::description::{clock_reference, model_description_xml, time_reference};
 
 pub type Fmi3Instance = *mut c_void;
 pub type Fmi3ValueReference = u32;
@@ -54,8 +54,8 @@ pub fn get_version() -> *const c_char {
     c"3.0".as_ptr()
 }
 
-/// fmi3InstantiateScheduledExecution, and fmi3InstantiateModelExchange of a model without Model
-/// Exchange: refused. The reason goes to `logger` if the importer gave one and `logging_on`.
+/// fmi3InstantiateModelExchange or fmi3InstantiateScheduledExecution of a model without that
+/// interface: refused. The reason goes to `logger` if the importer gave one and `logging_on`.
 pub unsafe fn instantiate_other<M: Model>(
     interface: &str,
     name: *const c_char,
@@ -65,14 +65,28 @@ pub unsafe fn instantiate_other<M: Model>(
 ) -> Fmi3Instance {
     let body = || {
         let shown = unsafe { cstr(name) }.unwrap_or("");
-        let offered = if M::MODEL_EXCHANGE {
-            "Model Exchange and Co-Simulation only (use fmi3InstantiateModelExchange or fmi3InstantiateCoSimulation)"
-        } else {
-            "Co-Simulation only (use fmi3InstantiateCoSimulation)"
+        let offered: Vec<Interface> = [
+            (M::MODEL_EXCHANGE, Interface::ModelExchange),
+            (true, Interface::CoSimulation),
+            (M::SCHEDULED_EXECUTION, Interface::ScheduledExecution),
+        ]
+        .into_iter()
+        .filter_map(|(has, i)| has.then_some(i))
+        .collect();
+        let names: Vec<&str> = offered.iter().map(|i| i.name()).collect();
+        let calls: Vec<String> = names
+            .iter()
+            .map(|i| format!("fmi3Instantiate{}", i.replace([' ', '-'], "")))
+            .collect();
+        let (last, rest) = names.split_last().expect("Co-Simulation is always offered");
+        let offered = match rest {
+            [] => last.to_string(),
+            _ => format!("{} and {last}", rest.join(", ")),
         };
         let msg = format!(
-            "fmi3Instantiate{interface}: {} provides {offered}",
-            M::info().model_identifier
+            "fmi3Instantiate{interface}: {} provides {offered} only (use {})",
+            M::info().model_identifier,
+            calls.join(" or ")
         );
         if let Some(logger) = logger {
             let sink = LogSink::C3 { logger, env };
@@ -103,6 +117,7 @@ unsafe fn instantiate<M: Model>(
     let f = match interface {
         Interface::CoSimulation => "fmi3InstantiateCoSimulation",
         Interface::ModelExchange => "fmi3InstantiateModelExchange",
+        Interface::ScheduledExecution => "fmi3InstantiateScheduledExecution",
     };
     let body = || -> Fmi3Instance {
         let shown = unsafe { cstr(a.name) }.unwrap_or("");
@@ -184,6 +199,129 @@ pub unsafe fn instantiate_model_exchange<M: Model>(a: Instantiation) -> Fmi3Inst
         };
     }
     unsafe { instantiate::<M>(Interface::ModelExchange, a, None) }
+}
+
+/// fmi3InstantiateScheduledExecution. The importer's clockUpdate, lockPreemption and
+/// unlockPreemption callbacks are not needed: the FMU has no output or countdown clock to
+/// announce, and its one model partition shares no data with another partition that could
+/// preempt it (FMI 3.0 section 5.1, preemption support).
+pub unsafe fn instantiate_scheduled_execution<M: Model>(a: Instantiation) -> Fmi3Instance {
+    if !M::SCHEDULED_EXECUTION {
+        return unsafe {
+            instantiate_other::<M>("ScheduledExecution", a.name, a.logging_on, a.env, a.logger)
+        };
+    }
+    unsafe { instantiate::<M>(Interface::ScheduledExecution, a, None) }
+}
+
+/// The Error of a clock argument that is not the clock `sample`.
+fn not_the_clock<M: Model>(inst: &mut Instance<M>, f: Function, vr: Fmi3ValueReference) -> Status {
+    let clock = clock_reference(inst.variable_count());
+    let why = format!(
+        "value reference {vr} is not a clock of this FMU (its one clock, `{}`, has value reference {clock})",
+        fmu_core::scheduled::CLOCK_NAME
+    );
+    let name = inst.name(f);
+    inst.fail(Status::Error, name, &why)
+}
+
+/// fmi3ActivateModelPartition: the clock's partition at `activation_time`.
+pub unsafe fn activate_model_partition<M: Model>(
+    c: Fmi3Instance,
+    clock: Fmi3ValueReference,
+    activation_time: f64,
+) -> c_int {
+    const F: Function = Function::ActivateModelPartition;
+    unsafe {
+        with::<M>(c, F, |inst| {
+            if let Err(s) = inst.require(F) {
+                return s;
+            }
+            if clock != clock_reference(inst.variable_count()) {
+                return not_the_clock(inst, F, clock);
+            }
+            inst.activate(activation_time)
+        })
+    }
+}
+
+/// fmi3SetIntervalDecimal of the clock; all or nothing.
+pub unsafe fn set_interval_decimal<M: Model>(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    intervals: *const f64,
+) -> c_int {
+    const F: Function = Function::SetIntervalDecimal;
+    unsafe {
+        with::<M>(c, F, |inst| {
+            if let Err(s) = inst.require(F) {
+                return s;
+            }
+            let (Some(vrs), Some(values)) = (slice(vr, nvr), slice(intervals, nvr)) else {
+                return null_arg(inst, F, "valueReferences or intervals");
+            };
+            if let Some(&bad) = vrs
+                .iter()
+                .find(|&&v| v != clock_reference(inst.variable_count()))
+            {
+                return not_the_clock(inst, F, bad);
+            }
+            // The clock may be named more than once: the last interval holds, each checked.
+            let kept = inst.clock();
+            for &x in values {
+                let s = inst.set_clock_interval(x);
+                if s != Status::Ok {
+                    inst.restore_clock(kept);
+                    return s;
+                }
+            }
+            Status::Ok
+        })
+    }
+}
+
+/// The clock functions this FMU does not provide, and why.
+#[derive(Debug, Clone, Copy)]
+pub enum ClockCall {
+    GetClock,
+    SetClock,
+    GetInterval,
+    GetShift,
+    SetIntervalFraction,
+    SetShift,
+}
+
+/// The refusal of a clock function this FMU does not provide: with the clock, the reason FMI
+/// 3.0 section 2.2.9 gives for its type; without, that it has none.
+pub unsafe fn clock_refusal<M: Model>(
+    c: Fmi3Instance,
+    name: &'static str,
+    call: ClockCall,
+) -> c_int {
+    let why = if !M::SCHEDULED_EXECUTION {
+        "this FMU has no clocks".to_string()
+    } else {
+        let clock = fmu_core::scheduled::CLOCK_NAME;
+        match call {
+            ClockCall::GetClock => format!(
+                "`{clock}` is an input clock; fmi3GetClock reads output clocks, and this FMU has none"
+            ),
+            ClockCall::SetClock => format!(
+                "`{clock}` is Scheduled Execution's: its partition is activated by fmi3ActivateModelPartition (fmi3SetClock must not be called in Scheduled Execution), and in Co-Simulation each communication step is one sample (no event mode, hasEventMode = false)"
+            ),
+            ClockCall::GetInterval | ClockCall::GetShift => format!(
+                "`{clock}` is a fixed periodic clock with intervalDecimal: it ticks from the start time every intervalDecimal seconds or the interval fmi3SetIntervalDecimal sets in Initialization Mode; FMI 3.0 section 2.2.9 has fmi3GetInterval and fmi3GetShift for such a clock only without intervalDecimal"
+            ),
+            ClockCall::SetIntervalFraction => format!(
+                "`{clock}` has supportsFraction = false: set its interval with fmi3SetIntervalDecimal"
+            ),
+            ClockCall::SetShift => format!(
+                "the first tick of `{clock}` is at the start time (shift 0): FMI 3.0 section 2.2.9 lets the importer set only the interval of a fixed periodic clock with intervalDecimal"
+            ),
+        }
+    };
+    unsafe { with_named::<M>(c, |_| name, |inst| not_provided(inst, name, &why)) }
 }
 
 pub unsafe fn enter_initialization_mode<M: Model>(
@@ -294,7 +432,7 @@ pub unsafe fn get<M: Model, T: CValue>(
             if s > Status::Warning {
                 return s;
             }
-            let now = T::from_value(Value::Real(inst.time()));
+            let now = T::from_value(Value::Real(inst.current_time()));
             let mut rest = read.into_iter();
             for (o, &v) in out.iter_mut().zip(vrs) {
                 *o = if v == time {

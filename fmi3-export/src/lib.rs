@@ -1,5 +1,5 @@
-//! The FMI 3.0 layer over [`fmu_core`]: Co-Simulation, and Model Exchange for a model that has
-//! it.
+//! The FMI 3.0 layer over [`fmu_core`]: Co-Simulation, and Model Exchange and Scheduled
+//! Execution for a model that has them.
 //!
 //! The [`fmu_core::Model`] a model implements is exported as FMI 3.0 by invoking
 //! [`export_fmi3!`] beside `fmi2_export::export_fmi2!` in its `cdylib` crate: one library then has
@@ -13,9 +13,11 @@
 //!
 //! What an FMU of this layer declares in FMI 3.0: Co-Simulation (and Model Exchange where
 //! [`fmu_core::Model::MODEL_EXCHANGE`]: no event indicators, no step events,
-//! `needsCompletedIntegratorStep = false`), no Co-Simulation event mode, no early
+//! `needsCompletedIntegratorStep = false`; and Scheduled Execution with one fixed periodic
+//! input clock, `sample`, where [`fmu_core::Model::SCHEDULED_EXECUTION`]), no Co-Simulation
+//! event mode, no early
 //! return (a step always completes or is discarded whole: the models step in one call and have
-//! nothing to report mid-step), no intermediate update, no clocks, no structural parameters,
+//! nothing to report mid-step), no intermediate update, no structural parameters,
 //! variable communication steps and FMU states as the model's capabilities say, no
 //! `fixedInternalStepSize` (the plant subdivides its step internally).
 

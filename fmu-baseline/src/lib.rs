@@ -147,6 +147,8 @@ impl Model for WmrBaseline {
     const STATE_VERSION: u32 = 2;
     // advance undoes a step that leaves the finite numbers itself.
     const RESTORES_FAILED_STEPS: bool = true;
+    // FMI 3.0 Scheduled Execution: one sample per tick of the clock `sample`, as one fmi3DoStep.
+    const SCHEDULED_EXECUTION: bool = true;
 
     fn info() -> &'static ModelInfo {
         &INFO

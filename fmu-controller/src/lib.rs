@@ -1,6 +1,7 @@
 //! `wmr_controller.fmu`: the adaptive fuzzy output-feedback controller of Peng & Shi (observer
 //! (10), (18), (19), kinematic controller (16), ITSMC (29)-(34)) as an FMI 2.0 Co-Simulation and
-//! Model Exchange FMU (and an FMI 3.0 Co-Simulation one).
+//! Model Exchange FMU (and an FMI 3.0 one with Co-Simulation, Model Exchange and Scheduled
+//! Execution).
 //! Its variables are declared once, in [`ControllerVars`]: the measured pose and the outputs
 //! here, the parameters in `wmr_model`'s
 //! [`ControllerParams`](wmr_model::controller::ControllerParams).
@@ -67,6 +68,9 @@ impl Model for WmrController {
     // do_step undoes a step that diverges itself (Controller::advance), so the layer does not
     // copy the ~10 KB of fuzzy parameters before every step.
     const RESTORES_FAILED_STEPS: bool = true;
+    // FMI 3.0 Scheduled Execution: one sample update per tick of the clock `sample`, as one
+    // fmi3DoStep of the sampled controller (the partition of a bench's control task).
+    const SCHEDULED_EXECUTION: bool = true;
 
     fn info() -> &'static ModelInfo {
         &INFO
@@ -76,7 +80,8 @@ impl Model for WmrController {
         Self::configure_in(vars, start_time, &Environment::default())
     }
 
-    /// The sampled controller for Co-Simulation, the continuous-time one for Model Exchange.
+    /// The sampled controller for Co-Simulation and Scheduled Execution, the continuous-time one
+    /// for Model Exchange.
     fn configure_in(
         vars: &ControllerVars,
         start_time: f64,
@@ -84,7 +89,7 @@ impl Model for WmrController {
     ) -> Result<Self, ModelError> {
         let pose = [vars.x, vars.y, vars.phi];
         let build = match env.interface {
-            Interface::CoSimulation => Controller::following,
+            Interface::CoSimulation | Interface::ScheduledExecution => Controller::following,
             Interface::ModelExchange => Controller::continuous,
         };
         let ctrl = build(vars.params, start_time, pose, vars.reference_input())

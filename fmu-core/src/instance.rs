@@ -1,5 +1,6 @@
-//! One FMU instance: the Co-Simulation state machine over a [`Model`], in safe Rust, for the
-//! FMI version it was created through. The layers fmi2-export and fmi3-export turn C calls into calls of
+//! One FMU instance: the state machine of its interface (Co-Simulation, Model Exchange or
+//! Scheduled Execution) over a [`Model`], in safe Rust, for the FMI version it was created
+//! through. The layers fmi2-export and fmi3-export turn C calls into calls of
 //! these methods; getters and setters are in [`crate::io`], the step and its rollback in
 //! [`crate::step`], the guard every entry point passes in [`crate::guard`].
 //!
@@ -80,6 +81,9 @@ pub struct Instance<M: Model> {
     pub(crate) strings: Vec<CString>,
     /// Where the importer unpacked the FMU's `resources/` folder, if it said.
     pub(crate) resources: Option<std::path::PathBuf>,
+    /// Scheduled Execution: the clock's interval and what the last activation left
+    /// ([`crate::scheduled`]).
+    pub(crate) clock: crate::scheduled::ClockState,
 }
 
 impl<M: Model> Instance<M> {
@@ -140,6 +144,7 @@ impl<M: Model> Instance<M> {
             fixed_step: None,
             strings: Vec::new(),
             resources: None,
+            clock: crate::scheduled::ClockState::new::<M>(),
         };
         i.event(&format!(
             "instantiated {} ({}) for {}",
@@ -359,6 +364,7 @@ impl<M: Model> Instance<M> {
         self.completed_step = None;
         self.terminated = false;
         self.fixed_step = None;
+        self.clock.initialized();
         self.event("initialized");
         Status::Ok
     }
@@ -388,6 +394,7 @@ impl<M: Model> Instance<M> {
         self.earliest_time = 0.0;
         self.completed_step = None;
         self.fixed_step = None;
+        self.clock = crate::scheduled::ClockState::new::<M>();
         self.outputs_dirty = true;
         self.config_dirty = true;
         self.event("reset to the instantiated state with start values");

@@ -40,6 +40,9 @@ impl<M: Model> Instance<M> {
     /// Checks every reference of a get; refreshes outputs if one is asked for.
     fn prepare_get(&mut self, f: Function, kind: Kind, vrs: &[u32]) -> Result<(), Status> {
         self.require(f)?;
+        if let Some(why) = self.get_refusal() {
+            return Err(self.fail(Status::Error, self.name(f), &why));
+        }
         let table = self.table.clone();
         let (mut needs_outputs, mut needs_derivatives, mut needs_states) = (false, false, false);
         for &vr in vrs {
@@ -191,6 +194,7 @@ impl<M: Model> Instance<M> {
 
     fn after_set(&mut self, f: Function, touched_parameter: bool) {
         self.outputs_dirty = true;
+        self.note_set();
         if self.state == FmiState::InitializationMode || touched_parameter {
             self.config_dirty = true;
         }

@@ -16,7 +16,7 @@
 //! value types), [`instance`] (the life cycle), [`step`] (the step), [`io`] (get and set),
 //! [`snapshot`] and [`record`] (FMU states and their bytes), [`boundary`] and [`fmu_state`] (the
 //! version-free half of the C boundary), [`exchange`] and [`exchange_boundary`] (Model Exchange
-//! and its C boundary), [`declaration`] and [`archive`] (what both versions'
+//! and its C boundary), [`scheduled`] (Scheduled Execution's clock and activation), [`declaration`] and [`archive`] (what both versions'
 //! descriptions and archives share), [`release`] (the version, licence and copyright every FMU
 //! states), [`idle`] (a model that does nothing, for tests).
 
@@ -36,6 +36,7 @@ pub mod logger;
 pub mod model;
 pub mod record;
 pub mod release;
+pub mod scheduled;
 pub mod snapshot;
 pub mod states;
 pub mod status;

@@ -177,6 +177,13 @@ pub trait Model: Clone + Send + Sized + 'static {
         n.fill(1.0);
     }
 
+    /// Whether the model is a sampled-data model that FMI 3.0's Scheduled Execution may run as a
+    /// task: one periodic input clock (`sample`, ticking every `default_experiment.step` unless
+    /// the importer sets another interval in Initialization Mode) whose model partition is one
+    /// [`Model::do_step`] over the interval, with the outputs [`Model::calculate`] gives at the
+    /// tick ([`crate::scheduled`]).
+    const SCHEDULED_EXECUTION: bool = false;
+
     /// A deliberately injected fault for tests of the panic barrier (never true otherwise):
     /// the layer panics in the entry point named, after its checks.
     fn injected_panic(_vars: &Self::Vars, _function: &str) -> bool {

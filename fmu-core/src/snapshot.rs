@@ -1,10 +1,11 @@
 //! FMU-state snapshots (fmi2GetFMUstate / fmi2SetFMUstate) and their serialised form.
 //!
-//! Format (little endian, pointer-free), version 3:
+//! Format (little endian, pointer-free), version 4:
 //! `b"FMUSTATE"`, u32 format version, u32 GUID length + GUID bytes (ties a buffer to one model
 //! and interface version), u8 state, u8 terminated, f64 start time, u8 stop-defined + f64 stop
 //! time, f64 time, f64 last successful time, u8 fixed-step-defined + f64 fixed step, f64 earliest
-//! time fmi3SetTime may go to, u8 completed-step-defined + f64 its time, u32 number
+//! time fmi3SetTime may go to, u8 completed-step-defined + f64 its time, f64 clock interval, u8
+//! activated + f64 last activation time, u8 set-since-activation, u32 number
 //! of variables, then per variable a type tag (0 Real, 1 Integer, 2 Boolean, 3 String) and its
 //! value (f64, i32, u8, u32 length + UTF-8), u8 has-model, u32 model state version + u32 length +
 //! the model's own typed record, u64 FNV-1a checksum of all preceding bytes.
@@ -21,7 +22,7 @@ use crate::status::Status;
 
 /// The first bytes of every serialised FMU state of this core (either FMI version).
 pub const MAGIC: &[u8; 8] = b"FMUSTATE";
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 
 /// A copy of everything an instance is.
 #[derive(Debug, Clone)]
@@ -34,6 +35,7 @@ pub struct Snapshot<M: Model> {
     pub fixed_step: Option<f64>,
     pub earliest_time: f64,
     pub completed_step: Option<f64>,
+    pub clock: crate::scheduled::ClockState,
     pub terminated: bool,
     pub vars: M::Vars,
     pub model: Option<M>,
@@ -89,6 +91,9 @@ impl<M: Model> Snapshot<M> {
         write_opt(&mut w, self.fixed_step);
         w.f64(self.earliest_time);
         write_opt(&mut w, self.completed_step);
+        w.f64(self.clock.interval);
+        write_opt(&mut w, self.clock.last_activation);
+        w.bool(self.clock.set_since_activation);
         w.u32(M::Vars::LEN as u32);
         for i in 0..M::Vars::LEN {
             let v = self.vars.get(i).expect("index below LEN");
@@ -162,6 +167,17 @@ impl<M: Model> Snapshot<M> {
         let fixed_step = read_opt(r, "fixed step")?;
         let earliest_time = r.finite("earliest time")?;
         let completed_step = read_opt(r, "completed integrator step")?;
+        let interval = r.finite("clock interval")?;
+        if interval <= 0.0 {
+            return Err(ModelError::new(format!(
+                "clock interval {interval} is not positive"
+            )));
+        }
+        let clock = crate::scheduled::ClockState {
+            interval,
+            last_activation: read_opt(r, "last activation")?,
+            set_since_activation: r.bool("set-since-activation flag")?,
+        };
         let n = r.u32("number of variables")? as usize;
         if n != M::Vars::LEN {
             return Err(ModelError::new(format!(
@@ -232,6 +248,7 @@ impl<M: Model> Snapshot<M> {
             fixed_step,
             earliest_time,
             completed_step,
+            clock,
             terminated,
             vars,
             model,
@@ -271,6 +288,7 @@ impl<M: Model> Instance<M> {
             fixed_step: None,
             earliest_time: 0.0,
             completed_step: None,
+            clock: self.clock,
             terminated: false,
             vars: self.vars.clone(),
             model: None,
@@ -296,6 +314,7 @@ impl<M: Model> Instance<M> {
         snap.fixed_step = self.fixed_step;
         snap.earliest_time = self.earliest_time;
         snap.completed_step = self.completed_step;
+        snap.clock = self.clock;
         snap.terminated = self.terminated;
         snap.vars.clone_from(&self.vars);
         match (&mut snap.model, self.model.as_deref()) {
@@ -333,6 +352,7 @@ impl<M: Model> Instance<M> {
         self.fixed_step = snap.fixed_step;
         self.earliest_time = snap.earliest_time;
         self.completed_step = snap.completed_step;
+        self.clock = snap.clock;
         self.terminated = snap.terminated;
         self.vars.clone_from(&snap.vars);
         match (&mut self.model, &snap.model) {
@@ -347,7 +367,11 @@ impl<M: Model> Instance<M> {
                 (b, m) => *b = m.clone(),
             }
         }
-        self.outputs_dirty = true;
+        // Outputs are recalculated from the restored state and inputs when next read, except in
+        // Clock Activation Mode, where they are those of the last activation (restored with
+        // the variables; crate::scheduled) unless an input was set since.
+        self.outputs_dirty =
+            self.state != FmiState::ClockActivationMode || self.clock.set_since_activation;
         self.config_dirty = self.state == FmiState::InitializationMode;
         Status::Ok
     }

@@ -2,9 +2,10 @@
 //! per function, its C name and the states it may be called in, for each version, each row
 //! resting on its own standard's text (FMI 2.0.5 section 4.2.4, "State Machine of Calling
 //! Sequence from Master to Slave", and section 3.2.3 for Model Exchange; FMI 3.0.2 sections 2.3,
-//! 3.2 and 4.2, restricted to the states an FMU without clocks, structural parameters, early
-//! return or a Co-Simulation event mode has). An instance of one interface never enters the other's states
-//! (StepComplete is Co-Simulation's, EventMode and ContinuousTimeMode are Model Exchange's), so
+//! 3.2, 4.2 and 5.2, restricted to the states an FMU with one periodic input clock and without
+//! structural parameters, early return or a Co-Simulation event mode has). An instance of one
+//! interface never enters another's states (StepComplete is Co-Simulation's, EventMode and
+//! ContinuousTimeMode are Model Exchange's, ClockActivationMode is Scheduled Execution's), so
 //! one list per function serves both; a function of one interface called on an instance of the
 //! other is refused by [`Function::interface`] first. Where the two texts differ the row has two
 //! rules; where they agree it names one. What an error does to the state is [`Version::state_after_error`]. The
@@ -16,6 +17,9 @@ pub enum Interface {
     #[default]
     CoSimulation,
     ModelExchange,
+    /// FMI 3.0 only: the importer's scheduler activates the model's sampled partition at each
+    /// tick of its clock (FMI 3.0 chapter 5).
+    ScheduledExecution,
 }
 
 impl Interface {
@@ -23,15 +27,18 @@ impl Interface {
         match self {
             Interface::CoSimulation => "Co-Simulation",
             Interface::ModelExchange => "Model Exchange",
+            Interface::ScheduledExecution => "Scheduled Execution",
         }
     }
 
     /// The state fmi2ExitInitializationMode leaves an instance in: StepComplete (FMI 2.0
-    /// section 4.2.4) or EventMode (section 3.2.3: "the FMU is in Event Mode").
+    /// section 4.2.4) or EventMode (section 3.2.3: "the FMU is in Event Mode"), and for
+    /// Scheduled Execution Clock Activation Mode (FMI 3.0 section 5.2.1).
     pub fn initialized(self) -> FmiState {
         match self {
             Interface::CoSimulation => FmiState::StepComplete,
             Interface::ModelExchange => FmiState::EventMode,
+            Interface::ScheduledExecution => FmiState::ClockActivationMode,
         }
     }
 
@@ -40,6 +47,7 @@ impl Interface {
         match s {
             FmiState::StepComplete => self == Interface::CoSimulation,
             FmiState::EventMode | FmiState::ContinuousTimeMode => self == Interface::ModelExchange,
+            FmiState::ClockActivationMode => self == Interface::ScheduledExecution,
             _ => true,
         }
     }
@@ -107,17 +115,21 @@ pub enum FmiState {
     EventMode = 6,
     /// Model Exchange: while the importer's solver integrates the continuous states.
     ContinuousTimeMode = 7,
+    /// Scheduled Execution (FMI 3.0 section 5.2.1): after initialisation, while the importer's
+    /// scheduler activates the model partition at the ticks of its clock.
+    ClockActivationMode = 8,
 }
 
 impl FmiState {
     /// The states an instance can be saved in (Fatal refuses fmi2GetFMUstate).
-    pub const LIVE: [FmiState; 6] = [
+    pub const LIVE: [FmiState; 7] = [
         FmiState::Instantiated,
         FmiState::InitializationMode,
         FmiState::StepComplete,
         FmiState::Terminated,
         FmiState::EventMode,
         FmiState::ContinuousTimeMode,
+        FmiState::ClockActivationMode,
     ];
 
     /// The FMI 2.0 name.
@@ -135,6 +147,7 @@ impl FmiState {
             (FmiState::Fatal, _) => "Fatal",
             (FmiState::EventMode, _) => "EventMode",
             (FmiState::ContinuousTimeMode, _) => "ContinuousTimeMode",
+            (FmiState::ClockActivationMode, _) => "ClockActivationMode",
         }
     }
 
@@ -165,7 +178,8 @@ const GET_FMI2: &[FmiState] = &[
 /// FMI 3.0, fmi3Get*: also in Instantiated, for variables with a start value (section 2.3.2's
 /// table: "Get variable start values as defined in modelDescription.xml"; which variables have
 /// one is the getters' check), then Initialization Mode (2.3.3), Step Mode (4.2.1), Event Mode
-/// (2.3.5), Continuous-Time Mode (3.2.1) and Terminated (2.3.8).
+/// (2.3.5), Continuous-Time Mode (3.2.1), Clock Activation Mode (5.2.1; not after a set without
+/// an activation in between: the getters' check) and Terminated (2.3.8).
 const GET_FMI3: &[FmiState] = &[
     Instantiated,
     InitializationMode,
@@ -173,6 +187,7 @@ const GET_FMI3: &[FmiState] = &[
     Terminated,
     EventMode,
     ContinuousTimeMode,
+    ClockActivationMode,
 ];
 /// fmi2Set* of a Co-Simulation instance (FMI 2.0 section 4.2.4: instantiated,
 /// initializationMode, stepComplete), as for fmi3Set* (FMI 3.0 sections 2.3.2, 2.3.3 and 4.2.1):
@@ -187,13 +202,16 @@ const SETTABLE: &[FmiState] = &[Instantiated, InitializationMode, StepComplete];
 /// initializationMode, eventMode (inputs and tunable parameters) and continuousTimeMode
 /// (continuous Real inputs only: the setters' check). A Co-Simulation instance is never in the
 /// last two, so this one list serves both interfaces. FMI 3.0 allows the same states (sections
-/// 2.3.5 and 3.2.1), and continuous states among what may be set in the last two.
+/// 2.3.5 and 3.2.1), and continuous states among what may be set in the last two, and
+/// Scheduled Execution's Clock Activation Mode (FMI 3.0 section 5.2.1: inputs and tunable
+/// parameters, before the activation of the partition that reads them).
 const SETTABLE_ME: &[FmiState] = &[
     Instantiated,
     InitializationMode,
     StepComplete,
     EventMode,
     ContinuousTimeMode,
+    ClockActivationMode,
 ];
 /// The super state FMU State Settable: every live state (FMI 2.0 section 4.2.4 lists
 /// fmi2SetDebugLogging, fmi2Reset and the FMU-state functions in each of its states; FMI 3.0
@@ -209,8 +227,13 @@ const STATUS: &[FmiState] = &[StepComplete, Terminated];
 const STEPPING: &[FmiState] = &[StepComplete];
 /// fmi2Terminate: stepComplete (Co-Simulation, section 4.2.4), eventMode and continuousTimeMode
 /// (Model Exchange, section 3.2.3); fmi3Terminate: the super state Initialized (FMI 3.0 section
-/// 2.3.4), which is Step Mode, Event Mode and Continuous-Time Mode here.
-const INITIALIZED: &[FmiState] = &[StepComplete, EventMode, ContinuousTimeMode];
+/// 2.3.4), which is Step Mode, Event Mode, Continuous-Time Mode and Clock Activation Mode here.
+const INITIALIZED: &[FmiState] = &[
+    StepComplete,
+    EventMode,
+    ContinuousTimeMode,
+    ClockActivationMode,
+];
 /// Model Exchange, FMI 2.0 section 3.2.3: fmi2EnterEventMode and fmi2SetTime in eventMode and
 /// continuousTimeMode.
 const EVENT_OR_CONTINUOUS: &[FmiState] = &[EventMode, ContinuousTimeMode];
@@ -239,6 +262,11 @@ const NOMINALS: &[FmiState] = &[Instantiated, EventMode, ContinuousTimeMode, Ter
 /// FMI 3.0: fmi3GetNumberOfContinuousStates and fmi3GetNumberOfEventIndicators, listed in
 /// Instantiated (section 2.3.2) and Event Mode (2.3.5).
 const COUNTS_FMI3: &[FmiState] = &[Instantiated, EventMode];
+/// fmi3ActivateModelPartition: Clock Activation Mode (FMI 3.0 section 5.2.1).
+const CLOCK_ACTIVATION: &[FmiState] = &[ClockActivationMode];
+/// fmi3SetIntervalDecimal of a `fixed` periodic clock with an `intervalDecimal`: Initialization
+/// Mode (FMI 3.0 section 2.2.9, the table of clock types).
+const INITIALIZATION: &[FmiState] = &[InitializationMode];
 /// fmi2CancelStep needs a step in progress, which a synchronous FMU never has; a function the
 /// version does not have.
 const NONE: &[FmiState] = &[];
@@ -335,6 +363,9 @@ functions! {
     GetNominalsOfContinuousStates = "fmi2GetNominalsOfContinuousStates" NOMINALS, "fmi3GetNominalsOfContinuousStates" STATES_READABLE;
     GetNumberOfContinuousStates = "" NONE, "fmi3GetNumberOfContinuousStates" COUNTS_FMI3;
     GetNumberOfEventIndicators = "" NONE, "fmi3GetNumberOfEventIndicators" COUNTS_FMI3;
+    // Scheduled Execution (FMI 3.0 chapter 5) and its clock (section 2.2.9).
+    ActivateModelPartition = "" NONE, "fmi3ActivateModelPartition" CLOCK_ACTIVATION;
+    SetIntervalDecimal = "" NONE, "fmi3SetIntervalDecimal" INITIALIZATION;
 }
 
 impl Function {
@@ -363,6 +394,7 @@ impl Function {
             | GetNominalsOfContinuousStates
             | GetNumberOfContinuousStates
             | GetNumberOfEventIndicators => Some(Interface::ModelExchange),
+            ActivateModelPartition | SetIntervalDecimal => Some(Interface::ScheduledExecution),
             _ => None,
         }
     }

@@ -1,5 +1,6 @@
 //! The communication step of an instance: which steps may be tried, the step with its
-//! rollback, and the refusal of a capability the FMU does not provide.
+//! rollback (which Scheduled Execution's activation takes too, [`crate::scheduled`]), and the
+//! refusal of a capability the FMU does not provide.
 
 use crate::instance::{Instance, time_tolerance};
 use crate::model::{Model, StepError};
@@ -55,19 +56,59 @@ impl<M: Model> Instance<M> {
         if let Some(why) = self.step_refusal(t, h) {
             return self.fail(Status::Error, self.name(F), &why);
         }
-        self.maybe_panic(F);
+        let n = fmu_decl::number;
+        let outcome = match self.advance(F, t, h) {
+            Ok(outcome) => outcome,
+            Err(s) => return s,
+        };
+        match outcome {
+            Ok(None) => Status::Ok,
+            Ok(Some(w)) => self.fail(Status::Warning, self.name(F), &w),
+            Err(StepError::Rejected(why)) => {
+                let msg = format!(
+                    "step from t = {} by h = {} not taken: {why}; the instance stays at t = {} and can go on with a shorter step",
+                    n(t),
+                    n(h),
+                    n(t)
+                );
+                self.fail(Status::Discard, self.name(F), &msg)
+            }
+            Err(StepError::Diverged(why)) => {
+                let msg = format!(
+                    "step from t = {} by h = {} rejected: {why}; state rolled back to t = {}",
+                    n(t),
+                    n(h),
+                    n(t)
+                );
+                self.fail(Status::Discard, self.name(F), &msg)
+            }
+        }
+    }
+
+    /// The model's step from `t` by `h` for the function `f` (fmi2DoStep, fmi3DoStep,
+    /// fmi3ActivateModelPartition), whose checks have passed: the new time and `Ok` with the
+    /// step's warning, or the model's refusal with the instance exactly as it was (a diverged
+    /// one marked terminated); the outer `Err` is the logged Error of an instance without a
+    /// model or backup (a bug of the layer, reported, not a panic).
+    pub(crate) fn advance(
+        &mut self,
+        f: Function,
+        t: f64,
+        h: f64,
+    ) -> Result<Result<Option<String>, StepError>, Status> {
+        self.maybe_panic(f);
         let Some(model) = self.model.as_mut() else {
-            return self.no_model(F);
+            return Err(self.no_model(f));
         };
         let outcome = if M::RESTORES_FAILED_STEPS {
             model.do_step(&self.vars, t, h)
         } else {
             let Some(backup) = self.backup.as_mut() else {
-                return self.fail(
+                return Err(self.fail(
                     Status::Error,
-                    self.name(F),
+                    self.name(f),
                     "the instance has no step backup",
-                );
+                ));
             };
             backup.clone_from(model);
             let outcome = model.do_step(&self.vars, t, h).and_then(|report| {
@@ -80,7 +121,6 @@ impl<M: Model> Instance<M> {
             }
             outcome
         };
-        let n = fmu_decl::number;
         match outcome {
             Ok(report) => {
                 self.time = t + h;
@@ -89,31 +129,14 @@ impl<M: Model> Instance<M> {
                 if !M::info().capabilities.variable_step {
                     self.fixed_step = Some(h);
                 }
-                match report.warning {
-                    None => Status::Ok,
-                    Some(w) => self.fail(Status::Warning, self.name(F), &w),
-                }
+                Ok(Ok(report.warning))
             }
             Err(e) => {
-                let msg = match e {
-                    StepError::Rejected(why) => format!(
-                        "step from t = {} by h = {} not taken: {why}; the instance stays at t = {} and can go on with a shorter step",
-                        n(t),
-                        n(h),
-                        n(t)
-                    ),
-                    StepError::Diverged(why) => {
-                        // It cannot go on from here with these parameters.
-                        self.terminated = true;
-                        format!(
-                            "step from t = {} by h = {} rejected: {why}; state rolled back to t = {}",
-                            n(t),
-                            n(h),
-                            n(t)
-                        )
-                    }
-                };
-                self.fail(Status::Discard, self.name(F), &msg)
+                if matches!(e, StepError::Diverged(_)) {
+                    // It cannot go on from here with these parameters.
+                    self.terminated = true;
+                }
+                Ok(Err(e))
             }
         }
     }

@@ -1,5 +1,6 @@
 //! The FMI 3.0 `modelDescription.xml` as serde types: the parts a Co-Simulation FMU, with or
-//! without Model Exchange, with scalar Float64/Int32/Boolean/String variables needs, in the
+//! without Model Exchange and Scheduled Execution, with scalar Float64/Int32/Boolean/String
+//! variables and periodic input clocks needs, in the
 //! element order of `fmi3ModelDescription.xsd`. Units, log categories and the default experiment have the same
 //! form as in FMI 2.0 and reuse its types. Variables are one element per type (`<Float64>`,
 //! `<Int32>`, ...) in value-reference order; `ModelStructure` names value references, not
@@ -50,6 +51,12 @@ pub struct ModelDescription {
     pub model_exchange: Option<ModelExchange>,
     #[serde(rename = "CoSimulation")]
     pub co_simulation: CoSimulation,
+    #[serde(
+        rename = "ScheduledExecution",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
+    pub scheduled_execution: Option<ScheduledExecution>,
     #[serde(
         rename = "UnitDefinitions",
         skip_serializing_if = "Option::is_none",
@@ -138,6 +145,26 @@ pub struct ModelExchange {
     pub provides_evaluate_discrete_states: bool,
 }
 
+/// The `ScheduledExecution` element: the common capability flags (FMI 3.0 section 5.4), each
+/// stated explicitly.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScheduledExecution {
+    #[serde(rename = "@modelIdentifier")]
+    pub model_identifier: String,
+    #[serde(rename = "@needsExecutionTool", default)]
+    pub needs_execution_tool: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default)]
+    pub can_be_instantiated_only_once_per_process: bool,
+    #[serde(rename = "@canGetAndSetFMUState", default)]
+    pub can_get_and_set_fmu_state: bool,
+    #[serde(rename = "@canSerializeFMUState", default)]
+    pub can_serialize_fmu_state: bool,
+    #[serde(rename = "@providesDirectionalDerivatives", default)]
+    pub provides_directional_derivatives: bool,
+    #[serde(rename = "@providesAdjointDerivatives", default)]
+    pub provides_adjoint_derivatives: bool,
+}
+
 /// `TypeDefinitions`: one `Float64Type` per unit, which the Float64 variables of that unit name
 /// as their `declaredType` (the form the Reference FMUs use).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -167,6 +194,9 @@ pub enum Variable {
     Int32(Var),
     Boolean(Var),
     String(Var),
+    /// A clock (FMI 3.0 section 2.2.9): `intervalVariability`, `intervalDecimal` and
+    /// `priority` are its attributes of [`Var`].
+    Clock(Var),
 }
 
 /// The attributes of a variable of any of the four types. Numbers are written in their shortest
@@ -213,6 +243,23 @@ pub struct Var {
     pub derivative: Option<u32>,
     #[serde(rename = "Start", skip_serializing_if = "Option::is_none", default)]
     pub start_element: Option<StringStart>,
+    /// A clock's type: constant, fixed, tunable, changing, countdown or triggered.
+    #[serde(
+        rename = "@intervalVariability",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
+    pub interval_variability: Option<String>,
+    /// A periodic clock's interval (s).
+    #[serde(
+        rename = "@intervalDecimal",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
+    pub interval_decimal: Option<String>,
+    /// An input clock's priority (mandatory in Scheduled Execution; smaller is more urgent).
+    #[serde(rename = "@priority", skip_serializing_if = "Option::is_none", default)]
+    pub priority: Option<u32>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -227,7 +274,8 @@ impl Variable {
             Variable::Float64(v)
             | Variable::Int32(v)
             | Variable::Boolean(v)
-            | Variable::String(v) => v,
+            | Variable::String(v)
+            | Variable::Clock(v) => v,
         }
     }
 }

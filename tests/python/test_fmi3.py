@@ -32,8 +32,10 @@ def test_each_fmi3_fmu_validates_and_declares_the_same_variables(name):
     md3, md2 = read_model_description(fmi3(name)), read_model_description(fmi2(name))
     assert md3.fmiVersion == "3.0" and md3.coSimulation.modelIdentifier == name
     v3 = {v.name: v for v in md3.modelVariables}
-    # The same names, value references, causalities and starts as the FMI 2.0 build, plus time.
-    assert set(v3) == {v.name for v in md2.modelVariables} | {"time"}
+    # The same names, value references, causalities and starts as the FMI 2.0 build, plus time
+    # and, for a sampled controller with Scheduled Execution, its clock.
+    clock = {"sample"} if md3.scheduledExecution is not None else set()
+    assert set(v3) == {v.name for v in md2.modelVariables} | {"time"} | clock
     assert v3["time"].causality == "independent"
     for v in md2.modelVariables:
         w = v3[v.name]

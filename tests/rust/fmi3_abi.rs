@@ -24,7 +24,9 @@ fn allowed3(f: Function) -> Vec<St3> {
             FmiState::StepComplete => St3::StepMode,
             FmiState::Terminated => St3::Terminated,
             FmiState::Fatal => unreachable!("no function is allowed in Fatal"),
-            FmiState::EventMode | FmiState::ContinuousTimeMode => unreachable!("filtered out"),
+            FmiState::EventMode | FmiState::ContinuousTimeMode | FmiState::ClockActivationMode => {
+                unreachable!("filtered out")
+            }
         })
         .collect()
 }

@@ -985,7 +985,7 @@ fn resealed_state_buffers_are_refused_for_what_is_wrong_in_them() {
     };
     let guid_len = u32::from_le_bytes(body[12..16].try_into().unwrap()) as usize;
     let g0 = 16 + guid_len; // the instance state code
-    let vars = g0 + 68; // the first variable's type tag
+    let vars = g0 + 86; // the first variable's type tag
     let m_index = vr(&description("wmr_plant"), "m") as usize;
     // Each variable: a type tag, then f64, i32 or u8 (the variables before `m` are Real).
     let after_vars = vars
@@ -1026,6 +1026,16 @@ fn resealed_state_buffers_are_refused_for_what_is_wrong_in_them() {
             "taken in state ContinuousTimeMode, which a Co-Simulation instance does not have",
         ),
         (
+            "a Scheduled Execution state code",
+            edit(&|b| b[g0] = 8),
+            "taken in state ClockActivationMode, which a Co-Simulation instance does not have",
+        ),
+        (
+            "a clock interval that is not positive",
+            edit(&|b| b[g0 + 64..g0 + 72].copy_from_slice(&0.0f64.to_le_bytes())),
+            "clock interval 0 is not positive",
+        ),
+        (
             "a non-finite time",
             edit(&|b| b[g0 + 22..g0 + 30].copy_from_slice(&f64::NAN.to_le_bytes())),
             "time = NaN is not finite",
@@ -1037,7 +1047,7 @@ fn resealed_state_buffers_are_refused_for_what_is_wrong_in_them() {
         ),
         (
             "another number of variables",
-            edit(&|b| b[g0 + 64] = b[g0 + 64].wrapping_add(1)),
+            edit(&|b| b[g0 + 82] = b[g0 + 82].wrapping_add(1)),
             "variables where this model has",
         ),
         (

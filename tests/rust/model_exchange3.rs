@@ -171,7 +171,11 @@ fn model_exchange_is_the_plants_and_the_controllers_in_fmi3_too() {
                 lines
                     .iter()
                     .any(|l| l.contains("fmi3InstantiateModelExchange")
-                        && l.contains("provides Co-Simulation only")),
+                        && (l.contains("provides Co-Simulation only")
+                            || id == "wmr_baseline"
+                                && l.contains(
+                                    "provides Co-Simulation and Scheduled Execution only"
+                                ))),
                 "{id}: {lines:?}"
             );
         }

@@ -23,7 +23,9 @@ fn allowed(name: &str) -> Vec<St> {
             FmiState::StepComplete => St::StepComplete,
             FmiState::Terminated => St::Terminated,
             FmiState::Fatal => unreachable!("no function is allowed in Fatal"),
-            FmiState::EventMode | FmiState::ContinuousTimeMode => unreachable!("filtered out"),
+            FmiState::EventMode | FmiState::ContinuousTimeMode | FmiState::ClockActivationMode => {
+                unreachable!("filtered out")
+            }
         })
         .collect()
 }

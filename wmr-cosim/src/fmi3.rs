@@ -43,6 +43,20 @@ type EnterInit = unsafe extern "C" fn(Instance3, bool, f64, f64, bool, f64) -> c
 type Plain = unsafe extern "C" fn(Instance3) -> c_int;
 type GetF64 = unsafe extern "C" fn(Instance3, *const u32, usize, *mut f64, usize) -> c_int;
 type Set<T> = unsafe extern "C" fn(Instance3, *const u32, usize, *const T, usize) -> c_int;
+type InstantiateScheduled = unsafe extern "C" fn(
+    *const c_char,
+    *const c_char,
+    *const c_char,
+    bool,
+    bool,
+    *mut c_void,
+    Option<LogMessage>,
+    *const c_void,
+    *const c_void,
+    *const c_void,
+) -> Instance3;
+type Activate = unsafe extern "C" fn(Instance3, u32, f64) -> c_int;
+type SetInterval = unsafe extern "C" fn(Instance3, *const u32, usize, *const f64) -> c_int;
 type DoStep = unsafe extern "C" fn(
     Instance3,
     f64,
@@ -68,8 +82,17 @@ struct Api {
     set_bool: Set<bool>,
     set_string: Set<*const c_char>,
     do_step: DoStep,
+    /// Scheduled Execution's, where the library has them.
+    scheduled: Option<ScheduledApi>,
     /// Keeps the functions above loaded.
     _lib: libloading::Library,
+}
+
+/// The functions of Scheduled Execution this master calls (FMI 3.0 section 5.2).
+struct ScheduledApi {
+    instantiate: InstantiateScheduled,
+    activate: Activate,
+    set_interval: SetInterval,
 }
 
 /// An FMI 3.0 FMU ready to instantiate: the unpacked archive (removed when the import is
@@ -78,6 +101,9 @@ pub struct Import {
     dir: PathBuf,
     api: Arc<Api>,
     token: CString,
+    /// Scheduled Execution: the value reference of the periodic input clock whose partition a
+    /// scheduler activates, if the FMU has that interface.
+    clock: Option<u32>,
     resources: CString,
 }
 
@@ -85,6 +111,25 @@ impl Drop for Import {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.dir);
     }
+}
+
+/// The value reference of the periodic input clock of a description with
+/// `<ScheduledExecution>` (the first, if there are several; the project's FMUs have one).
+pub fn scheduled_clock(xml: &str) -> Option<u32> {
+    let md = fmi3::ModelDescription::from_xml(xml).ok()?;
+    md.scheduled_execution.as_ref()?;
+    md.model_variables.variables.iter().find_map(|v| match v {
+        fmi3::Variable::Clock(c)
+            if c.causality == "input"
+                && matches!(
+                    c.interval_variability.as_deref(),
+                    Some("constant" | "fixed" | "tunable")
+                ) =>
+        {
+            Some(c.value_reference)
+        }
+        _ => None,
+    })
 }
 
 /// The FMI 3.0 description of the archive at `path`, read into the FMI 2.0 form (see the
@@ -100,7 +145,7 @@ pub fn read_description(path: &Path, xml: &str) -> Result<ModelDescription, Stri
         .model_variables
         .variables
         .iter()
-        .map(|v| {
+        .filter_map(|v| {
             let a = v.var();
             let num = |s: &Option<String>| s.as_deref().and_then(|t| t.parse::<f64>().ok());
             let int = |s: &Option<String>| s.as_deref().and_then(|t| t.parse::<i32>().ok());
@@ -122,8 +167,11 @@ pub fn read_description(path: &Path, xml: &str) -> Result<ModelDescription, Stri
                 fmi3::Variable::String(_) => VariableKind::String(StringType {
                     start: a.start_element.as_ref().map(|s| s.value.clone()),
                 }),
+                // Clocks are Scheduled Execution's ([`scheduled_clock`]), no variable of the
+                // FMI 2.0 form.
+                fmi3::Variable::Clock(_) => return None,
             };
-            ScalarVariable {
+            Some(ScalarVariable {
                 name: a.name.clone(),
                 value_reference: a.value_reference,
                 description: a.description.clone(),
@@ -131,7 +179,7 @@ pub fn read_description(path: &Path, xml: &str) -> Result<ModelDescription, Stri
                 variability: a.variability.clone(),
                 initial: a.initial.clone(),
                 kind,
-            }
+            })
         })
         .collect();
     let index = |vr: u32| {
@@ -196,7 +244,7 @@ pub fn read_description(path: &Path, xml: &str) -> Result<ModelDescription, Stri
 impl Import {
     /// The archive at `path` (with the description `md` read from it) unpacked into a folder of
     /// its own, its library for this platform loaded.
-    pub fn open(path: &Path, md: &ModelDescription) -> Result<Import, String> {
+    pub fn open(path: &Path, md: &ModelDescription, clock: Option<u32>) -> Result<Import, String> {
         use std::sync::atomic::{AtomicU64, Ordering};
         static N: AtomicU64 = AtomicU64::new(0);
         let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
@@ -222,6 +270,7 @@ impl Import {
                 token: CString::new(md.guid.as_str()).map_err(|e| fail(&e))?,
                 resources: CString::new(resources).map_err(|e| fail(&e))?,
                 dir: dir.clone(),
+                clock,
             })
         });
         if made.is_err() {
@@ -260,8 +309,72 @@ impl Import {
             name: cname,
             start: 0.0,
             stop: None,
+            task: None,
         })
     }
+
+    /// Whether the FMU can run as a scheduled task (Scheduled Execution with a periodic clock).
+    pub fn is_scheduled(&self) -> bool {
+        self.clock.is_some() && self.api.scheduled.is_some()
+    }
+
+    /// A Scheduled Execution instance named `name` (logging on) whose clock ticks every
+    /// `interval`: the master activates its partition at every communication point
+    /// ([`Instance::get_real`], [`Instance::do_step`]).
+    pub fn instantiate_scheduled(&self, name: &str, interval: f64) -> Result<Instance, String> {
+        let (Some(clock), Some(se)) = (self.clock, self.api.scheduled.as_ref()) else {
+            return Err("the FMU has no Scheduled Execution with a periodic input clock".into());
+        };
+        let cname = CString::new(name).map_err(|e| e.to_string())?;
+        let raw = unsafe {
+            (se.instantiate)(
+                cname.as_ptr(),
+                self.token.as_ptr(),
+                self.resources.as_ptr(),
+                false,
+                true,
+                cname.as_ptr() as *mut c_void,
+                Some(log_message),
+                // No clockUpdate or preemption locks: this master runs one task at a time and
+                // activates only periodic input clocks.
+                std::ptr::null(),
+                std::ptr::null(),
+                std::ptr::null(),
+            )
+        };
+        if raw.is_null() {
+            return Err("NULL".into());
+        }
+        Ok(Instance {
+            api: self.api.clone(),
+            raw,
+            name: cname,
+            start: 0.0,
+            stop: None,
+            task: Some(Task {
+                clock,
+                interval,
+                next: 0.0,
+                running: false,
+                activated: false,
+            }),
+        })
+    }
+}
+
+/// A Scheduled Execution instance's clock as this master ticks it: one activation per
+/// communication point, before the point's outputs are read (the inputs of the components
+/// before it in Gauss-Seidel order are set by then) or, if nothing reads them, before the
+/// step.
+struct Task {
+    clock: u32,
+    interval: f64,
+    /// The next tick.
+    next: f64,
+    /// Initialised (ticks are activated from fmi3ExitInitializationMode on).
+    running: bool,
+    /// The partition of `next` has been activated.
+    activated: bool,
 }
 
 impl Api {
@@ -286,6 +399,13 @@ impl Api {
                 set_bool: f!("fmi3SetBoolean"),
                 set_string: f!("fmi3SetString"),
                 do_step: f!("fmi3DoStep"),
+                scheduled: (|| {
+                    Some(ScheduledApi {
+                        instantiate: *lib.get(b"fmi3InstantiateScheduledExecution\0").ok()?,
+                        activate: *lib.get(b"fmi3ActivateModelPartition\0").ok()?,
+                        set_interval: *lib.get(b"fmi3SetIntervalDecimal\0").ok()?,
+                    })
+                })(),
                 _lib: lib,
             })
         }
@@ -328,6 +448,8 @@ pub struct Instance {
     /// FMI 3.0 has no fmi2SetupExperiment: the times go to fmi3EnterInitializationMode.
     start: f64,
     stop: Option<f64>,
+    /// A Scheduled Execution instance's clock.
+    task: Option<Task>,
 }
 
 impl Drop for Instance {
@@ -342,20 +464,58 @@ impl Instance {
         self.stop = stop;
         Ok(Fmi2Res::OK)
     }
+    /// fmi3EnterInitializationMode, and for a scheduled task the clock's interval
+    /// (fmi3SetIntervalDecimal, allowed in Initialization Mode for a fixed periodic clock).
     pub fn enter_initialization(&mut self) -> Result<Fmi2Res, Fmi2Error> {
         let (defined, stop) = (self.stop.is_some(), self.stop.unwrap_or(0.0));
-        result(unsafe { (self.api.enter_init)(self.raw, false, 0.0, self.start, defined, stop) })
+        let r = result(unsafe {
+            (self.api.enter_init)(self.raw, false, 0.0, self.start, defined, stop)
+        })?;
+        if let (Some(task), Some(se)) = (&self.task, &self.api.scheduled) {
+            return result(unsafe { (se.set_interval)(self.raw, &task.clock, 1, &task.interval) });
+        }
+        Ok(r)
     }
     pub fn exit_initialization(&mut self) -> Result<Fmi2Res, Fmi2Error> {
-        result(unsafe { (self.api.exit_init)(self.raw) })
+        let r = result(unsafe { (self.api.exit_init)(self.raw) })?;
+        if let Some(task) = &mut self.task {
+            (task.running, task.activated, task.next) = (true, false, self.start);
+        }
+        Ok(r)
+    }
+
+    /// A scheduled task's next tick is the communication point `t` (the master's own time, so
+    /// the activation times are the Co-Simulation run's communication points to the bit).
+    pub fn tick(&mut self, t: f64) {
+        if let Some(task) = &mut self.task {
+            (task.next, task.activated) = (t, false);
+        }
+    }
+
+    /// A scheduled task's activation of the tick `next` if it is due (initialised and not yet
+    /// activated); nothing for a Co-Simulation instance.
+    fn activate_due(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        let (Some(task), Some(se)) = (&mut self.task, &self.api.scheduled) else {
+            return Ok(Fmi2Res::OK);
+        };
+        if !task.running || task.activated {
+            return Ok(Fmi2Res::OK);
+        }
+        task.activated = true;
+        result(unsafe { (se.activate)(self.raw, task.clock, task.next) })
     }
     pub fn terminate(&mut self) -> Result<Fmi2Res, Fmi2Error> {
         result(unsafe { (self.api.terminate)(self.raw) })
     }
     pub fn reset(&mut self) -> Result<Fmi2Res, Fmi2Error> {
+        if let Some(task) = &mut self.task {
+            task.running = false;
+        }
         result(unsafe { (self.api.reset)(self.raw) })
     }
+    /// fmi3GetFloat64; a scheduled task's partition is activated first if its tick is due.
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<Fmi2Res, Fmi2Error> {
+        self.activate_due()?;
         let n = vrs.len().min(out.len());
         result(unsafe { (self.api.get_f64)(self.raw, vrs.as_ptr(), n, out.as_mut_ptr(), n) })
     }
@@ -375,7 +535,14 @@ impl Instance {
     }
     /// fmi3DoStep from `t` by `h`; an FMU that asks to terminate fails the step (Discard), with
     /// that said in its log.
+    ///
+    /// A scheduled task has no step: its tick at `t` is activated here if nothing read it (the
+    /// clock's interval is the master's step).
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<Fmi2Res, Fmi2Error> {
+        if self.task.is_some() {
+            let _ = h;
+            return self.activate_due();
+        }
         let (mut event, mut terminate, mut early, mut last) = (false, false, false, t);
         let s = unsafe {
             (self.api.do_step)(

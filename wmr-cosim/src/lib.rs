@@ -75,7 +75,8 @@ impl Fmu {
         let xml = model_description::xml_in_fmu(path).map_err(UsageError)?;
         if xml_fmi_version(&xml).is_some_and(|v| v.starts_with("3.")) {
             let md = fmi3::read_description(path, &xml).map_err(UsageError)?;
-            let import = fmi3::Import::open(path, &md).map_err(UsageError)?;
+            let clock = fmi3::scheduled_clock(&xml);
+            let import = fmi3::Import::open(path, &md, clock).map_err(UsageError)?;
             return Ok(Self {
                 md,
                 import: Import::V3(import),
@@ -98,6 +99,23 @@ impl Fmu {
                 .map(Cs::V2)
                 .map_err(|e| e.to_string()),
             Import::V3(i) => i.instantiate(name).map(Cs::V3),
+        }
+    }
+
+    /// Whether the FMU can run as a scheduled task (FMI 3.0 Scheduled Execution with a periodic
+    /// input clock).
+    pub fn is_scheduled(&self) -> bool {
+        matches!(&self.import, Import::V3(i) if i.is_scheduled())
+    }
+
+    /// The instance of a scheduled run (`--interface se`): a Scheduled Execution one whose clock
+    /// ticks every `interval` if the FMU has that interface, else a Co-Simulation one.
+    pub fn instantiate_task(&self, name: &str, interval: f64) -> Result<Cs, String> {
+        match &self.import {
+            Import::V3(i) if i.is_scheduled() => {
+                i.instantiate_scheduled(name, interval).map(Cs::V3)
+            }
+            _ => self.instantiate_cs(name),
         }
     }
 
@@ -203,8 +221,22 @@ pub struct Session {
 impl Session {
     /// Instantiates every component and resolves the wiring, reading the outputs `read` says.
     pub fn new(system: &System, fmus: &[Fmu], read: Read) -> Result<Session, UsageError> {
+        Self::new_for(system, fmus, read, None)
+    }
+
+    /// [`Session::new`]; with `scheduled` = Some(interval) every FMU with Scheduled Execution is
+    /// instantiated as a task whose clock ticks every interval ([`Fmu::instantiate_task`]).
+    pub fn new_for(
+        system: &System,
+        fmus: &[Fmu],
+        read: Read,
+        scheduled: Option<f64>,
+    ) -> Result<Session, UsageError> {
         let (wiring, read) = wiring(system, fmus, read)?;
-        let members = members::instantiate(system, fmus, Fmu::instantiate_cs)?;
+        let members = match scheduled {
+            None => members::instantiate(system, fmus, Fmu::instantiate_cs)?,
+            Some(h) => members::instantiate(system, fmus, |f, name| f.instantiate_task(name, h))?,
+        };
         Ok(Session {
             members,
             wiring,
@@ -295,6 +327,9 @@ impl Session {
             if let Some(p) = pacer.as_deref_mut() {
                 p.wait(t, t0);
             }
+            for m in &mut self.members {
+                m.inst.tick(t);
+            }
             self.exchange_with(scheme)?;
             self.time = t;
             rec.sample(&self.wiring);
@@ -355,11 +390,51 @@ pub fn run_paced(
     scheme: Scheme,
     set: &str,
     sets: &[String],
+    pacer: Option<pacing::Pacer>,
+) -> Result<(Trace, Option<pacing::Pacer>), UsageError> {
+    let run = Tasks {
+        scheduled: false,
+        scheme,
+    };
+    run_as(system, fmus, (stop, step), run, (set, sets), pacer)
+}
+
+/// How a run's instances are driven: stepped with the exchange of `scheme`, or (`scheduled`)
+/// every FMU with Scheduled Execution as a task activated at each point, Gauss-Seidel.
+#[derive(Debug, Clone, Copy)]
+pub struct Tasks {
+    pub scheduled: bool,
+    pub scheme: Scheme,
+}
+
+/// [`run_paced`] with the instances of `run`; `--interface se` is `scheduled`. A scheduled run
+/// needs an FMU with Scheduled Execution and the Gauss-Seidel order, in which a task's inputs
+/// at a point are set before its partition is activated and read.
+pub fn run_as(
+    system: &System,
+    fmus: &[Fmu],
+    (stop, step): (f64, f64),
+    run: Tasks,
+    (set, sets): (&str, &[String]),
     mut pacer: Option<pacing::Pacer>,
 ) -> Result<(Trace, Option<pacing::Pacer>), UsageError> {
     let (bindings, times) = prepare(system, stop, step, set, sets)?;
-    let mut s = Session::start(system, fmus, &bindings, times.last().copied(), Read::All)?;
-    let trace = s.record(system, &times, step, scheme, pacer.as_mut())?;
+    if run.scheduled {
+        if run.scheme != Scheme::GaussSeidel {
+            return Err(UsageError(
+                "--interface se runs Gauss-Seidel only: a scheduled task's partition is activated once per point, after its inputs are set and before its outputs are read".into(),
+            ));
+        }
+        if !fmus.iter().any(Fmu::is_scheduled) {
+            return Err(UsageError(format!(
+                "--interface se: no FMU of system {:?} has Scheduled Execution (an FMI 3.0 archive with a periodic input clock, such as target/fmu/fmi3/wmr_controller.fmu)",
+                system.name
+            )));
+        }
+    }
+    let mut s = Session::new_for(system, fmus, Read::All, run.scheduled.then_some(step))?;
+    s.initialize(system, fmus, &bindings, times.last().copied())?;
+    let trace = s.record(system, &times, step, run.scheme, pacer.as_mut())?;
     s.terminate();
     Ok((trace, pacer))
 }

@@ -7,7 +7,7 @@
 //!                                            [--ssp target/fmu/wmr_closed_loop.ssp [--parameter-set ism]]
 //!                                            [--scheme gauss-seidel|jacobi|jacobi-reread]
 //!                                            [--realtime [--speed X] [--progress]]
-//!                                            [--interface cs|me]
+//!                                            [--interface cs|me|se]
 //!     wmr-cosim --batch [--system FILE | --ssp FILE] [--fmu-dir DIR]
 //!     wmr-cosim --plan [the options of a run]
 //!     wmr-cosim --describe [--system FILE | --ssp FILE]
@@ -23,7 +23,11 @@
 //!
 //! `--interface me` runs the system as one continuous-time model through every FMU's Model
 //! Exchange interface, integrated by RK4 at the fixed step `--step` (see `model_exchange.rs`);
-//! `cs` (Co-Simulation, the default) steps the FMUs.
+//! `cs` (Co-Simulation, the default) steps the FMUs. `--interface se` runs every FMU with FMI 3.0
+//! Scheduled Execution (the controllers) as a task: its clock's interval set to `--step`, its
+//! partition activated at each communication point after its inputs are set, Gauss-Seidel; the
+//! other FMUs step as in Co-Simulation. Its FMUs come from `<fmu-dir>/fmi3` (the FMI 3.0
+//! builds) unless `--fmu-dir` is given.
 //!
 //! `--batch` answers run requests (JSON lines on standard input) over one set of instances,
 //! reset between runs: the engine of `python -m wmrharness sweep` (see `batch.rs`). `--plan`
@@ -66,6 +70,8 @@ struct Args {
     against: Option<String>,
     out_given: bool,
     model_exchange: bool,
+    scheduled: bool,
+    fmu_dir_given: bool,
     scheme_given: bool,
 }
 
@@ -92,6 +98,8 @@ fn parse() -> Result<Args, UsageError> {
         against: None,
         out_given: false,
         model_exchange: false,
+        scheduled: false,
+        fmu_dir_given: false,
         scheme_given: false,
     };
     let mut it = std::env::args().skip(1);
@@ -113,7 +121,7 @@ fn parse() -> Result<Args, UsageError> {
         }
         if flag == "-h" || flag == "--help" {
             println!(
-                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi|jacobi-reread] [--realtime [--speed X] [--progress]] [--interface cs|me]\n       wmr-cosim --batch [--system FILE.toml | --ssp FILE.ssp] [--fmu-dir DIR]   (run requests as JSON lines on stdin)\n       wmr-cosim --plan [the options of a run]   (the run resolved as JSON, for the fmpy master)\n       wmr-cosim --describe [--system FILE.toml | --ssp FILE.ssp]   (the system as JSON)\n       wmr-cosim --metrics [--errors] [--against CONFIG] [--out DIR] < SIGNALS   (a run made elsewhere measured)\n       wmr-cosim --claims   (what section V reports, per configuration)"
+                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi|jacobi-reread] [--realtime [--speed X] [--progress]] [--interface cs|me|se]\n       wmr-cosim --batch [--system FILE.toml | --ssp FILE.ssp] [--fmu-dir DIR]   (run requests as JSON lines on stdin)\n       wmr-cosim --plan [the options of a run]   (the run resolved as JSON, for the fmpy master)\n       wmr-cosim --describe [--system FILE.toml | --ssp FILE.ssp]   (the system as JSON)\n       wmr-cosim --metrics [--errors] [--against CONFIG] [--out DIR] < SIGNALS   (a run made elsewhere measured)\n       wmr-cosim --claims   (what section V reports, per configuration)"
             );
             std::process::exit(0);
         }
@@ -136,19 +144,23 @@ fn parse() -> Result<Args, UsageError> {
                 a.out_given = true;
             }
             "--against" => a.against = Some(value()?),
-            "--fmu-dir" => a.fmu_dir = value()?.into(),
+            "--fmu-dir" => {
+                a.fmu_dir = value()?.into();
+                a.fmu_dir_given = true;
+            }
             "--system" => a.system = Some(value()?.into()),
             "--scheme" => {
                 a.scheme = value()?.parse().map_err(UsageError)?;
                 a.scheme_given = true;
             }
             "--interface" => {
-                a.model_exchange = match value()?.as_str() {
-                    "cs" => false,
-                    "me" => true,
+                (a.model_exchange, a.scheduled) = match value()?.as_str() {
+                    "cs" => (false, false),
+                    "me" => (true, false),
+                    "se" => (false, true),
                     other => {
                         return Err(UsageError(format!(
-                            "--interface {other:?}: cs (Co-Simulation) or me (Model Exchange)"
+                            "--interface {other:?}: cs (Co-Simulation), me (Model Exchange) or se (Scheduled Execution)"
                         )));
                     }
                 }
@@ -223,7 +235,19 @@ fn main_() -> Result<(), UsageError> {
         println!("{}", wmr_cosim::describe::describe(system));
         return Ok(());
     }
+    if a.scheduled && !a.fmu_dir_given && a.ssp.is_none() {
+        // Scheduled Execution is FMI 3.0's: the FMI 3.0 builds.
+        fmu_dir = fmu_dir.join("fmi3");
+    }
     let fmus = Fmu::open_all(system, &fmu_dir)?;
+    if a.scheduled {
+        let other = [(a.plan, "--plan"), (a.batch, "--batch")];
+        if let Some((_, flag)) = other.iter().find(|(on, _)| *on) {
+            return Err(UsageError(format!(
+                "{flag} is for Co-Simulation runs; --interface se runs one system with its tasks scheduled"
+            )));
+        }
+    }
     if a.model_exchange {
         let other = [
             (a.plan, "--plan"),
@@ -258,8 +282,17 @@ fn main_() -> Result<(), UsageError> {
         let points = (a.stop / a.step).round() as usize + 1;
         wmr_cosim::pacing::Pacer::new(a.speed, a.step, points, a.progress)
     });
-    let (trace, pacer) = wmr_cosim::run_paced(
-        system, &fmus, a.stop, a.step, a.scheme, &a.config, &a.sets, pacer,
+    let run = wmr_cosim::Tasks {
+        scheduled: a.scheduled,
+        scheme: a.scheme,
+    };
+    let (trace, pacer) = wmr_cosim::run_as(
+        system,
+        &fmus,
+        (a.stop, a.step),
+        run,
+        (&a.config, &a.sets),
+        pacer,
     )?;
     let wall = started.elapsed().as_secs_f64();
     report(&trace, &a, pacer.as_ref(), wall)

@@ -66,6 +66,11 @@ pub trait Calls {
     fn step(&mut self, t: f64, h: f64) -> Option<Result<Fmi2Res, Fmi2Error>>;
     fn reset_instance(&mut self) -> Result<Fmi2Res, Fmi2Error>;
     fn terminate_instance(&mut self) -> Result<Fmi2Res, Fmi2Error>;
+    /// The communication point `t` begins: a scheduled task's clock ticks there (nothing for
+    /// an instance that steps).
+    fn tick(&mut self, t: f64) {
+        let _ = t;
+    }
 }
 
 impl<I: Common + Stepping> Calls for I {
@@ -108,8 +113,9 @@ impl<I: Common + Stepping> Calls for I {
     }
 }
 
-/// A Co-Simulation instance of either FMI version. (The `fmi` crate's instance is the larger by
-/// far; a session holds a few, so neither is boxed.)
+/// A Co-Simulation instance of either FMI version, or an FMI 3.0 Scheduled Execution one run as
+/// a task on the points of the session (`crate::fmi3::Instance`). (The `fmi` crate's instance
+/// is the larger by far; a session holds a few, so neither is boxed.)
 #[allow(clippy::large_enum_variant)]
 pub enum Cs {
     V2(InstanceCS),
@@ -178,6 +184,11 @@ impl Calls for Cs {
         match self {
             Cs::V2(i) => i.terminate_instance(),
             Cs::V3(i) => i.terminate(),
+        }
+    }
+    fn tick(&mut self, t: f64) {
+        if let Cs::V3(i) = self {
+            i.tick(t);
         }
     }
 }
