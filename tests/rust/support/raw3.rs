@@ -86,6 +86,11 @@ c_api! { Api3, token;
     get_number_of_event_indicators: "fmi3GetNumberOfEventIndicators" => fn(Inst, *mut usize) -> c_int;
     get_directional_derivative: "fmi3GetDirectionalDerivative" => fn(Inst, *const Vr, usize, *const Vr, usize, *const f64, usize, *mut f64, usize) -> c_int;
     get_output_derivatives: "fmi3GetOutputDerivatives" => fn(Inst, *const Vr, usize, *const i32, *mut f64, usize) -> c_int;
+    instantiate_se: "fmi3InstantiateScheduledExecution" => fn(*const c_char, *const c_char, *const c_char, bool, bool, *mut c_void, Option<LogMessage>, *const c_void, *const c_void, *const c_void) -> Inst;
+    activate_model_partition: "fmi3ActivateModelPartition" => fn(Inst, Vr, f64) -> c_int;
+    set_interval_decimal: "fmi3SetIntervalDecimal" => fn(Inst, *const Vr, usize, *const f64) -> c_int;
+    get_interval_decimal: "fmi3GetIntervalDecimal" => fn(Inst, *const Vr, usize, *mut f64, *mut c_int) -> c_int;
+    set_clock: "fmi3SetClock" => fn(Inst, *const Vr, usize, *const bool) -> c_int;
 }
 
 // Raw function pointers and a loaded library are safe to share between threads.
@@ -182,6 +187,25 @@ impl Api3 {
                 true,
                 log.env(),
                 Some(record),
+            )
+        }
+    }
+
+    /// fmi3InstantiateScheduledExecution with this build's token (loggingOn = true), no
+    /// clockUpdate or preemption callbacks.
+    pub fn new_se_instance(&self, name: &CStr, log: &Log3) -> Inst {
+        unsafe {
+            (self.instantiate_se)(
+                name.as_ptr(),
+                self.token.as_ptr(),
+                c"/tmp/".as_ptr(),
+                false,
+                true,
+                log.env(),
+                Some(record),
+                std::ptr::null(),
+                std::ptr::null(),
+                std::ptr::null(),
             )
         }
     }
