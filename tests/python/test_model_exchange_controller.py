@@ -170,4 +170,4 @@ def test_the_continuous_time_loop_of_section_v_runs_from_the_two_model_exchange_
     r = me_run("--realtime")
     assert r.returncode == 2 and "--realtime is for Co-Simulation" in r.stderr
     r = me_run("--interface", "xy")
-    assert r.returncode == 2 and "cs (Co-Simulation) or me (Model Exchange)" in r.stderr
+    assert r.returncode == 2 and "cs (Co-Simulation), me (Model Exchange) or se (Scheduled Execution)" in r.stderr
