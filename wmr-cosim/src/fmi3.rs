@@ -300,16 +300,27 @@ impl Import {
                 std::ptr::null(),
             )
         };
+        self.instance(raw, cname, None)
+    }
+
+    /// The instance `raw` named `name` (the environment of its log callback), or the error of
+    /// an instantiation that returned NULL.
+    fn instance(
+        &self,
+        raw: Instance3,
+        name: CString,
+        task: Option<Task>,
+    ) -> Result<Instance, String> {
         if raw.is_null() {
             return Err("NULL".into());
         }
         Ok(Instance {
             api: self.api.clone(),
             raw,
-            name: cname,
+            name,
             start: 0.0,
             stop: None,
-            task: None,
+            task,
         })
     }
 
@@ -342,23 +353,14 @@ impl Import {
                 std::ptr::null(),
             )
         };
-        if raw.is_null() {
-            return Err("NULL".into());
-        }
-        Ok(Instance {
-            api: self.api.clone(),
-            raw,
-            name: cname,
-            start: 0.0,
-            stop: None,
-            task: Some(Task {
-                clock,
-                interval,
-                next: 0.0,
-                running: false,
-                activated: false,
-            }),
-        })
+        let task = Task {
+            clock,
+            interval,
+            next: 0.0,
+            running: false,
+            activated: false,
+        };
+        self.instance(raw, cname, Some(task))
     }
 }
 
