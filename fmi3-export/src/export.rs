@@ -15,6 +15,7 @@ macro_rules! export_fmi3 {
             use super::*;
             use std::ffi::{c_char, c_int, c_void};
             use $crate::exchange as me;
+            use $crate::scheduled as se;
             use $crate::ffi::{self, Fmi3Bool, Fmi3Instance, Fmi3ValueReference, Instantiation};
             use $crate::fmu_core::boundary as core;
             use $crate::fmu_core::fmu_state;
@@ -261,11 +262,11 @@ macro_rules! export_fmi3 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetClock(c: Fmi3Instance, _vr: Vr, _n: usize, _v: *mut bool) -> c_int {
-                unsafe { ffi::clock_refusal::<M>(c, "fmi3GetClock", ffi::ClockCall::GetClock) }
+                unsafe { se::clock_refusal::<M>(c, "fmi3GetClock", se::ClockCall::GetClock) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetClock(c: Fmi3Instance, _vr: Vr, _n: usize, _v: *const bool) -> c_int {
-                unsafe { ffi::clock_refusal::<M>(c, "fmi3SetClock", ffi::ClockCall::SetClock) }
+                unsafe { se::clock_refusal::<M>(c, "fmi3SetClock", se::ClockCall::SetClock) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(c: Fmi3Instance, _vr: Fmi3ValueReference, _n: *mut usize) -> c_int {
@@ -293,35 +294,35 @@ macro_rules! export_fmi3 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetIntervalDecimal(c: Fmi3Instance, _vr: Vr, _n: usize, _i: *mut f64, _q: *mut c_int) -> c_int {
-                unsafe { ffi::clock_refusal::<M>(c, "fmi3GetIntervalDecimal", ffi::ClockCall::GetInterval) }
+                unsafe { se::clock_refusal::<M>(c, "fmi3GetIntervalDecimal", se::ClockCall::GetInterval) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetIntervalFraction(c: Fmi3Instance, _vr: Vr, _n: usize, _counters: *mut u64, _r: *mut u64, _q: *mut c_int) -> c_int {
-                unsafe { ffi::clock_refusal::<M>(c, "fmi3GetIntervalFraction", ffi::ClockCall::GetInterval) }
+                unsafe { se::clock_refusal::<M>(c, "fmi3GetIntervalFraction", se::ClockCall::GetInterval) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetShiftDecimal(c: Fmi3Instance, _vr: Vr, _n: usize, _s: *mut f64) -> c_int {
-                unsafe { ffi::clock_refusal::<M>(c, "fmi3GetShiftDecimal", ffi::ClockCall::GetShift) }
+                unsafe { se::clock_refusal::<M>(c, "fmi3GetShiftDecimal", se::ClockCall::GetShift) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetShiftFraction(c: Fmi3Instance, _vr: Vr, _n: usize, _counters: *mut u64, _r: *mut u64) -> c_int {
-                unsafe { ffi::clock_refusal::<M>(c, "fmi3GetShiftFraction", ffi::ClockCall::GetShift) }
+                unsafe { se::clock_refusal::<M>(c, "fmi3GetShiftFraction", se::ClockCall::GetShift) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetIntervalDecimal(c: Fmi3Instance, vr: Vr, n: usize, intervals: *const f64) -> c_int {
-                unsafe { ffi::set_interval_decimal::<M>(c, vr, n, intervals) }
+                unsafe { se::set_interval_decimal::<M>(c, vr, n, intervals) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetIntervalFraction(c: Fmi3Instance, _vr: Vr, _n: usize, _counters: *const u64, _r: *const u64) -> c_int {
-                unsafe { ffi::clock_refusal::<M>(c, "fmi3SetIntervalFraction", ffi::ClockCall::SetIntervalFraction) }
+                unsafe { se::clock_refusal::<M>(c, "fmi3SetIntervalFraction", se::ClockCall::SetIntervalFraction) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetShiftDecimal(c: Fmi3Instance, _vr: Vr, _n: usize, _s: *const f64) -> c_int {
-                unsafe { ffi::clock_refusal::<M>(c, "fmi3SetShiftDecimal", ffi::ClockCall::SetShift) }
+                unsafe { se::clock_refusal::<M>(c, "fmi3SetShiftDecimal", se::ClockCall::SetShift) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetShiftFraction(c: Fmi3Instance, _vr: Vr, _n: usize, _counters: *const u64, _r: *const u64) -> c_int {
-                unsafe { ffi::clock_refusal::<M>(c, "fmi3SetShiftFraction", ffi::ClockCall::SetShift) }
+                unsafe { se::clock_refusal::<M>(c, "fmi3SetShiftFraction", se::ClockCall::SetShift) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(c: Fmi3Instance) -> c_int {
@@ -381,7 +382,7 @@ macro_rules! export_fmi3 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3ActivateModelPartition(c: Fmi3Instance, clock: Fmi3ValueReference, t: f64) -> c_int {
-                unsafe { ffi::activate_model_partition::<M>(c, clock, t) }
+                unsafe { se::activate_model_partition::<M>(c, clock, t) }
             }
         }
     };

@@ -8,7 +8,7 @@
 //! instance and its life cycle, the one state table (with an FMI 3.0 column), the checks of
 //! every value reference, type and value, snapshots and their serialisation, rollback of a
 //! failed step, the logger and the panic barrier. This crate adds what FMI 3.0 says
-//! differently: the C signatures ([`ffi`], [`export`], [`exchange`]), the FMI 3.0 description
+//! differently: the C signatures ([`ffi`], [`export`], [`exchange`], [`scheduled`]), the FMI 3.0 description
 //! ([`description`], with the independent variable `time`), and the archive layout ([`pack`]).
 //!
 //! What an FMU of this layer declares in FMI 3.0: Co-Simulation (and Model Exchange where
@@ -26,5 +26,6 @@ pub mod exchange;
 pub mod export;
 pub mod ffi;
 pub mod pack;
+pub mod scheduled;
 
 pub use fmu_core;

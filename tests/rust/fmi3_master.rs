@@ -1,5 +1,5 @@
 //! FMI 3.0 Co-Simulation archives in the project's Rust master (wmr-cosim's own FMI 3.0 loader,
-//! `wmr-cosim/src/fmi3.rs`): the closed loop of section V and the bench loop on any path from
+//! `wmr-cosim/src/fmi3/`): the closed loop of section V and the bench loop on any path from
 //! the FMI 3.0 builds, alone and mixed with the FMI 2.0 ones, give the FMI 2.0 loop's signals
 //! to the last bit; a refusal of an FMI 3.0 FMU is an error naming the FMI 3.0 function and
 //! carrying the FMU's own reason.

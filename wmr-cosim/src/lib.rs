@@ -50,7 +50,7 @@ pub enum Value {
 }
 
 /// One FMU: its description (read with this project's reader; an FMI 3.0 one in the FMI 2.0
-/// form, see `fmi3.rs`) and its import.
+/// form, see `fmi3/description.rs`) and its import.
 pub struct Fmu {
     pub md: ModelDescription,
     pub import: Import,
