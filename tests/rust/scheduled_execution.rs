@@ -308,6 +308,7 @@ fn forbidden_calls_are_refused_in_every_scheduled_execution_state() {
             checked >= 25,
             "{id}: only {checked} forbidden calls checked"
         );
+        println!("{id}: {checked} forbidden calls refused");
     }
 }
 

@@ -102,6 +102,19 @@ impl Fmu {
         }
     }
 
+    /// The name `fmi2` (FMI 2.0) or `fmi3` (FMI 3.0) of a function in this FMU's version.
+    pub fn named(&self, fmi2: &'static str, fmi3: &'static str) -> &'static str {
+        match self.import {
+            Import::V2(_) => fmi2,
+            Import::V3(_) => fmi3,
+        }
+    }
+
+    /// The name of this FMU's Co-Simulation instantiation.
+    pub fn co_simulation(&self) -> &'static str {
+        self.named("fmi2Instantiate", "fmi3InstantiateCoSimulation")
+    }
+
     /// Whether the FMU can run as a scheduled task (FMI 3.0 Scheduled Execution with a periodic
     /// input clock).
     pub fn is_scheduled(&self) -> bool {
@@ -234,8 +247,14 @@ impl Session {
     ) -> Result<Session, UsageError> {
         let (wiring, read) = wiring(system, fmus, read)?;
         let members = match scheduled {
-            None => members::instantiate(system, fmus, Fmu::instantiate_cs)?,
-            Some(h) => members::instantiate(system, fmus, |f, name| f.instantiate_task(name, h))?,
+            None => members::instantiate(system, fmus, Fmu::co_simulation, Fmu::instantiate_cs)?,
+            Some(h) => {
+                let call = |f: &Fmu| match f.is_scheduled() {
+                    true => "fmi3InstantiateScheduledExecution",
+                    false => f.co_simulation(),
+                };
+                members::instantiate(system, fmus, call, |f, name| f.instantiate_task(name, h))?
+            }
         };
         Ok(Session {
             members,

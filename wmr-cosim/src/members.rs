@@ -227,11 +227,12 @@ pub enum Read {
 }
 
 /// One member per component of `system`, each instantiated by `instantiate` (the interface's
-/// own call: Co-Simulation or Model Exchange) under the component's name, with the FMU's log
-/// captured.
+/// own call, which `call` names for an FMU: Co-Simulation, Model Exchange or Scheduled
+/// Execution) under the component's name, with the FMU's log captured.
 pub(crate) fn instantiate<I, E: std::fmt::Display>(
     system: &System,
     fmus: &[Fmu],
+    call: impl Fn(&Fmu) -> &'static str,
     instantiate: impl Fn(&Fmu, &str) -> Result<I, E>,
 ) -> Result<Vec<Member<I>>, UsageError> {
     crate::capture_fmu_log();
@@ -240,12 +241,7 @@ pub(crate) fn instantiate<I, E: std::fmt::Display>(
         .iter()
         .zip(fmus)
         .map(|(c, f)| {
-            let call = if f.md.fmi_version.starts_with("3.") {
-                "fmi3InstantiateCoSimulation"
-            } else {
-                "fmi2Instantiate"
-            };
-            let inst = instantiate(f, &c.name).map_err(|e| fmi_error(&c.name, call, e))?;
+            let inst = instantiate(f, &c.name).map_err(|e| fmi_error(&c.name, call(f), e))?;
             Ok(Member {
                 name: c.name.clone(),
                 inst,

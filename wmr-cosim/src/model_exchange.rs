@@ -124,7 +124,8 @@ pub fn run(
     let (bindings, times) = crate::prepare(system, stop, step, set, sets)?;
     let (wiring, read) = crate::wiring(system, fmus, Read::All)?;
     check(system, fmus, &wiring)?;
-    let members = crate::members::instantiate(system, fmus, |f, name| match &f.import {
+    let call = |f: &Fmu| f.named("fmi2Instantiate", "fmi3InstantiateModelExchange");
+    let members = crate::members::instantiate(system, fmus, call, |f, name| match &f.import {
         crate::Import::V2(i) => i
             .instantiate_me(name, false, true)
             .map_err(|e| e.to_string()),

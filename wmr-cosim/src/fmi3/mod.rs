@@ -407,7 +407,6 @@ impl Instance {
     /// clock's interval is the master's step).
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<Fmi2Res, Fmi2Error> {
         if self.task.is_some() {
-            let _ = h;
             return self.activate_due();
         }
         let (mut event, mut terminate, mut early, mut last) = (false, false, false, t);
