@@ -41,7 +41,7 @@ fn var(v: &Variable, vr: u32, state: Option<u32>) -> md::Variable {
         value_reference: vr,
         description: Some(v.description.to_string()),
         causality: v.causality.as_str().to_string(),
-        variability: v.variability.as_str().to_string(),
+        variability: Some(v.variability.as_str().to_string()),
         initial: initial(v.causality).map(str::to_string),
         ..md::Var::default()
     };
@@ -96,7 +96,7 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
         value_reference: time_reference(table.len()),
         description: Some("Simulation time (the independent variable)".into()),
         causality: "independent".into(),
-        variability: "continuous".into(),
+        variability: Some("continuous".into()),
         declared_type: seconds.then(|| "s".to_string()),
         ..md::Var::default()
     })];
@@ -120,7 +120,7 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
                 number(info.default_experiment.step)
             )),
             causality: "input".into(),
-            variability: "discrete".into(),
+            variability: Some("discrete".into()),
             interval_variability: Some("fixed".into()),
             interval_decimal: Some(number(info.default_experiment.step)),
             priority: Some(0),
@@ -183,7 +183,7 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
             needs_completed_integrator_step: false,
             provides_evaluate_discrete_states: false,
         }),
-        co_simulation: md::CoSimulation {
+        co_simulation: Some(md::CoSimulation {
             model_identifier: info.model_identifier.into(),
             needs_execution_tool: false,
             can_be_instantiated_only_once_per_process: false,
@@ -198,7 +198,7 @@ pub fn model_description<M: Model>() -> Result<md::ModelDescription, String> {
             can_return_early_after_intermediate_update: false,
             has_event_mode: false,
             provides_evaluate_discrete_states: false,
-        },
+        }),
         scheduled_execution: M::SCHEDULED_EXECUTION.then(|| md::ScheduledExecution {
             model_identifier: info.model_identifier.into(),
             needs_execution_tool: false,

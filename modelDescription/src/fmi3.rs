@@ -41,7 +41,8 @@ pub struct ModelDescription {
         default
     )]
     pub generation_tool: Option<String>,
-    #[serde(rename = "@variableNamingConvention")]
+    /// `flat` where the attribute is absent (the XSD's default).
+    #[serde(rename = "@variableNamingConvention", default = "flat")]
     pub variable_naming_convention: String,
     #[serde(
         rename = "ModelExchange",
@@ -49,8 +50,13 @@ pub struct ModelDescription {
         default
     )]
     pub model_exchange: Option<ModelExchange>,
-    #[serde(rename = "CoSimulation")]
-    pub co_simulation: CoSimulation,
+    /// Absent in an FMU of Scheduled Execution alone (the Reference FMUs' `Clocks`).
+    #[serde(
+        rename = "CoSimulation",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
+    pub co_simulation: Option<CoSimulation>,
     #[serde(
         rename = "ScheduledExecution",
         skip_serializing_if = "Option::is_none",
@@ -215,10 +221,16 @@ pub struct Var {
         default
     )]
     pub description: Option<String>,
-    #[serde(rename = "@causality")]
+    /// FMI 3.0 section 2.4.7.4: `local` where the attribute is absent.
+    #[serde(rename = "@causality", default = "local")]
     pub causality: String,
-    #[serde(rename = "@variability")]
-    pub variability: String,
+    /// Absent: the type's default ([`Variable::variability`]).
+    #[serde(
+        rename = "@variability",
+        skip_serializing_if = "Option::is_none",
+        default
+    )]
+    pub variability: Option<String>,
     #[serde(rename = "@initial", skip_serializing_if = "Option::is_none", default)]
     pub initial: Option<String>,
     /// The name of a `Float64Type` of `TypeDefinitions` (which carries the unit).
@@ -268,6 +280,14 @@ pub struct StringStart {
     pub value: String,
 }
 
+fn flat() -> String {
+    "flat".into()
+}
+
+fn local() -> String {
+    "local".into()
+}
+
 impl Variable {
     pub fn var(&self) -> &Var {
         match self {
@@ -276,6 +296,16 @@ impl Variable {
             | Variable::Boolean(v)
             | Variable::String(v)
             | Variable::Clock(v) => v,
+        }
+    }
+
+    /// The variability, the attribute's or, where it is absent, the default of FMI 3.0
+    /// section 2.4.7.4: `continuous` for a floating-point variable, `discrete` for any other.
+    pub fn variability(&self) -> &str {
+        match (self, self.var().variability.as_deref()) {
+            (_, Some(v)) => v,
+            (Variable::Float64(_), None) => "continuous",
+            (_, None) => "discrete",
         }
     }
 }

@@ -204,3 +204,36 @@ fn optional_attributes_take_the_xsd_defaults() {
     );
     assert_eq!(md.variable("u").unwrap().1.variability, "continuous");
 }
+
+/// An FMI 3.0 description of Scheduled Execution alone that leaves out the optional
+/// attributes (as the Reference FMUs' `Clocks` does) reads with FMI 3.0's defaults: no
+/// `<CoSimulation>`, a flat naming convention, `local` causality, and the type's variability.
+#[test]
+fn fmi3_optional_attributes_take_the_standard_defaults() {
+    let xml = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName="Ticks" instantiationToken="{t}">
+  <ScheduledExecution modelIdentifier="Ticks"/>
+  <ModelVariables>
+    <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
+    <Clock name="tick" valueReference="1" causality="input" intervalVariability="constant" intervalDecimal="0.5" priority="0"/>
+    <Int32 name="count" valueReference="2" causality="output" clocks="1"/>
+    <Float64 name="level" valueReference="3"/>
+  </ModelVariables>
+  <ModelStructure>
+    <Output valueReference="2" dependencies="1"/>
+  </ModelStructure>
+</fmiModelDescription>"#;
+    let md = fmi3::ModelDescription::from_xml(xml).unwrap();
+    assert!(md.co_simulation.is_none() && md.model_exchange.is_none());
+    assert_eq!(
+        md.scheduled_execution.as_ref().unwrap().model_identifier,
+        "Ticks"
+    );
+    assert_eq!(md.variable_naming_convention, "flat");
+    let vars = &md.model_variables.variables;
+    let read = |i: usize| (vars[i].var().causality.as_str(), vars[i].variability());
+    assert_eq!(read(1), ("input", "discrete"));
+    assert_eq!(read(2), ("output", "discrete"));
+    assert_eq!(read(3), ("local", "continuous"));
+    assert_eq!(vars[1].var().interval_decimal.as_deref(), Some("0.5"));
+}

@@ -75,8 +75,8 @@ impl Fmu {
         let xml = model_description::xml_in_fmu(path).map_err(UsageError)?;
         if xml_fmi_version(&xml).is_some_and(|v| v.starts_with("3.")) {
             let md = fmi3::read_description(path, &xml).map_err(UsageError)?;
-            let clock = fmi3::scheduled_clock(&xml);
-            let import = fmi3::Import::open(path, &md, clock).map_err(UsageError)?;
+            let interfaces = fmi3::interfaces(&xml);
+            let import = fmi3::Import::open(path, &md, interfaces).map_err(UsageError)?;
             return Ok(Self {
                 md,
                 import: Import::V3(import),

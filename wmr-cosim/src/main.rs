@@ -24,7 +24,8 @@
 //! `--interface me` runs the system as one continuous-time model through every FMU's Model
 //! Exchange interface, integrated by RK4 at the fixed step `--step` (see `model_exchange.rs`);
 //! `cs` (Co-Simulation, the default) steps the FMUs. `--interface se` runs every FMU with FMI 3.0
-//! Scheduled Execution (the controllers) as a task: its clock's interval set to `--step`, its
+//! Scheduled Execution (the controllers) as a task: its periodic clock's interval set to
+//! `--step` (a `constant` clock's must equal it), a clock update from the FMU an error, its
 //! partition activated at each communication point after its inputs are set, Gauss-Seidel; the
 //! other FMUs step as in Co-Simulation. Its FMUs come from `<fmu-dir>/fmi3` (the FMI 3.0
 //! builds) unless `--fmu-dir` is given.

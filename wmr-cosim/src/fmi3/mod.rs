@@ -8,15 +8,17 @@
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use fmi::fmi2::{Fmi2Error, Fmi2Res};
 use model_description::ModelDescription;
 
 mod description;
-pub use description::{read_description, scheduled_clock};
+pub use description::{Interfaces, PeriodicClock, interfaces, read_description};
 
 type Instance3 = *mut c_void;
 type LogMessage = unsafe extern "C" fn(*mut c_void, c_int, *const c_char, *const c_char);
+type ClockUpdate = unsafe extern "C" fn(*mut c_void);
 type Instantiate = unsafe extern "C" fn(
     *const c_char,
     *const c_char,
@@ -44,7 +46,7 @@ type InstantiateScheduled = unsafe extern "C" fn(
     bool,
     *mut c_void,
     Option<LogMessage>,
-    *const c_void,
+    Option<ClockUpdate>,
     *const c_void,
     *const c_void,
 ) -> Instance3;
@@ -63,7 +65,9 @@ type DoStep = unsafe extern "C" fn(
 
 /// The functions of one loaded library.
 struct Api {
-    instantiate: Instantiate,
+    /// Co-Simulation's instantiation, where the FMU has that interface (an FMU of Scheduled
+    /// Execution alone need not export it).
+    instantiate: Option<Instantiate>,
     free: Free,
     enter_init: EnterInit,
     exit_init: Plain,
@@ -74,7 +78,7 @@ struct Api {
     set_i32: Set<i32>,
     set_bool: Set<bool>,
     set_string: Set<*const c_char>,
-    do_step: DoStep,
+    do_step: Option<DoStep>,
     /// Scheduled Execution's, where the library has them.
     scheduled: Option<ScheduledApi>,
     /// Keeps the functions above loaded.
@@ -96,7 +100,9 @@ pub struct Import {
     token: CString,
     /// Scheduled Execution: the value reference of the periodic input clock whose partition a
     /// scheduler activates, if the FMU has that interface.
-    clock: Option<u32>,
+    clock: Option<PeriodicClock>,
+    /// The description has `<CoSimulation>`.
+    co_simulation: bool,
     resources: CString,
 }
 
@@ -109,7 +115,11 @@ impl Drop for Import {
 impl Import {
     /// The archive at `path` (with the description `md` read from it) unpacked into a folder of
     /// its own, its library for this platform loaded.
-    pub fn open(path: &Path, md: &ModelDescription, clock: Option<u32>) -> Result<Import, String> {
+    pub fn open(
+        path: &Path,
+        md: &ModelDescription,
+        interfaces: Interfaces,
+    ) -> Result<Import, String> {
         use std::sync::atomic::{AtomicU64, Ordering};
         static N: AtomicU64 = AtomicU64::new(0);
         let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
@@ -135,7 +145,8 @@ impl Import {
                 token: CString::new(md.guid.as_str()).map_err(|e| fail(&e))?,
                 resources: CString::new(resources).map_err(|e| fail(&e))?,
                 dir: dir.clone(),
-                clock,
+                clock: interfaces.clock,
+                co_simulation: interfaces.co_simulation,
             })
         });
         if made.is_err() {
@@ -146,10 +157,13 @@ impl Import {
 
     /// A Co-Simulation instance named `name`, logging on, no event mode, no early return.
     pub fn instantiate(&self, name: &str) -> Result<Instance, String> {
-        let cname = CString::new(name).map_err(|e| e.to_string())?;
+        let (true, Some(instantiate)) = (self.co_simulation, self.api.instantiate) else {
+            return Err("the FMU has no Co-Simulation interface (its description or library lacks it; run it with --interface se if it has Scheduled Execution)".into());
+        };
+        let env = Env::new(name)?;
         let raw = unsafe {
-            (self.api.instantiate)(
-                cname.as_ptr(),
+            instantiate(
+                env.name.as_ptr(),
                 self.token.as_ptr(),
                 self.resources.as_ptr(),
                 false,
@@ -158,22 +172,20 @@ impl Import {
                 false,
                 std::ptr::null(),
                 0,
-                // The callback's environment: the name, whose bytes stay where they are while
-                // the instance lives (the CString moves with it, its buffer does not).
-                cname.as_ptr() as *mut c_void,
+                env.pointer(),
                 Some(log_message),
                 std::ptr::null(),
             )
         };
-        self.instance(raw, cname, None)
+        self.instance(raw, env, None)
     }
 
-    /// The instance `raw` named `name` (the environment of its log callback), or the error of
-    /// an instantiation that returned NULL.
+    /// The instance `raw` whose callbacks receive `env`, or the error of an instantiation that
+    /// returned NULL.
     fn instance(
         &self,
         raw: Instance3,
-        name: CString,
+        env: Box<Env>,
         task: Option<Task>,
     ) -> Result<Instance, String> {
         if raw.is_null() {
@@ -182,7 +194,7 @@ impl Import {
         Ok(Instance {
             api: self.api.clone(),
             raw,
-            name,
+            env,
             start: 0.0,
             stop: None,
             task,
@@ -201,31 +213,37 @@ impl Import {
         let (Some(clock), Some(se)) = (self.clock, self.api.scheduled.as_ref()) else {
             return Err("the FMU has no Scheduled Execution with a periodic input clock".into());
         };
-        let cname = CString::new(name).map_err(|e| e.to_string())?;
+        if let Some(c) = clock.constant.filter(|c| *c != interval) {
+            return Err(format!(
+                "its input clock {} ticks every {c} s (intervalVariability=\"constant\"), not every {interval} s: run it with --step {c}",
+                clock.value_reference
+            ));
+        }
+        let env = Env::new(name)?;
         let raw = unsafe {
             (se.instantiate)(
-                cname.as_ptr(),
+                env.name.as_ptr(),
                 self.token.as_ptr(),
                 self.resources.as_ptr(),
                 false,
                 true,
-                cname.as_ptr() as *mut c_void,
+                env.pointer(),
                 Some(log_message),
-                // No clockUpdate or preemption locks: this master runs one task at a time and
-                // activates only periodic input clocks.
-                std::ptr::null(),
+                Some(clock_update),
+                // No preemption locks: this master runs one task at a time.
                 std::ptr::null(),
                 std::ptr::null(),
             )
         };
         let task = Task {
-            clock,
+            clock: clock.value_reference,
+            set_interval: clock.constant.is_none(),
             interval,
             next: 0.0,
             running: false,
             activated: false,
         };
-        self.instance(raw, cname, Some(task))
+        self.instance(raw, env, Some(task))
     }
 }
 
@@ -235,6 +253,8 @@ impl Import {
 /// step.
 struct Task {
     clock: u32,
+    /// The interval is the importer's to set (a `fixed` or `tunable` clock, not `constant`).
+    set_interval: bool,
     interval: f64,
     /// The next tick.
     next: f64,
@@ -254,7 +274,7 @@ impl Api {
                 };
             }
             Ok(Api {
-                instantiate: f!("fmi3InstantiateCoSimulation"),
+                instantiate: lib.get(b"fmi3InstantiateCoSimulation\0").ok().map(|f| *f),
                 free: f!("fmi3FreeInstance"),
                 enter_init: f!("fmi3EnterInitializationMode"),
                 exit_init: f!("fmi3ExitInitializationMode"),
@@ -265,7 +285,7 @@ impl Api {
                 set_i32: f!("fmi3SetInt32"),
                 set_bool: f!("fmi3SetBoolean"),
                 set_string: f!("fmi3SetString"),
-                do_step: f!("fmi3DoStep"),
+                do_step: lib.get(b"fmi3DoStep\0").ok().map(|f| *f),
                 scheduled: (|| {
                     Some(ScheduledApi {
                         instantiate: *lib.get(b"fmi3InstantiateScheduledExecution\0").ok()?,
@@ -279,8 +299,29 @@ impl Api {
     }
 }
 
-/// fmi3LogMessageCallback: the message kept for the instance named by `env` (its name, a C
-/// string).
+/// The instance environment the FMU's callbacks receive: boxed, so it stays where it is while
+/// the instance lives.
+struct Env {
+    /// The instance name, under which its log messages are kept.
+    name: CString,
+    /// Scheduled Execution: the FMU called fmi3ClockUpdateCallback since the master last looked.
+    clock_update: AtomicBool,
+}
+
+impl Env {
+    fn new(name: &str) -> Result<Box<Env>, String> {
+        Ok(Box::new(Env {
+            name: CString::new(name).map_err(|e| e.to_string())?,
+            clock_update: AtomicBool::new(false),
+        }))
+    }
+
+    fn pointer(&self) -> *mut c_void {
+        self as *const Env as *mut c_void
+    }
+}
+
+/// fmi3LogMessageCallback: the message kept for the instance whose [`Env`] is `env`.
 unsafe extern "C" fn log_message(
     env: *mut c_void,
     status: c_int,
@@ -290,9 +331,20 @@ unsafe extern "C" fn log_message(
     if env.is_null() || message.is_null() {
         return;
     }
-    let name = unsafe { CStr::from_ptr(env as *const c_char) }.to_string_lossy();
+    let env = unsafe { &*(env as *const Env) };
     let text = unsafe { CStr::from_ptr(message) }.to_string_lossy();
-    crate::fmu_log::keep(&name, status, &text);
+    crate::fmu_log::keep(&env.name.to_string_lossy(), status, &text);
+}
+
+/// fmi3ClockUpdateCallback (FMI 3.0 section 5.2.2): the FMU says an output clock ticked or a
+/// countdown clock's interval became known; noted in its [`Env`] for the activation that caused
+/// it ([`Instance::activate_due`]).
+unsafe extern "C" fn clock_update(env: *mut c_void) {
+    if !env.is_null() {
+        unsafe { &*(env as *const Env) }
+            .clock_update
+            .store(true, Ordering::Relaxed);
+    }
 }
 
 /// An FMI 3.0 status as the `fmi` crate's FMI 2.0 result.
@@ -310,8 +362,8 @@ fn result(status: c_int) -> Result<Fmi2Res, Fmi2Error> {
 pub struct Instance {
     api: Arc<Api>,
     raw: Instance3,
-    /// The instance name its log messages are kept under (the callback's environment).
-    name: CString,
+    /// The callbacks' environment (freed after the instance, as fields drop after `drop`).
+    env: Box<Env>,
     /// FMI 3.0 has no fmi2SetupExperiment: the times go to fmi3EnterInitializationMode.
     start: f64,
     stop: Option<f64>,
@@ -338,7 +390,9 @@ impl Instance {
         let r = result(unsafe {
             (self.api.enter_init)(self.raw, false, 0.0, self.start, defined, stop)
         })?;
-        if let (Some(task), Some(se)) = (&self.task, &self.api.scheduled) {
+        if let (Some(task), Some(se)) = (&self.task, &self.api.scheduled)
+            && task.set_interval
+        {
             return result(unsafe { (se.set_interval)(self.raw, &task.clock, 1, &task.interval) });
         }
         Ok(r)
@@ -369,7 +423,22 @@ impl Instance {
             return Ok(Fmi2Res::OK);
         }
         task.activated = true;
-        result(unsafe { (se.activate)(self.raw, task.clock, task.next) })
+        let r = result(unsafe { (se.activate)(self.raw, task.clock, task.next) })?;
+        if self.env.clock_update.swap(false, Ordering::Relaxed) {
+            // The FMU asks its scheduler for a partition (a countdown clock) or reports an
+            // output clock; this master schedules neither, and a run that missed a partition
+            // would be wrong without saying so.
+            crate::fmu_log::keep(
+                &self.env.name.to_string_lossy(),
+                3,
+                &format!(
+                    "fmi3ActivateModelPartition at t = {}: the FMU called fmi3ClockUpdateCallback (an output clock ticked or a countdown clock's interval was set); this master activates the periodic input clock {} only and schedules no other clock",
+                    task.next, task.clock
+                ),
+            );
+            return Err(Fmi2Error::Error);
+        }
+        Ok(r)
     }
     pub fn terminate(&mut self) -> Result<Fmi2Res, Fmi2Error> {
         result(unsafe { (self.api.terminate)(self.raw) })
@@ -409,9 +478,12 @@ impl Instance {
         if self.task.is_some() {
             return self.activate_due();
         }
+        let Some(do_step) = self.api.do_step else {
+            return Err(Fmi2Error::Error);
+        };
         let (mut event, mut terminate, mut early, mut last) = (false, false, false, t);
         let s = unsafe {
-            (self.api.do_step)(
+            do_step(
                 self.raw,
                 t,
                 h,
@@ -425,7 +497,7 @@ impl Instance {
         let r = result(s)?;
         if terminate {
             crate::fmu_log::keep(
-                &self.name.to_string_lossy(),
+                &self.env.name.to_string_lossy(),
                 2,
                 &format!("fmi3DoStep from t = {t}: the FMU asked to terminate the simulation"),
             );
