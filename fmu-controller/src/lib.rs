@@ -100,6 +100,10 @@ impl Model for WmrController {
         })
     }
 
+    fn retune(&mut self, vars: &ControllerVars) -> Result<(), ModelError> {
+        self.ctrl.retune(vars.params).map_err(ModelError::new)
+    }
+
     /// The outputs of `Controller::outputs`: a read changes nothing a later step or read sees.
     fn calculate(&mut self, v: &mut ControllerVars) {
         self.ctrl.set_reference_input(v.reference_input());

@@ -192,6 +192,40 @@ impl<M: Model> Instance<M> {
         Ok(parameter)
     }
 
+    /// The variables as they are, if a set that touches a parameter (`parameter`) is one of a
+    /// running instance: the tunable parameters it sets are then applied to the model
+    /// ([`Instance::retune`]), and put back if the model refuses them.
+    fn retuning(&self, parameter: bool) -> Option<M::Vars> {
+        let running = !matches!(
+            self.state,
+            FmiState::Instantiated | FmiState::InitializationMode
+        );
+        (parameter && running && self.model.is_some()).then(|| self.vars.clone())
+    }
+
+    /// [`Model::retune`] with the values just written, for a set [`Instance::retuning`] saw;
+    /// if the model refuses them, the variables of `before` come back and the set is an error
+    /// naming the rule.
+    fn retune(&mut self, f: Function, before: Option<M::Vars>) -> Result<(), Status> {
+        let (Some(before), Some(model)) = (before, self.model.as_mut()) else {
+            return Ok(());
+        };
+        match model.retune(&self.vars) {
+            Ok(()) => {
+                // The step's rollback copy takes the model's shape now, so that the next
+                // step's copy into it allocates nothing (a sensor's delay line that grew).
+                if let Some(backup) = self.backup.as_mut() {
+                    backup.clone_from(model);
+                }
+                Ok(())
+            }
+            Err(e) => {
+                self.vars = before;
+                Err(self.fail(Status::Error, self.name(f), &e.0))
+            }
+        }
+    }
+
     fn after_set(&mut self, f: Function, touched_parameter: bool) {
         self.outputs_dirty = true;
         self.note_set();
@@ -220,6 +254,7 @@ impl<M: Model> Instance<M> {
                 return s;
             }
         }
+        let before = self.retuning(parameter);
         for (&vr, &v) in vrs.iter().zip(vals) {
             if self.state_position[vr as usize].is_some() {
                 continue;
@@ -229,6 +264,9 @@ impl<M: Model> Instance<M> {
                 // The declaration's bounds admit a value its field refuses: a bug of the model.
                 panic!("value reference {vr} passed the checks but was refused: {e}");
             }
+        }
+        if let Err(s) = self.retune(T::SET, before) {
+            return s;
         }
         self.after_set(T::SET, parameter);
         Status::Ok
@@ -247,11 +285,15 @@ impl<M: Model> Instance<M> {
             Ok(p) => p,
             Err(s) => return s,
         };
+        let before = self.retuning(parameter);
         for (&vr, v) in vrs.iter().zip(vals) {
             let value = Value::String(v.expect("checked value"));
             if let Err(e) = self.vars.set(vr as usize, value) {
                 panic!("value reference {vr} passed the checks but was refused: {e}");
             }
+        }
+        if let Err(s) = self.retune(Function::SetString, before) {
+            return s;
         }
         self.after_set(Function::SetString, parameter);
         Status::Ok

@@ -111,6 +111,23 @@ pub trait Model: Clone + Send + Sized + 'static {
         Self::configure(vars, start_time)
     }
 
+    /// Applies the tunable parameters' values in `vars` to the running model after the importer
+    /// set one at a communication point or in Event Mode (FMI 3.0 section 2.4.7.4; FMI 2.0
+    /// section 2.2.7): they act from the next step, or the next evaluation, on. The fixed
+    /// parameters in `vars` are those the model was configured with (the layer refuses to set
+    /// them after initialisation). The rules are [`Model::configure`]'s: a value they refuse is
+    /// an error naming the rule, with the model unchanged (the layer puts the variables back).
+    /// Must not allocate.
+    ///
+    /// The default refuses every change: a model that declares a tunable parameter implements
+    /// this.
+    fn retune(&mut self, vars: &Self::Vars) -> Result<(), ModelError> {
+        let _ = vars;
+        Err(ModelError::new(
+            "this model takes no parameter change during a run",
+        ))
+    }
+
     /// Writes every output for the present inputs into `vars`. Must not allocate.
     fn calculate(&mut self, vars: &mut Self::Vars);
 

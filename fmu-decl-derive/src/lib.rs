@@ -12,6 +12,8 @@
 //! - `variability = "tunable"` (default: fixed for parameters, continuous for Real inputs and
 //!   outputs, discrete otherwise);
 //! - `flatten`: the field is a nested `Declared` block whose variables follow in order;
+//!   with `tunable = ["m", "I"]` the named parameters of the block are tunable here (a block
+//!   shared by several models keeps its own variability elsewhere);
 //! - `skip`: the field is no variable (it takes `Default::default()`).
 //!
 //! An array field `[T; N]` carries N attributes, one per element, in order, or one attribute
@@ -43,6 +45,7 @@ struct Spec {
     start: Option<Expr>,
     description: Option<LitStr>,
     depends: Vec<LitStr>,
+    tunable: Vec<LitStr>,
     derivative: Option<LitStr>,
     variability: Option<LitStr>,
     flatten: bool,
@@ -81,18 +84,22 @@ fn parse_spec(attr: &syn::Attribute) -> syn::Result<Spec> {
             "min" => s.min = Some(meta.value()?.parse()?),
             "max" => s.max = Some(meta.value()?.parse()?),
             "start" => s.start = Some(meta.value()?.parse()?),
-            "depends" => {
+            "depends" | "tunable" => {
                 let list: syn::ExprArray = meta.value()?.parse()?;
                 for e in list.elems {
                     match e {
                         Expr::Lit(syn::ExprLit {
                             lit: syn::Lit::Str(l),
                             ..
-                        }) => s.depends.push(l),
+                        }) if key == "depends" => s.depends.push(l),
+                        Expr::Lit(syn::ExprLit {
+                            lit: syn::Lit::Str(l),
+                            ..
+                        }) => s.tunable.push(l),
                         other => {
                             return Err(syn::Error::new_spanned(
                                 other,
-                                "depends takes string literals",
+                                format!("{key} takes string literals"),
                             ));
                         }
                     }
@@ -313,7 +320,12 @@ fn expand(input: &DeriveInput) -> syn::Result<Tokens> {
                 ));
             }
             widths.push(quote!(<#ty as ::fmu_decl::Declared>::LEN));
-            rows.push(quote!(<#ty as ::fmu_decl::Declared>::rows(out);));
+            let tunable = &specs[0].tunable;
+            rows.push(quote!({
+                let from = out.len();
+                <#ty as ::fmu_decl::Declared>::rows(out);
+                ::fmu_decl::make_tunable(&mut out[from..], &[#(#tunable),*]);
+            }));
             get_arms.push(quote!(i @ #lo..#hi => ::fmu_decl::Declared::get(&self.#f, i - #lo),));
             set_arms.push(
                 quote!(i @ #lo..#hi => ::fmu_decl::Declared::set(&mut self.#f, i - #lo, value),),

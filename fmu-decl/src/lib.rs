@@ -203,6 +203,22 @@ pub fn number(x: f64) -> String {
     }
 }
 
+/// Makes the parameters named `names` among `rows` tunable (`#[var(flatten, tunable = [..])]`).
+///
+/// # Panics
+/// If a name is not that of a parameter among `rows`: a declaration error, found the first
+/// time the table is built.
+pub fn make_tunable(rows: &mut [Variable], names: &[&str]) {
+    for name in names {
+        match rows.iter_mut().find(|v| v.name == *name) {
+            Some(v) if v.causality == Causality::Parameter => v.variability = Variability::Tunable,
+            _ => panic!(
+                "tunable = [..] names `{name}`, which is no parameter of the flattened block"
+            ),
+        }
+    }
+}
+
 /// One variable of a table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Variable {

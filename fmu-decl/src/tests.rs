@@ -211,3 +211,23 @@ fn reals_are_the_rest_of_one_real_field() {
         "Integer, Boolean, String"
     );
 }
+
+/// The same block flattened twice: tunable where one user says so, fixed in the other.
+#[derive(Debug, Clone, PartialEq, Declared)]
+struct TwoUses {
+    #[var(flatten, tunable = ["m", "a2"])]
+    live: Inner,
+}
+
+#[test]
+fn a_flattened_block_is_tunable_only_where_its_user_says_so() {
+    let variability = |t: &[Variable]| t.iter().map(|v| v.variability).collect::<Vec<_>>();
+    use Variability::{Fixed, Tunable};
+    assert_eq!(variability(TwoUses::table()), [Tunable, Fixed, Tunable]);
+    assert_eq!(variability(Inner::table()), [Fixed, Fixed, Fixed]);
+    let unknown = std::panic::catch_unwind(|| {
+        let mut rows = Inner::table().to_vec();
+        make_tunable(&mut rows, &["mass"]);
+    });
+    assert!(unknown.is_err(), "a name that is no variable of the block");
+}

@@ -8,7 +8,7 @@ use fmu_core::{
     StepReport,
 };
 use fmu_decl::Declared;
-use wmr_model::plant::{MAX_SUBSTEPS, Plant, PlantParams, State};
+use wmr_model::plant::{MAX_SUBSTEPS, Plant, PlantParams, Push, State};
 
 /// Every variable of the plant (names are the interface contract).
 #[derive(Debug, Clone, Copy, PartialEq, Declared)]
@@ -75,6 +75,19 @@ pub struct PlantVars {
         description = "Time derivative of omega (eq. 4)"
     )]
     pub der: [f64; 5],
+    /// Last, so that the value references of earlier releases stay as they were.
+    #[var(flatten)]
+    pub push: Push,
+}
+
+impl PlantVars {
+    /// The plant's parameters, the push included.
+    fn plant_params(&self) -> PlantParams {
+        PlantParams {
+            push: self.push,
+            ..self.params
+        }
+    }
 }
 
 static INFO: ModelInfo = ModelInfo {
@@ -88,7 +101,7 @@ static INFO: ModelInfo = ModelInfo {
     },
     capabilities: Capabilities::ALL,
     units: wmr_model::UNITS,
-    documentation: "<h2>Equations</h2>\n<p>State Y = [x, y, phi, v, omega] (Peng &amp; Shi, eq. 4):</p>\n<pre>x'     = v cos(phi) - omega d sin(phi)\ny'     = v sin(phi) + omega d cos(phi)\nphi'   = omega\nv'     = f1 + a11 (u1 + u2) - a12 v\nomega' = f2 + a21 (u1 - u2) - a22 omega\n\na11 = N K_T / (R_a m r)           a12 = 2 N^2 K_T K_b / (R_a m r^2)\na21 = N K_T R / (R_a (I - m d^2) r)  a22 = 2 N^2 K_T K_b R^2 / (R_a (I - m d^2) r^2)\nf_i = c_v vel_i + c_c sign(vel_i) + A_d sin(w_d t),  vel = (v, omega),  sign(0) = 0</pre>\n<p>The voltages are held over a communication step (zero-order hold). A step of any length is integrated with classical RK4 in equal sub-steps no longer than <code>internal_step</code>. Outputs depend on no input (no direct feedthrough). Parameters are validated at fmi2ExitInitializationMode (m, I - m d^2, r, R, N, K_T, R_a &gt; 0; d, K_b &gt;= 0; all finite).</p>",
+    documentation: "<h2>Equations</h2>\n<p>State Y = [x, y, phi, v, omega] (Peng &amp; Shi, eq. 4):</p>\n<pre>x'     = v cos(phi) - omega d sin(phi)\ny'     = v sin(phi) + omega d cos(phi)\nphi'   = omega\nv'     = f1 + a11 (u1 + u2) - a12 v\nomega' = f2 + a21 (u1 - u2) - a22 omega\n\na11 = N K_T / (R_a m r)           a12 = 2 N^2 K_T K_b / (R_a m r^2)\na21 = N K_T R / (R_a (I - m d^2) r)  a22 = 2 N^2 K_T K_b R^2 / (R_a (I - m d^2) r^2)\nf_i = c_v vel_i + c_c sign(vel_i) + A_d sin(w_d t) + push_i,  vel = (v, omega),  push = (push_v, push_omega),  sign(0) = 0</pre>\n<p>The voltages are held over a communication step (zero-order hold). A step of any length is integrated with classical RK4 in equal sub-steps no longer than <code>internal_step</code>. Outputs depend on no input (no direct feedthrough). Parameters are validated at fmi2ExitInitializationMode (m, I - m d^2, r, R, N, K_T, R_a &gt; 0; d, K_b &gt;= 0; all finite).</p>\n<h2>Tunable parameters</h2>\n<p>The payload (<code>m</code>, <code>I</code>), the uncertainty (<code>c_v</code>, <code>c_c</code>, <code>A_d</code>, <code>w_d</code>), the push (<code>push_v</code>, <code>push_omega</code>), <code>saturate</code> and <code>u_max</code> may be set between steps (in Event Mode under Model Exchange). They act from the next step on, are checked by the same rules (a refused value is an error and changes nothing), and are part of the FMU state.</p>",
     resources: &[],
 };
 
@@ -110,11 +123,17 @@ impl Model for WmrPlant {
     }
 
     fn configure(vars: &PlantVars, start_time: f64) -> Result<Self, ModelError> {
-        Plant::new(vars.params, start_time)
+        Plant::new(vars.plant_params(), start_time)
             .map(|plant| Self {
                 plant,
                 saturated: false,
             })
+            .map_err(ModelError::new)
+    }
+
+    fn retune(&mut self, vars: &PlantVars) -> Result<(), ModelError> {
+        self.plant
+            .retune(vars.plant_params())
             .map_err(ModelError::new)
     }
 

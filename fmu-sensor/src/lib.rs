@@ -45,7 +45,7 @@ static INFO: ModelInfo = ModelInfo {
     },
     capabilities: Capabilities::ALL,
     units: wmr_model::UNITS,
-    documentation: "<h2>Measurement</h2>\n<p>At each communication point k the sensor draws its noise n_k ~ N(0, diag(sigma_xy, sigma_xy, sigma_phi)^2) and its loss (probability <code>dropout</code>) once, from a SplitMix64 stream seeded by <code>seed</code>. The sample of point k is round((pose_k + n_k) / quantum) * quantum (no rounding for a zero quantum), or the previous sample if it is lost. The output at point t is the newest sample taken at or before t - <code>delay</code>: the delay is realised in whole communication steps; before the first such sample, the first sample. The outputs are direct feedthrough of x, y, phi when <code>delay</code> = 0. The RNG state and the delay line are part of the FMU state.</p>",
+    documentation: "<h2>Measurement</h2>\n<p>At each communication point k the sensor draws its noise n_k ~ N(0, diag(sigma_xy, sigma_xy, sigma_phi)^2) and its loss (probability <code>dropout</code>) once, from a SplitMix64 stream seeded by <code>seed</code>. The sample of point k is round((pose_k + n_k) / quantum) * quantum (no rounding for a zero quantum), or the previous sample if it is lost. The output at point t is the newest sample taken at or before t - <code>delay</code>: the delay is realised in whole communication steps; before the first such sample, the first sample. The outputs are direct feedthrough of x, y, phi when <code>delay</code> = 0. The RNG state and the delay line are part of the FMU state.</p>\n<h2>Tunable parameters</h2>\n<p>Noise (<code>sigma_xy</code>, <code>sigma_phi</code>), resolution (<code>quantum_xy</code>, <code>quantum_phi</code>), <code>delay</code> and <code>dropout</code> may be set between steps: resolution and delay act on the outputs at once, noise and dropout from the next communication point (the present point's were drawn when it began); they are checked by the same rules, and are part of the FMU state. A delay switched on starts with an empty delay line, which holds the first new sample until the delay has passed. The <code>seed</code> is fixed: one run is one random sequence.</p>",
     resources: &[],
 };
 
@@ -92,6 +92,10 @@ impl Model for WmrSensor {
                 warned: false,
             })
             .map_err(ModelError::new)
+    }
+
+    fn retune(&mut self, vars: &SensorVars) -> Result<(), ModelError> {
+        self.sensor.retune(vars.params).map_err(ModelError::new)
     }
 
     fn calculate(&mut self, v: &mut SensorVars) {

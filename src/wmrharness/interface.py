@@ -60,7 +60,8 @@ def table(path: str) -> str:
         meaning = (v.description or "").replace("|", "\\|")
         if name != v.name:  # a run of elements: its first element's meaning, for element i
             meaning = re.sub(r"\b1\b", "i", meaning.replace("[1]", "[i]"), count=1)
-        lines.append(f"| `{name}` | {v.causality} | {v.type} | {v.unit or ''} | {_start(v)} | {meaning} |")
+        causality = v.causality + (" (tunable)" if v.variability == "tunable" else "")
+        lines.append(f"| `{name}` | {causality} | {v.type} | {v.unit or ''} | {_start(v)} | {meaning} |")
     return "\n".join(lines)
 
 

@@ -93,11 +93,11 @@ fn hostile_calls_are_refused_with_a_named_reason_and_change_nothing() {
     assert!(log.take().iter().any(|l| l.contains("`y` = NaN")));
     assert_eq!(fmu.set(c, &[outs[0]], &[1.0]), ERROR);
     assert!(log.take().iter().any(|l| l.contains("`u1` is an output")));
-    assert_eq!(fmu.set(c, &[vr(&md, "k1")], &[2.0]), ERROR);
+    assert_eq!(fmu.set(c, &[vr(&md, "l1")], &[2.0]), ERROR);
     assert!(
         log.take()
             .iter()
-            .any(|l| l.contains("`k1` is a fixed parameter"))
+            .any(|l| l.contains("`l1` is a fixed parameter"))
     );
     assert_eq!(fmu.get(c, &outs), (OK, before.clone()));
 

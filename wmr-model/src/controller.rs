@@ -163,6 +163,17 @@ impl Controller {
         &self.p
     }
 
+    /// The parameters `p` from the next evaluation on, the state kept: validated as
+    /// [`Controller::new`] does. Only tunable parameters may differ from the present ones (the
+    /// FMI layer refuses to set the others during a run): nothing derived from the fixed ones
+    /// is rebuilt. On an error nothing changes.
+    pub fn retune(&mut self, p: ControllerParams) -> Result<(), ParamError> {
+        p.validate()?;
+        self.p = p;
+        self.cache = None;
+        Ok(())
+    }
+
     pub fn state(&self) -> &ControllerState {
         &self.state
     }

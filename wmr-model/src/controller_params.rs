@@ -108,6 +108,14 @@ fmu_decl::integer_enum!(RobustTerm {
 
 /// All controller parameters, declared once: defaults are those of section V. Pairs `[a, b]`
 /// hold the parameters indexed i = 1, 2 in the paper.
+///
+/// Tunable (set during a run, [`crate::controller::Controller::retune`]): the gains an engineer
+/// turns while watching the loop, those of the kinematic controller (16), of the reaching law
+/// (31), the robust margins (32) and `s0`. Fixed: the structure switches, the observer's and
+/// the adaptation's gains, the surface (29) and the exponent rho (the observer's estimates,
+/// the adaptive parameters and the integral of the surface are states whose meaning they
+/// define: changing them mid-run would leave those states describing another system), the
+/// nominal model and the initial values (docs/interface.md, "Tunable parameters").
 #[derive(Debug, Clone, Copy, PartialEq, Declared)]
 pub struct ControllerParams {
     #[var(flatten)]
@@ -128,7 +136,7 @@ pub struct ControllerParams {
     #[var(name = "sigma2", start = 0.1, min = POSITIVE, description = "Leakage sigma2 (eq. 19, or of the law adaptation selects)")]
     pub sigma: [f64; 2],
     /// The gains of the kinematic controller (16).
-    #[var(flatten)]
+    #[var(flatten, tunable = ["k1", "k2", "k3"])]
     pub kinematic: KinematicGains,
     #[var(name = "alpha1", unit = "s", start = 0.01, min = POSITIVE, description = "Filter time constant alpha1 (eq. 57)")]
     #[var(name = "alpha2", unit = "s", start = 0.01, min = POSITIVE, description = "Filter time constant alpha2 (eq. 57)")]
@@ -140,18 +148,18 @@ pub struct ControllerParams {
     #[var(name = "gamma2", start = 0.8, min = POSITIVE, max = 1.0, description = "Terminal exponent gamma2, 0 < gamma2 < 1 (eq. 29)")]
     pub gamma: [f64; 2],
     /// k_i1, the linear reaching gains of (31): [k11, k21].
-    #[var(name = "k11", start = 5.0, min = POSITIVE, description = "Linear reaching gain k11 (eq. 31)")]
-    #[var(name = "k21", start = 5.0, min = POSITIVE, description = "Linear reaching gain k21 (eq. 31)")]
+    #[var(name = "k11", start = 5.0, min = POSITIVE, variability = "tunable", description = "Linear reaching gain k11 (eq. 31)")]
+    #[var(name = "k21", start = 5.0, min = POSITIVE, variability = "tunable", description = "Linear reaching gain k21 (eq. 31)")]
     pub k_lin: [f64; 2],
     /// k_i2, the power reaching gains of (31): [k12, k22].
-    #[var(name = "k12", start = 5.0, min = POSITIVE, description = "Power reaching gain k12 (eq. 31)")]
-    #[var(name = "k22", start = 5.0, min = POSITIVE, description = "Power reaching gain k22 (eq. 31)")]
+    #[var(name = "k12", start = 5.0, min = POSITIVE, variability = "tunable", description = "Power reaching gain k12 (eq. 31)")]
+    #[var(name = "k22", start = 5.0, min = POSITIVE, variability = "tunable", description = "Power reaching gain k22 (eq. 31)")]
     pub k_pow: [f64; 2],
     /// Reaching exponent rho, 0 < rho < 1 (eq. 31)
     #[var(start = 0.3, min = POSITIVE, max = 1.0)]
     pub rho: f64,
-    #[var(name = "eta1", start = 0.1, min = POSITIVE, description = "Robust margin eta1 (eq. 32)")]
-    #[var(name = "eta2", start = 0.1, min = POSITIVE, description = "Robust margin eta2 (eq. 32)")]
+    #[var(name = "eta1", start = 0.1, min = POSITIVE, variability = "tunable", description = "Robust margin eta1 (eq. 32)")]
+    #[var(name = "eta2", start = 0.1, min = POSITIVE, variability = "tunable", description = "Robust margin eta2 (eq. 32)")]
     pub eta: [f64; 2],
     #[var(name = "varsigma1", start = 0.001, min = POSITIVE, description = "Adaptation gain varsigma1 (eq. 33)")]
     #[var(name = "varsigma2", start = 0.001, min = POSITIVE, description = "Adaptation gain varsigma2 (eq. 33)")]
@@ -198,6 +206,7 @@ pub struct ControllerParams {
     #[var(
         start = 0.0,
         min = 0.0,
+        variability = "tunable",
         description = "Half-width of a linear zone replacing |s|^rho near 0 (not in the paper; 0 = off)"
     )]
     pub s0: f64,

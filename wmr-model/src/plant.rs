@@ -10,20 +10,21 @@ use crate::params::{ParamError, RobotParams, check};
 use crate::sign;
 
 /// Coefficients of the lumped uncertainty of section V:
-/// f_i = c_v vel_i + c_c sign(vel_i) + A_d sin(w_d t), vel = (v, omega).
+/// f_i = c_v vel_i + c_c sign(vel_i) + A_d sin(w_d t), vel = (v, omega). Tunable in the plant
+/// (a bench changes the friction and the disturbance during a run).
 #[derive(Debug, Clone, Copy, PartialEq, Declared)]
 pub struct Uncertainty {
     /// Uncertainty f_i = c_v vel_i + c_c sign(vel_i) + A_d sin(w_d t): viscous coefficient (section V)
-    #[var(start = 0.8)]
+    #[var(start = 0.8, variability = "tunable")]
     pub c_v: f64,
     /// Uncertainty: Coulomb coefficient (section V)
-    #[var(start = 0.5)]
+    #[var(start = 0.5, variability = "tunable")]
     pub c_c: f64,
     /// Uncertainty: disturbance amplitude (section V)
-    #[var(name = "A_d", start = 3.0)]
+    #[var(name = "A_d", start = 3.0, variability = "tunable")]
     pub a_d: f64,
     /// Uncertainty: disturbance frequency (section V)
-    #[var(unit = "rad/s", start = 0.01)]
+    #[var(unit = "rad/s", start = 0.01, variability = "tunable")]
     pub w_d: f64,
 }
 
@@ -44,10 +45,12 @@ impl Uncertainty {
 }
 
 /// Plant parameters: the robot, the initial state, the uncertainty and the integrator's
-/// largest internal step (section V: initial state [0.1, 0.2, 0, 0, 0]).
+/// largest internal step (section V: initial state [0.1, 0.2, 0, 0, 0]). Tunable, for a bench
+/// that changes them during a run ([`Plant::retune`]): the payload (`m`, `I`), the
+/// uncertainty, the push, and the drives' limit.
 #[derive(Debug, Clone, Copy, PartialEq, Declared)]
 pub struct PlantParams {
-    #[var(flatten)]
+    #[var(flatten, tunable = ["m", "I"])]
     pub robot: RobotParams,
     #[var(name = "x0", unit = "m", start = 0.1, description = "Initial x")]
     #[var(name = "y0", unit = "m", start = 0.2, description = "Initial y")]
@@ -65,11 +68,27 @@ pub struct PlantParams {
     #[var(unit = "s", start = 2.5e-4, min = crate::params::POSITIVE)]
     pub internal_step: f64,
     /// Clip the actuator voltages to [-u_max, u_max] before they drive the motors (not in the paper)
-    #[var(start = false)]
+    #[var(start = false, variability = "tunable")]
     pub saturate: bool,
     /// Voltage limit of the drives, used when saturate is true
-    #[var(unit = "V", start = 24.0, min = crate::params::POSITIVE)]
+    #[var(unit = "V", start = 24.0, min = crate::params::POSITIVE, variability = "tunable")]
     pub u_max: f64,
+    /// The push, declared by the FMU after its other variables (so that the value references
+    /// of earlier releases stay as they were) and copied in here.
+    #[var(skip)]
+    pub push: Push,
+}
+
+/// A push on the robot (not in the paper): accelerations added to f1, f2 of eq. (4), zero by
+/// default; a bench sets them during a run for a disturbance pulse.
+#[derive(Debug, Clone, Copy, PartialEq, Declared)]
+pub struct Push {
+    /// A push along the heading: an acceleration added to f1 of eq. (4) (not in the paper; 0 = none)
+    #[var(unit = "m/s2", start = 0.0, variability = "tunable")]
+    pub push_v: f64,
+    /// A turning push: an angular acceleration added to f2 of eq. (4) (not in the paper; 0 = none)
+    #[var(unit = "rad/s2", start = 0.0, variability = "tunable")]
+    pub push_omega: f64,
 }
 
 impl PlantParams {
@@ -81,6 +100,9 @@ impl PlantParams {
         check::finite(n.uncertainty.c_c, u.c_c)?;
         check::finite(n.uncertainty.a_d, u.a_d)?;
         check::finite(n.uncertainty.w_d, u.w_d)?;
+        let push = Push::NAMES;
+        check::finite(push.push_v, self.push.push_v)?;
+        check::finite(push.push_omega, self.push.push_omega)?;
         for (name, v) in n.initial.into_iter().zip(self.initial) {
             check::finite(name, v)?;
         }
@@ -128,7 +150,18 @@ impl Plant {
         &self.params
     }
 
-    /// Eq. (4) with U1 = u1 + u2, U2 = u1 - u2 and f of section V.
+    /// The parameters `params` from now on, the state kept: validated as [`Plant::new`] does,
+    /// the coefficients of eq. (4) recomputed (a payload changes m and I). On an error nothing
+    /// changes.
+    pub fn retune(&mut self, params: PlantParams) -> Result<(), ParamError> {
+        params.validate()?;
+        let c = params.robot.coefficients();
+        (self.a11, self.a12, self.a21, self.a22) = (c.a11, c.a12, c.a21, c.a22);
+        self.params = params;
+        Ok(())
+    }
+
+    /// Eq. (4) with U1 = u1 + u2, U2 = u1 - u2, f of section V and the push added to f.
     pub fn derivative(&self, t: f64, s: &State, u: [f64; 2]) -> State {
         let (phi, v, w) = (s[2], s[3], s[4]);
         let d = self.params.robot.d;
@@ -140,8 +173,8 @@ impl Plant {
             v * cos - w * d * sin,
             v * sin + w * d * cos,
             w,
-            f.f(t, v) + self.a11 * big_u1 - self.a12 * v,
-            f.f(t, w) + self.a21 * big_u2 - self.a22 * w,
+            f.f(t, v) + self.params.push.push_v + self.a11 * big_u1 - self.a12 * v,
+            f.f(t, w) + self.params.push.push_omega + self.a21 * big_u2 - self.a22 * w,
         )
     }
 

@@ -18,22 +18,22 @@ use crate::params::{ParamError, check};
 #[derive(Debug, Clone, Copy, PartialEq, Declared)]
 pub struct SensorParams {
     /// Standard deviation of the white Gaussian noise on x and y
-    #[var(unit = "m", start = 0.0, min = 0.0)]
+    #[var(unit = "m", start = 0.0, min = 0.0, variability = "tunable")]
     pub sigma_xy: f64,
     /// Standard deviation of the white Gaussian noise on phi
-    #[var(unit = "rad", start = 0.0, min = 0.0)]
+    #[var(unit = "rad", start = 0.0, min = 0.0, variability = "tunable")]
     pub sigma_phi: f64,
     /// Resolution of x and y (0 = none): the sample is rounded to a multiple of it
-    #[var(unit = "m", start = 0.0, min = 0.0)]
+    #[var(unit = "m", start = 0.0, min = 0.0, variability = "tunable")]
     pub quantum_xy: f64,
     /// Resolution of phi (0 = none)
-    #[var(unit = "rad", start = 0.0, min = 0.0)]
+    #[var(unit = "rad", start = 0.0, min = 0.0, variability = "tunable")]
     pub quantum_phi: f64,
     /// Transport delay, realised in whole communication steps
-    #[var(unit = "s", start = 0.0, min = 0.0, max = 1.0)]
+    #[var(unit = "s", start = 0.0, min = 0.0, max = 1.0, variability = "tunable")]
     pub delay: f64,
     /// Probability that a sample is lost (the previous one is held)
-    #[var(start = 0.0, min = 0.0, max = 1.0)]
+    #[var(start = 0.0, min = 0.0, max = 1.0, variability = "tunable")]
     pub dropout: f64,
     /// Seed of the noise and loss sequence
     #[var(start = 1, min = 0)]
@@ -156,6 +156,9 @@ impl Sensor {
                 p.sigma_xy * normal(r),
                 p.sigma_phi * normal(r),
             ];
+        } else {
+            // No noise drawn: none kept from a point before the noise was switched off.
+            self.noise = [0.0; 3];
         }
         self.lost = p.dropout > 0.0 && uniform(&mut self.rng) < p.dropout;
     }
@@ -217,6 +220,26 @@ impl Sensor {
 
     pub fn params(&self) -> &SensorParams {
         &self.p
+    }
+
+    /// The parameters `p` from now on, validated as [`Sensor::new`] does: the resolution and
+    /// the delay on the present point's output already, the noise and the loss from the next
+    /// point (the present point's were drawn when it began). The seed stays the one the
+    /// sensor was built with. A delay switched on starts an empty delay line (its room taken
+    /// here, not in a step); switched off, the line is emptied. On an error nothing changes.
+    pub fn retune(&mut self, p: SensorParams) -> Result<(), ParamError> {
+        p.validate()?;
+        if (p.delay > 0.0) != (self.p.delay > 0.0) {
+            if p.delay > 0.0 && self.line.len() < DELAY_SAMPLES {
+                self.line.resize(DELAY_SAMPLES, (self.t, self.previous));
+            }
+            (self.head, self.len) = (0, 0);
+        }
+        self.p = SensorParams {
+            seed: self.p.seed,
+            ..p
+        };
+        Ok(())
     }
 
     /// Every field of the dynamic state in one order, the delay line oldest first: FMU states
