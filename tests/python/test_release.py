@@ -77,7 +77,7 @@ def test_the_bundle_holds_every_fmu_of_both_versions_valid(dist, tmp_path):
         listed = z.namelist()
     root = tmp_path / bundle.name.removesuffix(".zip")
     for name in ("README.md", "interface.md", "LICENSE-MIT", "LICENSE-APACHE", "CHANGELOG.md",
-                 "ssp/wmr_closed_loop.ssp", "osp/OspSystemStructure.xml"):
+                 "ssp/wmr_closed_loop.ssp", "osp/OspSystemStructure.xml", "scenarios/payload.json"):
         assert (root / name).is_file(), name
     for fmi in ("fmi2", "fmi3"):
         for fmu in FMUS:

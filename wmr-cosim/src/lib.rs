@@ -18,6 +18,7 @@ pub mod model_exchange;
 mod output;
 pub mod pacing;
 pub mod plan;
+pub mod scenario;
 pub mod ssp;
 mod trace;
 
@@ -229,6 +230,8 @@ pub struct Session {
     pub read: Vec<Vec<String>>,
     /// The last communication point the session reached (set by [`Session::record`]).
     pub time: f64,
+    /// The scenario [`Session::record`] plays, if any ([`Session::play`]).
+    pub scenario: Option<scenario::Player>,
 }
 
 impl Session {
@@ -261,6 +264,7 @@ impl Session {
             wiring,
             read,
             time: system.experiment.start,
+            scenario: None,
         })
     }
 
@@ -355,9 +359,31 @@ impl Session {
             if k + 1 == times.len() {
                 break;
             }
+            if let Some(p) = self.scenario.as_mut() {
+                p.at(t, &mut self.members, &self.wiring)?;
+            }
             self.step(t, step)?;
         }
         Ok(rec.trace(system, &self.read, times.to_vec()))
+    }
+
+    /// From now on, [`Session::record`] plays `scenario` (checked against `system`, its FMUs and
+    /// the run's `bindings`) at its points.
+    pub fn play(
+        &mut self,
+        scenario: &scenario::Scenario,
+        system: &System,
+        fmus: &[Fmu],
+        bindings: &[Binding],
+    ) -> Result<(), UsageError> {
+        self.scenario = Some(scenario::Player::new(
+            scenario,
+            system,
+            fmus,
+            bindings,
+            &self.wiring,
+        )?);
+        Ok(())
     }
 
     /// fmi2Terminate of every member (they are freed when the session is dropped).
@@ -415,7 +441,7 @@ pub fn run_paced(
         scheduled: false,
         scheme,
     };
-    run_as(system, fmus, (stop, step), run, (set, sets), pacer)
+    run_as(system, fmus, (stop, step), run, (set, sets, None), pacer)
 }
 
 /// How a run's instances are driven: stepped with the exchange of `scheme`, or (`scheduled`)
@@ -426,18 +452,22 @@ pub struct Tasks {
     pub scheme: Scheme,
 }
 
-/// [`run_paced`] with the instances of `run`; `--interface se` is `scheduled`. A scheduled run
-/// needs an FMU with Scheduled Execution and the Gauss-Seidel order, in which a task's inputs
-/// at a point are set before its partition is activated and read.
+/// [`run_paced`] with the instances of `run`, playing `scenario` if one is given (checked
+/// whole before the run starts); `--interface se` is `scheduled`. A scheduled run needs an FMU
+/// with Scheduled Execution and the Gauss-Seidel order, in which a task's inputs at a point are
+/// set before its partition is activated and read.
 pub fn run_as(
     system: &System,
     fmus: &[Fmu],
     (stop, step): (f64, f64),
     run: Tasks,
-    (set, sets): (&str, &[String]),
+    (set, sets, scenario): (&str, &[String], Option<&scenario::Scenario>),
     mut pacer: Option<pacing::Pacer>,
 ) -> Result<(Trace, Option<pacing::Pacer>), UsageError> {
     let (bindings, times) = prepare(system, stop, step, set, sets)?;
+    if let Some(sc) = scenario {
+        sc.check(system, fmus, &bindings)?;
+    }
     if run.scheduled {
         if run.scheme != Scheme::GaussSeidel {
             return Err(UsageError(
@@ -453,6 +483,9 @@ pub fn run_as(
     }
     let mut s = Session::new_for(system, fmus, Read::All, run.scheduled.then_some(step))?;
     s.initialize(system, fmus, &bindings, times.last().copied())?;
+    if let Some(sc) = scenario {
+        s.play(sc, system, fmus, &bindings)?;
+    }
     let trace = s.record(system, &times, step, run.scheme, pacer.as_mut())?;
     s.terminate();
     Ok((trace, pacer))

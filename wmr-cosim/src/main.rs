@@ -7,7 +7,7 @@
 //!                                            [--ssp target/fmu/wmr_closed_loop.ssp [--parameter-set ism]]
 //!                                            [--scheme gauss-seidel|jacobi|jacobi-reread]
 //!                                            [--realtime [--speed X] [--progress]]
-//!                                            [--interface cs|me|se]
+//!                                            [--interface cs|me|se] [--scenario FILE]
 //!     wmr-cosim --batch [--system FILE | --ssp FILE] [--fmu-dir DIR]
 //!     wmr-cosim --plan [the options of a run]
 //!     wmr-cosim --describe [--system FILE | --ssp FILE]
@@ -20,6 +20,8 @@
 //! at once do); `jacobi-reread` then reads every output again. `--realtime` paces the
 //! communication points to wall-clock deadlines (`--speed` times real time) and reports the
 //! deadline misses and the lateness at the end (and every second with `--progress`).
+//! `--scenario FILE` plays a scenario file in the OSP/libcosim format at the communication
+//! points (see `scenario/`), checked whole before the run, and writes DIR/scenario.json.
 //!
 //! `--interface me` runs the system as one continuous-time model through every FMU's Model
 //! Exchange interface, integrated by RK4 at the fixed step `--step` (see `model_exchange.rs`);
@@ -58,6 +60,7 @@ struct Args {
     fmu_dir: PathBuf,
     system: Option<PathBuf>,
     ssp: Option<PathBuf>,
+    scenario: Option<PathBuf>,
     scheme: Scheme,
     realtime: bool,
     speed: f64,
@@ -86,6 +89,7 @@ fn parse() -> Result<Args, UsageError> {
         fmu_dir: PathBuf::from("target/fmu"),
         system: None,
         ssp: None,
+        scenario: None,
         scheme: Scheme::GaussSeidel,
         realtime: false,
         speed: 1.0,
@@ -122,7 +126,7 @@ fn parse() -> Result<Args, UsageError> {
         }
         if flag == "-h" || flag == "--help" {
             println!(
-                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi|jacobi-reread] [--realtime [--speed X] [--progress]] [--interface cs|me|se]\n       wmr-cosim --batch [--system FILE.toml | --ssp FILE.ssp] [--fmu-dir DIR]   (run requests as JSON lines on stdin)\n       wmr-cosim --plan [the options of a run]   (the run resolved as JSON, for the fmpy master)\n       wmr-cosim --describe [--system FILE.toml | --ssp FILE.ssp]   (the system as JSON)\n       wmr-cosim --metrics [--errors] [--against CONFIG] [--out DIR] < SIGNALS   (a run made elsewhere measured)\n       wmr-cosim --claims   (what section V reports, per configuration)"
+                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi|jacobi-reread] [--realtime [--speed X] [--progress]] [--interface cs|me|se] [--scenario FILE.json|FILE.yml]\n       wmr-cosim --batch [--system FILE.toml | --ssp FILE.ssp] [--fmu-dir DIR]   (run requests as JSON lines on stdin)\n       wmr-cosim --plan [the options of a run]   (the run resolved as JSON, for the fmpy master)\n       wmr-cosim --describe [--system FILE.toml | --ssp FILE.ssp]   (the system as JSON)\n       wmr-cosim --metrics [--errors] [--against CONFIG] [--out DIR] < SIGNALS   (a run made elsewhere measured)\n       wmr-cosim --claims   (what section V reports, per configuration)"
             );
             std::process::exit(0);
         }
@@ -150,6 +154,7 @@ fn parse() -> Result<Args, UsageError> {
                 a.fmu_dir_given = true;
             }
             "--system" => a.system = Some(value()?.into()),
+            "--scenario" => a.scenario = Some(value()?.into()),
             "--scheme" => {
                 a.scheme = value()?.parse().map_err(UsageError)?;
                 a.scheme_given = true;
@@ -249,6 +254,22 @@ fn main_() -> Result<(), UsageError> {
             )));
         }
     }
+    let scenario = match &a.scenario {
+        Some(path) => {
+            let other = [
+                (a.plan, "--plan"),
+                (a.batch, "--batch"),
+                (a.model_exchange, "--interface me"),
+            ];
+            if let Some((_, flag)) = other.iter().find(|(on, _)| *on) {
+                return Err(UsageError(format!(
+                    "--scenario plays at the communication points of one co-simulation run; not with {flag}"
+                )));
+            }
+            Some(wmr_cosim::scenario::Scenario::load(path, system, &fmus)?)
+        }
+        None => None,
+    };
     if a.model_exchange {
         let other = [
             (a.plan, "--plan"),
@@ -265,7 +286,7 @@ fn main_() -> Result<(), UsageError> {
         let trace =
             wmr_cosim::model_exchange::run(system, &fmus, a.stop, a.step, &a.config, &a.sets)?;
         let wall = started.elapsed().as_secs_f64();
-        return report(&trace, &a, None, wall);
+        return report(&trace, &a, None, wall).map(|_| ());
     }
     if a.plan {
         let p = wmr_cosim::plan::plan(system, &fmus, a.stop, a.step, a.scheme, &a.config, &a.sets)?;
@@ -292,11 +313,37 @@ fn main_() -> Result<(), UsageError> {
         &fmus,
         (a.stop, a.step),
         run,
-        (&a.config, &a.sets),
+        (&a.config, &a.sets, scenario.as_ref()),
         pacer,
     )?;
     let wall = started.elapsed().as_secs_f64();
-    report(&trace, &a, pacer.as_ref(), wall)
+    let measured = report(&trace, &a, pacer.as_ref(), wall)?;
+    if let Some(sc) = &scenario {
+        let r = wmr_cosim::scenario::report(sc, &trace, &measured)?;
+        let path = a.out.join("scenario.json");
+        std::fs::write(&path, serde_json::to_string_pretty(&r).unwrap() + "\n")
+            .map_err(|e| UsageError(format!("{}: {e}", path.display())))?;
+        for e in r["events"].as_array().into_iter().flatten() {
+            eprintln!(
+                "scenario: from t = {} s ({}): max |e_i| {:.3e}, {}, peak |u| {:.2} V",
+                e["time"],
+                e["actions"]
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|x| x.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                e["peak_e"].as_f64().unwrap_or(f64::NAN),
+                match e["back_in_bound_after"].as_f64() {
+                    Some(s) => format!("back within {} after {s:.3} s", r["e_bound"]),
+                    None => format!("still outside {} at t = {} s", r["e_bound"], e["until"]),
+                },
+                e["peak_u"].as_f64().unwrap_or(f64::NAN),
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Writes the run to `--out` and prints its metrics and the wall time (and the pacer's summary).
@@ -305,9 +352,12 @@ fn report(
     a: &Args,
     pacer: Option<&wmr_cosim::pacing::Pacer>,
     wall: f64,
-) -> Result<(), UsageError> {
-    let m = write_run(trace, &a.out, a.against.as_deref())?.metrics;
-    println!("{}", serde_json::to_string_pretty(&m).unwrap());
+) -> Result<wmr_cosim::Measured, UsageError> {
+    let measured = write_run(trace, &a.out, a.against.as_deref())?;
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&measured.metrics).unwrap()
+    );
     let simulated = trace.t.last().copied().unwrap_or(0.0);
     if let Some(p) = pacer {
         eprintln!("{}", p.summary(simulated - trace.t[0]));
@@ -316,7 +366,7 @@ fn report(
         "simulated {simulated} s in {wall:.4} s of wall time: {:.0} x real time",
         simulated / wall
     );
-    Ok(())
+    Ok(measured)
 }
 
 fn main() -> ExitCode {

@@ -28,6 +28,7 @@ pub mod ode;
 pub mod params;
 pub mod plant;
 pub mod prefilter;
+pub mod recovery;
 pub mod reference;
 pub mod sensor;
 #[cfg(test)]

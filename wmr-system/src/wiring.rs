@@ -258,6 +258,15 @@ impl Wiring {
     pub fn outputs(&self, i: usize) -> &[f64] {
         &self.values[i]
     }
+
+    /// Where the input `vr` of component `i` comes from: (component, index among its outputs),
+    /// or `None` for an input no connection feeds.
+    pub fn source(&self, i: usize, vr: u32) -> Option<(usize, usize)> {
+        [&self.early[i], &self.late[i]].into_iter().find_map(|g| {
+            let j = g.vrs.iter().position(|&v| v == vr)?;
+            Some(g.sources[j])
+        })
+    }
 }
 
 #[cfg(test)]

@@ -22,14 +22,15 @@ _OUTPUT = 2
 
 
 def libcosim_run(fmu_dir: str, system: str = "wmr_closed_loop", source: str = "ssp", parameter_set: str | None = None,
-                 values: dict | None = None, h: float = 1e-3, stop: float = 20.0):
+                 values: dict | None = None, h: float = 1e-3, stop: float = 20.0, scenario: str | None = None):
     """Runs `system` in libcosim from `<fmu_dir>/<system>.ssp` (source "ssp") or its OSP system
     structure (source "osp": `<fmu_dir>/osp/` of the closed loop, `osp_trajectory/` of the
     trajectory loop, at its base step, with its first parameter set), with the values of its parameter set
     `parameter_set` (as `wmr-cosim --describe` gives them) and then `values`
     ({"component.NAME": value}) as initial values; returns a master.Result of every Real output
     of every component at the communication points after the start, named as the masters name
-    them (the system's signal prefixes), asserting every value finite."""
+    them (the system's signal prefixes), asserting every value finite. With `scenario` (a
+    scenario file's path), libcosim's scenario manager plays it from the start."""
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
@@ -58,6 +59,12 @@ def libcosim_run(fmu_dir: str, system: str = "wmr_closed_loop", source: str = "s
         assert set_initial(i, v.reference, value), key
     obs = CosimObserver.create_last_value()
     ex.add_observer(obs)
+    if scenario is not None:
+        from libcosimpy.CosimManipulator import CosimManipulator
+
+        manager = CosimManipulator.create_scenario_manager()
+        assert ex.add_manipulator(manager)
+        assert ex.load_scenario(manager, os.path.abspath(scenario)), scenario
     recorded = []  # (slave, value references, signal names)
     for c in described.components:
         i = index[c.name]
