@@ -109,8 +109,15 @@ fn steps_after_a_change(id: &str, inputs: &[&str], changes: &[(&str, f64)]) -> u
     counted
 }
 
+/// An FMU, the inputs its steps set, and the tunable values set between two steps.
+type Change = (
+    &'static str,
+    &'static [&'static str],
+    &'static [(&'static str, f64)],
+);
+
 fn main() {
-    let changes: [(&str, &[&str], &[(&str, f64)]); 3] = [
+    let changes: [Change; 3] = [
         (
             "wmr_sensor",
             &["x", "y", "phi"],
