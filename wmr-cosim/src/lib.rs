@@ -10,6 +10,7 @@
 use std::path::Path;
 
 pub mod batch;
+pub mod console;
 pub mod describe;
 mod fmi3;
 mod fmu_log;

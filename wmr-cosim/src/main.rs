@@ -8,6 +8,7 @@
 //!                                            [--scheme gauss-seidel|jacobi|jacobi-reread]
 //!                                            [--realtime [--speed X] [--progress]]
 //!                                            [--interface cs|me|se] [--scenario FILE]
+//!     wmr-cosim --serve [ADDR] [--fmu-dir DIR] [--out DIR]
 //!     wmr-cosim --batch [--system FILE | --ssp FILE] [--fmu-dir DIR]
 //!     wmr-cosim --plan [the options of a run]
 //!     wmr-cosim --describe [--system FILE | --ssp FILE]
@@ -31,6 +32,10 @@
 //! partition activated at each communication point after its inputs are set, Gauss-Seidel; the
 //! other FMUs step as in Co-Simulation. Its FMUs come from `<fmu-dir>/fmi3` (the FMI 3.0
 //! builds) unless `--fmu-dir` is given.
+//!
+//! `--serve [ADDR]` serves the bench console on ADDR (127.0.0.1:8337 by default; see
+//! `console/`): the systems of systems/, the scenarios of scenarios/, the page of web/, each
+//! run written to `--out` (results/console by default)/<run id>.
 //!
 //! `--batch` answers run requests (JSON lines on standard input) over one set of instances,
 //! reset between runs: the engine of `python -m wmrharness sweep` (see `batch.rs`). `--plan`
@@ -61,6 +66,8 @@ struct Args {
     system: Option<PathBuf>,
     ssp: Option<PathBuf>,
     scenario: Option<PathBuf>,
+    /// `--serve [ADDR]`: the console's address.
+    serve: Option<String>,
     scheme: Scheme,
     realtime: bool,
     speed: f64,
@@ -90,6 +97,7 @@ fn parse() -> Result<Args, UsageError> {
         system: None,
         ssp: None,
         scenario: None,
+        serve: None,
         scheme: Scheme::GaussSeidel,
         realtime: false,
         speed: 1.0,
@@ -107,8 +115,16 @@ fn parse() -> Result<Args, UsageError> {
         fmu_dir_given: false,
         scheme_given: false,
     };
-    let mut it = std::env::args().skip(1);
+    let mut it = std::env::args().skip(1).peekable();
     while let Some(flag) = it.next() {
+        if flag == "--serve" {
+            // The address is optional: loopback by default.
+            a.serve = Some(match it.peek() {
+                Some(v) if !v.starts_with("--") => it.next().unwrap_or_default(),
+                _ => "127.0.0.1:8337".into(),
+            });
+            continue;
+        }
         let switch = match flag.as_str() {
             "--realtime" => Some(&mut a.realtime),
             "--progress" => Some(&mut a.progress),
@@ -126,7 +142,7 @@ fn parse() -> Result<Args, UsageError> {
         }
         if flag == "-h" || flag == "--help" {
             println!(
-                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi|jacobi-reread] [--realtime [--speed X] [--progress]] [--interface cs|me|se] [--scenario FILE.json|FILE.yml]\n       wmr-cosim --batch [--system FILE.toml | --ssp FILE.ssp] [--fmu-dir DIR]   (run requests as JSON lines on stdin)\n       wmr-cosim --plan [the options of a run]   (the run resolved as JSON, for the fmpy master)\n       wmr-cosim --describe [--system FILE.toml | --ssp FILE.ssp]   (the system as JSON)\n       wmr-cosim --metrics [--errors] [--against CONFIG] [--out DIR] < SIGNALS   (a run made elsewhere measured)\n       wmr-cosim --claims   (what section V reports, per configuration)"
+                "usage: wmr-cosim [--stop S] [--step H] [--config PARAMETER_SET] [--set COMPONENT.NAME=VALUE]... [--out DIR] [--fmu-dir DIR] [--system FILE.toml | --ssp FILE.ssp [--parameter-set NAME]] [--scheme gauss-seidel|jacobi|jacobi-reread] [--realtime [--speed X] [--progress]] [--interface cs|me|se] [--scenario FILE.json|FILE.yml]\n       wmr-cosim --serve [ADDR] [--fmu-dir DIR] [--out DIR]   (the bench console, loopback 127.0.0.1:8337 by default)\n       wmr-cosim --batch [--system FILE.toml | --ssp FILE.ssp] [--fmu-dir DIR]   (run requests as JSON lines on stdin)\n       wmr-cosim --plan [the options of a run]   (the run resolved as JSON, for the fmpy master)\n       wmr-cosim --describe [--system FILE.toml | --ssp FILE.ssp]   (the system as JSON)\n       wmr-cosim --metrics [--errors] [--against CONFIG] [--out DIR] < SIGNALS   (a run made elsewhere measured)\n       wmr-cosim --claims   (what section V reports, per configuration)"
             );
             std::process::exit(0);
         }
@@ -215,6 +231,25 @@ fn main_() -> Result<(), UsageError> {
     }
     if a.metrics {
         return measure_stdin(&a);
+    }
+    if let Some(addr) = &a.serve {
+        let addr: std::net::SocketAddr = addr.parse().map_err(|_| {
+            UsageError(format!(
+                "--serve {addr:?}: an address and port such as 127.0.0.1:8337"
+            ))
+        })?;
+        let roots = wmr_cosim::console::Roots {
+            systems: PathBuf::from("systems"),
+            scenarios: PathBuf::from("scenarios"),
+            fmu_dir: a.fmu_dir.clone(),
+            web: PathBuf::from("web"),
+            out: if a.out_given {
+                a.out.clone()
+            } else {
+                PathBuf::from("results/console")
+            },
+        };
+        return wmr_cosim::console::serve(addr, roots);
     }
     let loaded;
     let from_ssp;

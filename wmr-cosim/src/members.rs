@@ -61,6 +61,8 @@ pub trait Calls {
     fn enter_initialization(&mut self) -> Result<Fmi2Res, Fmi2Error>;
     fn exit_initialization(&mut self) -> Result<Fmi2Res, Fmi2Error>;
     fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<Fmi2Res, Fmi2Error>;
+    /// One Boolean variable's value (the console shows the plant's `saturated` flag).
+    fn get_boolean(&mut self, vr: u32) -> Result<bool, Fmi2Error>;
     fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Res, Fmi2Error>;
     /// A Co-Simulation step; `None` for an instance without one (Model Exchange).
     fn step(&mut self, t: f64, h: f64) -> Option<Result<Fmi2Res, Fmi2Error>>;
@@ -98,6 +100,10 @@ impl<I: Common + Stepping> Calls for I {
     }
     fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<Fmi2Res, Fmi2Error> {
         self.get_real(vrs, out)
+    }
+    fn get_boolean(&mut self, vr: u32) -> Result<bool, Fmi2Error> {
+        let mut v = [0];
+        Common::get_boolean(self, &[vr], &mut v).map(|_| v[0] != 0)
     }
     fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Res, Fmi2Error> {
         self.set_real(vrs, values)
@@ -160,6 +166,12 @@ impl Calls for Cs {
         match self {
             Cs::V2(i) => i.get_reals(vrs, out),
             Cs::V3(i) => i.get_real(vrs, out),
+        }
+    }
+    fn get_boolean(&mut self, vr: u32) -> Result<bool, Fmi2Error> {
+        match self {
+            Cs::V2(i) => Calls::get_boolean(i, vr),
+            Cs::V3(i) => i.get_boolean(vr),
         }
     }
     fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Res, Fmi2Error> {

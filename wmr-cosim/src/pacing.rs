@@ -147,6 +147,13 @@ impl<C: Clock> Pacer<C> {
         }
     }
 
+    /// The run was paused for `d` of the pacer's clock: every later deadline moves by it, so a
+    /// pause costs no deadline.
+    pub fn paused_for(&mut self, d: Duration) {
+        self.start += d;
+        self.last_report += d;
+    }
+
     /// The deadline misses so far.
     pub fn misses(&self) -> usize {
         self.misses

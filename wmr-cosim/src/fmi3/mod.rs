@@ -37,6 +37,7 @@ type Free = unsafe extern "C" fn(Instance3);
 type EnterInit = unsafe extern "C" fn(Instance3, bool, f64, f64, bool, f64) -> c_int;
 type Plain = unsafe extern "C" fn(Instance3) -> c_int;
 type GetF64 = unsafe extern "C" fn(Instance3, *const u32, usize, *mut f64, usize) -> c_int;
+type GetBool = unsafe extern "C" fn(Instance3, *const u32, usize, *mut bool, usize) -> c_int;
 type Set<T> = unsafe extern "C" fn(Instance3, *const u32, usize, *const T, usize) -> c_int;
 type InstantiateScheduled = unsafe extern "C" fn(
     *const c_char,
@@ -74,6 +75,7 @@ struct Api {
     terminate: Plain,
     reset: Plain,
     get_f64: GetF64,
+    get_bool: GetBool,
     set_f64: Set<f64>,
     set_i32: Set<i32>,
     set_bool: Set<bool>,
@@ -281,6 +283,7 @@ impl Api {
                 terminate: f!("fmi3Terminate"),
                 reset: f!("fmi3Reset"),
                 get_f64: f!("fmi3GetFloat64"),
+                get_bool: f!("fmi3GetBoolean"),
                 set_f64: f!("fmi3SetFloat64"),
                 set_i32: f!("fmi3SetInt32"),
                 set_bool: f!("fmi3SetBoolean"),
@@ -454,6 +457,13 @@ impl Instance {
         self.activate_due()?;
         let n = vrs.len().min(out.len());
         result(unsafe { (self.api.get_f64)(self.raw, vrs.as_ptr(), n, out.as_mut_ptr(), n) })
+    }
+    /// fmi3GetBoolean of one variable; a scheduled task's partition is activated first if its
+    /// tick is due.
+    pub fn get_boolean(&mut self, vr: u32) -> Result<bool, Fmi2Error> {
+        self.activate_due()?;
+        let mut v = false;
+        result(unsafe { (self.api.get_bool)(self.raw, &vr, 1, &mut v, 1) }).map(|_| v)
     }
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Res, Fmi2Error> {
         let n = vrs.len().min(values.len());

@@ -27,7 +27,7 @@ use std::path::Path;
 use wmr_system::{Binding, System};
 
 use crate::{Fmu, Session, UsageError, Value};
-pub use player::{Player, report};
+pub use player::{Player, original, report};
 
 /// One scenario file, checked against a system and its FMUs.
 #[derive(Debug, Clone)]
@@ -205,5 +205,61 @@ impl Scenario {
         }
         s.terminate();
         Ok(())
+    }
+
+    /// One action given outside a file (the console's page): `action` is an event's object
+    /// without its time (`model`, `variable`, `action`, `value`), checked as a file's event is
+    /// (the FMU's own rules by [`Scenario::check`]).
+    pub fn action(
+        action: &serde_json::Value,
+        system: &System,
+        fmus: &[Fmu],
+    ) -> Result<Event, UsageError> {
+        let mut object = action.clone();
+        if let Some(map) = object.as_object_mut() {
+            map.insert("time".into(), 0.0.into());
+        }
+        let raw: file::RawEvent =
+            serde_json::from_value(object).map_err(|e| UsageError(format!("the action: {e}")))?;
+        let defaults = file::RawDefaults::default();
+        file::resolve(&raw, 1, &defaults, f64::INFINITY, system, fmus)
+            .map_err(|m| UsageError(format!("the action: {m}")))
+    }
+
+    /// The scenario as a file of the format (JSON), which plays it again.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "description": self.description,
+            "events": self.events.iter().map(Event::to_json).collect::<Vec<_>>(),
+            "end": self.end,
+        })
+    }
+}
+
+impl Event {
+    /// The event as an entry of a file's `events`.
+    pub fn to_json(&self) -> serde_json::Value {
+        let (model, variable) = self.name.split_once('.').unwrap_or((&self.name, ""));
+        let mut e = serde_json::json!({ "time": self.time, "model": model, "variable": variable });
+        let value = |v: Num| match v {
+            Num::Real(x) => serde_json::json!(x),
+            Num::Integer(i) => serde_json::json!(i),
+            Num::Boolean(b) => serde_json::json!(b),
+        };
+        let (action, v) = match self.action {
+            Action::Override(v) => ("override", Some(v)),
+            Action::Bias(v) => ("bias", Some(v)),
+            Action::Reset => ("reset", None),
+        };
+        e["action"] = action.into();
+        if let Some(v) = v {
+            e["value"] = value(v);
+        }
+        e
+    }
+
+    /// "plant.m override 40", as messages say it.
+    pub fn text(&self) -> String {
+        format!("{} {}", self.name, self.action.text())
     }
 }

@@ -40,26 +40,9 @@ impl Player {
     ) -> Result<Player, UsageError> {
         let mut originals = BTreeMap::new();
         for e in &scenario.events {
-            if wiring.source(e.component, e.vr).is_some() {
-                continue;
+            if wiring.source(e.component, e.vr).is_none() {
+                originals.insert((e.component, e.vr), original(e, system, fmus, bindings)?);
             }
-            let (_, var) = fmus[e.component]
-                .md
-                .variable(e.name.split_once('.').map_or("", |(_, v)| v))
-                .expect("resolved");
-            let mut original = start_value(var);
-            for b in bindings.iter().filter(|b| b.component == e.component) {
-                let (_, vr, value) = crate::resolve(system, fmus, b)?;
-                if vr == e.vr {
-                    original = match value {
-                        Value::Real(x) => Num::Real(x),
-                        Value::Integer(i) => Num::Integer(i),
-                        Value::Boolean(b) => Num::Boolean(b),
-                        Value::String(_) => original,
-                    };
-                }
-            }
-            originals.insert((e.component, e.vr), original);
         }
         Ok(Player {
             events: scenario.events.clone(),
@@ -110,6 +93,36 @@ impl Player {
         Ok(())
     }
 
+    /// An event from outside the scenario (the console's page) acts at the point `t`, after
+    /// the scenario's own events there ([`Player::at`] first), as if the scenario had it at
+    /// `t`: it joins the events with that time (which the returned copy carries). `original`
+    /// is its variable's value before any modification ([`original`]).
+    pub fn act_live<I: Calls>(
+        &mut self,
+        t: f64,
+        mut e: Event,
+        original: Num,
+        members: &mut [Member<I>],
+        wiring: &Wiring,
+    ) -> Result<Event, UsageError> {
+        if self.done {
+            return Err(UsageError(format!(
+                "{}: the scenario ended at {} s; nothing acts after its end",
+                e.name, self.end
+            )));
+        }
+        e.time = t - self.start;
+        if wiring.source(e.component, e.vr).is_none() {
+            self.originals
+                .entry((e.component, e.vr))
+                .or_insert(original);
+        }
+        self.events.insert(self.next, e.clone());
+        self.next += 1;
+        self.act(&e, members, wiring)?;
+        Ok(e)
+    }
+
     /// The event `e` acts now: its modifier on (or, for a reset, off) and the variable set.
     pub(super) fn act<I: Calls>(
         &mut self,
@@ -155,6 +168,33 @@ fn set<I: Calls>(members: &mut [Member<I>], e: &Event, v: Num) -> Result<(), Usa
     let r = m.inst.set_value(e.vr, &v.value());
     let call = m.inst.named("fmi2Set", "fmi3Set");
     m.check(call, r)
+}
+
+/// The value of the variable of `e` before any scenario modifies it: the one the run's
+/// `bindings` set before initialisation, else its start value.
+pub fn original(
+    e: &Event,
+    system: &System,
+    fmus: &[Fmu],
+    bindings: &[Binding],
+) -> Result<Num, UsageError> {
+    let (_, var) = fmus[e.component]
+        .md
+        .variable(e.name.split_once('.').map_or("", |(_, v)| v))
+        .expect("a resolved event names a variable of its component");
+    let mut value = start_value(var);
+    for b in bindings.iter().filter(|b| b.component == e.component) {
+        let (_, vr, bound) = crate::resolve(system, fmus, b)?;
+        if vr == e.vr {
+            value = match bound {
+                Value::Real(x) => Num::Real(x),
+                Value::Integer(i) => Num::Integer(i),
+                Value::Boolean(b) => Num::Boolean(b),
+                Value::String(_) => value,
+            };
+        }
+    }
+    Ok(value)
 }
 
 fn start_value(var: &ScalarVariable) -> Num {
