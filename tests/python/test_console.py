@@ -178,24 +178,34 @@ def wait(predicate, seconds, what, driver=None):
     raise AssertionError(f"{what}: not within {seconds} s{said}")
 
 
+def start_from_page(d, url, stop):
+    """Opens the page, starts a real-time run of the closed loop to `stop` from it, and waits
+    for samples in its plot."""
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import Select
+
+    d.get(url + "/")
+    wait(lambda: d.find_elements(By.CSS_SELECTOR, "#system option"), 20, "the catalog", d)
+    Select(d.find_element(By.ID, "system")).select_by_value("wmr_closed_loop")
+    Select(d.find_element(By.ID, "parameter-set")).select_by_value("proposed")
+    field = d.find_element(By.ID, "stop")
+    field.clear()
+    field.send_keys(str(stop))
+    before = d.execute_script("return run")  # a page that connects shows the last run first
+    d.find_element(By.ID, "start").click()
+    wait(lambda: d.execute_script("return run") != before, 10, "the run's start", d)
+    # Samples arrive in the plot while the run goes, in real time.
+    wait(lambda: int(d.find_element(By.ID, "samples").text) > 20, 10, "samples in the plot", d)
+    return d.execute_script("return run")
+
+
 def test_a_real_time_run_from_the_page(console, browser, tmp_path):
     from selenium.webdriver.common.by import By
     from selenium.webdriver.support.ui import Select
 
     url, out = console
     d = browser
-    d.get(url + "/")
-    wait(lambda: d.find_elements(By.CSS_SELECTOR, "#system option"), 20, "the catalog", d)
-    Select(d.find_element(By.ID, "system")).select_by_value("wmr_closed_loop")
-    Select(d.find_element(By.ID, "parameter-set")).select_by_value("proposed")
-    stop = d.find_element(By.ID, "stop")
-    stop.clear()
-    stop.send_keys("4")
-    before = d.execute_script("return run")  # a page that connects shows the last run first
-    d.find_element(By.ID, "start").click()
-    wait(lambda: d.execute_script("return run") != before, 10, "the run's start", d)
-    # Samples arrive in the plot while the run goes, in real time.
-    wait(lambda: int(d.find_element(By.ID, "samples").text) > 20, 10, "samples in the plot", d)
+    run = start_from_page(d, url, 4)
     started = d.execute_script("return data.t[data.t.length - 1]")
     assert 0 < started < 3.0, started
     assert d.execute_script("return plots.path.data[1][0].length") > 20, "the x-y path is drawn"
@@ -214,7 +224,6 @@ def test_a_real_time_run_from_the_page(console, browser, tmp_path):
         time.sleep(0.8)
         d.save_screenshot(os.environ["WMR_SCREENSHOT"])
     wait(lambda: d.find_elements(By.ID, "download-signals-csv"), 15, "the run's end")
-    run = d.execute_script("return run")
     d.find_element(By.ID, "download-signals-csv").click()
     d.find_element(By.ID, "download-actions-json").click()
     csv_path = d.downloads / f"{run}-signals.csv"
@@ -253,22 +262,11 @@ def frozen_page(url):
 
 
 def test_a_page_closed_mid_run_costs_the_run_nothing(console, browser):
-    from selenium.webdriver.common.by import By
-
     url, _ = console
     watcher = socket_client(url)  # a second page: it sees the same frames
     frozen = frozen_page(url)  # and a third that stopped reading
     d = browser
-    d.get(url + "/")
-    wait(lambda: d.find_elements(By.CSS_SELECTOR, "#system option"), 20, "the catalog", d)
-    stop = d.find_element(By.ID, "stop")
-    stop.clear()
-    stop.send_keys("3")
-    before = d.execute_script("return run")  # a page that connects shows the last run first
-    d.find_element(By.ID, "start").click()
-    wait(lambda: d.execute_script("return run") != before, 10, "the run's start", d)
-    wait(lambda: int(d.find_element(By.ID, "samples").text) > 20, 10, "samples in the plot", d)
-    run = d.execute_script("return run")
+    run = start_from_page(d, url, 3)
     d.quit()  # the page is gone mid-run
     done, seen = frames_until(watcher, "done", 30, run)
     watcher.close()

@@ -68,15 +68,7 @@ fn steps_after_a_change(id: &str, inputs: &[&str], changes: &[(&str, f64)]) -> u
     let log = Log3::default();
     let md = description(id);
     let ins: Vec<u32> = inputs.iter().map(|n| vr(&md, n)).collect();
-    let outs: Vec<u32> = md
-        .model_variables
-        .variables
-        .iter()
-        .filter(|v| {
-            v.causality == "output" && matches!(v.kind, model_description::VariableKind::Real(_))
-        })
-        .map(|v| v.value_reference)
-        .collect();
+    let outs = wmr_fmu_tests::real_outputs(id);
     let c = api.new_instance(c"alloc", &log);
     assert!(!c.is_null());
     assert_eq!(api.enter_init(c), OK);

@@ -25,15 +25,7 @@ fn pose_vrs(id: &str) -> [Vr; 3] {
 
 /// Every Real output of `id`.
 fn outputs(id: &str) -> Vec<Vr> {
-    description(id)
-        .model_variables
-        .variables
-        .iter()
-        .filter(|v| {
-            v.causality == "output" && matches!(v.kind, model_description::VariableKind::Real(_))
-        })
-        .map(|v| v.value_reference)
-        .collect()
+    wmr_fmu_tests::real_outputs(id)
 }
 
 /// A measured pose near the paper's circle at point k.

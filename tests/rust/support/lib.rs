@@ -86,6 +86,19 @@ pub fn vr(md: &ModelDescription, name: &str) -> u32 {
         .value_reference
 }
 
+/// The value references of every Real output of `id`, in model-variable order.
+pub fn real_outputs(id: &str) -> Vec<u32> {
+    description(id)
+        .model_variables
+        .variables
+        .iter()
+        .filter(|v| {
+            v.causality == "output" && matches!(v.kind, model_description::VariableKind::Real(_))
+        })
+        .map(|v| v.value_reference)
+        .collect()
+}
+
 /// A Real variable of FMU `id` that a test sets: its first Real input, or for an FMU without
 /// inputs (the reference robot) its first Real parameter; and whether it is an input (settable
 /// in every state that sets inputs).
