@@ -1,7 +1,8 @@
 """Scenario files in the OSP/libcosim format (scenarios/), played by `wmr-cosim --scenario`:
 each shipped scenario's numbers as measured (docs/bench.md), the same file in libcosim's
-scenario manager over the SSP files, both schemes and a paced run alike, and every refusal of
-a bad file before the run starts, one line naming the file, the event and the reason."""
+scenario manager over the SSP files and the OSP system structure, both schemes and a paced run
+alike, and every refusal of a bad file before the run starts, one line naming the file, the
+event and the reason."""
 import csv
 import json
 import os
@@ -105,6 +106,10 @@ def test_libcosim_plays_the_same_file_alike(tmp_path, name, system, parameter_se
     rel = lambda a, b, w: max(np.abs(a[k][w] - b[k][w]).max() / max(np.abs(b[k][w]).max(), 1e-12) for k in b)
     window = (t >= first) & (t < first + 0.1)
     assert rel(ours, theirs.signals, window) < 1e-9
+    if system == "wmr_closed_loop":
+        # The OSP system structure of the same loop plays it to the same bits as the SSP.
+        osp = libcosim_run(FMU_DIR, system=system, source="osp", stop=stop, scenario=path)
+        assert all(np.array_equal(osp.signals[k], theirs.signals[k]) for k in theirs.signals)
     everywhere = np.ones_like(t, dtype=bool)
     if name != "payload.json":
         # As close as without a scenario: the masters' clocks differ in the last bit (libcosim

@@ -136,8 +136,15 @@ fn start(app: &Arc<App>, msg: &serde_json::Value) -> Result<String, UsageError> 
     std::thread::Builder::new()
         .name(format!("bench-{id}"))
         .spawn(move || {
+            // Set however the thread ends, a panic included: the next start is not refused.
+            struct Ended(Arc<AtomicBool>);
+            impl Drop for Ended {
+                fn drop(&mut self) {
+                    self.0.store(true, Ordering::Release);
+                }
+            }
+            let _ended = Ended(flag);
             bench::run(cfg, rx, frames);
-            flag.store(true, Ordering::Release);
         })
         .map_err(|e| UsageError(format!("the run: {e}")))?;
     if let Ok(mut runs) = app.runs.lock() {
