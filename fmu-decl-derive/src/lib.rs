@@ -26,6 +26,9 @@ use proc_macro2::{Span, TokenStream as Tokens};
 use quote::{format_ident, quote};
 use syn::{Data, DeriveInput, Expr, Fields, LitStr, Type, parse_macro_input};
 
+mod spec;
+use spec::{Spec, parse_spec};
+
 #[proc_macro_derive(Declared, attributes(var))]
 pub fn derive_declared(input: TokenStream) -> TokenStream {
     let input = parse_macro_input!(input as DeriveInput);
@@ -33,83 +36,6 @@ pub fn derive_declared(input: TokenStream) -> TokenStream {
         Ok(t) => t.into(),
         Err(e) => e.to_compile_error().into(),
     }
-}
-
-#[derive(Default, Clone)]
-struct Spec {
-    causality: Option<&'static str>,
-    name: Option<LitStr>,
-    unit: Option<LitStr>,
-    min: Option<Expr>,
-    max: Option<Expr>,
-    start: Option<Expr>,
-    description: Option<LitStr>,
-    depends: Vec<LitStr>,
-    tunable: Vec<LitStr>,
-    derivative: Option<LitStr>,
-    variability: Option<LitStr>,
-    flatten: bool,
-    skip: bool,
-    each: bool,
-}
-
-fn parse_spec(attr: &syn::Attribute) -> syn::Result<Spec> {
-    let mut s = Spec::default();
-    attr.parse_nested_meta(|meta| {
-        let key = meta
-            .path
-            .get_ident()
-            .map(|i| i.to_string())
-            .unwrap_or_default();
-        match key.as_str() {
-            "parameter" | "input" | "output" | "local" => {
-                if s.causality.is_some() {
-                    return Err(meta.error("causality given twice"));
-                }
-                s.causality = Some(match key.as_str() {
-                    "parameter" => "Parameter",
-                    "input" => "Input",
-                    "local" => "Local",
-                    _ => "Output",
-                });
-            }
-            "flatten" => s.flatten = true,
-            "skip" => s.skip = true,
-            "each" => s.each = true,
-            "name" => s.name = Some(meta.value()?.parse()?),
-            "unit" => s.unit = Some(meta.value()?.parse()?),
-            "description" => s.description = Some(meta.value()?.parse()?),
-            "variability" => s.variability = Some(meta.value()?.parse()?),
-            "derivative" => s.derivative = Some(meta.value()?.parse()?),
-            "min" => s.min = Some(meta.value()?.parse()?),
-            "max" => s.max = Some(meta.value()?.parse()?),
-            "start" => s.start = Some(meta.value()?.parse()?),
-            "depends" | "tunable" => {
-                let list: syn::ExprArray = meta.value()?.parse()?;
-                for e in list.elems {
-                    match e {
-                        Expr::Lit(syn::ExprLit {
-                            lit: syn::Lit::Str(l),
-                            ..
-                        }) if key == "depends" => s.depends.push(l),
-                        Expr::Lit(syn::ExprLit {
-                            lit: syn::Lit::Str(l),
-                            ..
-                        }) => s.tunable.push(l),
-                        other => {
-                            return Err(syn::Error::new_spanned(
-                                other,
-                                format!("{key} takes string literals"),
-                            ));
-                        }
-                    }
-                }
-            }
-            _ => return Err(meta.error(format!("unknown key `{key}` in #[var(...)]"))),
-        }
-        Ok(())
-    })?;
-    Ok(s)
 }
 
 /// The field's doc comment, lines joined by spaces.

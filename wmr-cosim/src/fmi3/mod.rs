@@ -8,12 +8,14 @@
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 
 use fmi::fmi2::{Fmi2Error, Fmi2Res};
 use model_description::ModelDescription;
 
+mod callbacks;
 mod description;
+use callbacks::{Env, clock_update, log_message};
 pub use description::{Interfaces, PeriodicClock, interfaces, read_description};
 
 type Instance3 = *mut c_void;
@@ -299,54 +301,6 @@ impl Api {
                 _lib: lib,
             })
         }
-    }
-}
-
-/// The instance environment the FMU's callbacks receive: boxed, so it stays where it is while
-/// the instance lives.
-struct Env {
-    /// The instance name, under which its log messages are kept.
-    name: CString,
-    /// Scheduled Execution: the FMU called fmi3ClockUpdateCallback since the master last looked.
-    clock_update: AtomicBool,
-}
-
-impl Env {
-    fn new(name: &str) -> Result<Box<Env>, String> {
-        Ok(Box::new(Env {
-            name: CString::new(name).map_err(|e| e.to_string())?,
-            clock_update: AtomicBool::new(false),
-        }))
-    }
-
-    fn pointer(&self) -> *mut c_void {
-        self as *const Env as *mut c_void
-    }
-}
-
-/// fmi3LogMessageCallback: the message kept for the instance whose [`Env`] is `env`.
-unsafe extern "C" fn log_message(
-    env: *mut c_void,
-    status: c_int,
-    _category: *const c_char,
-    message: *const c_char,
-) {
-    if env.is_null() || message.is_null() {
-        return;
-    }
-    let env = unsafe { &*(env as *const Env) };
-    let text = unsafe { CStr::from_ptr(message) }.to_string_lossy();
-    crate::fmu_log::keep(&env.name.to_string_lossy(), status, &text);
-}
-
-/// fmi3ClockUpdateCallback (FMI 3.0 section 5.2.2): the FMU says an output clock ticked or a
-/// countdown clock's interval became known; noted in its [`Env`] for the activation that caused
-/// it ([`Instance::activate_due`]).
-unsafe extern "C" fn clock_update(env: *mut c_void) {
-    if !env.is_null() {
-        unsafe { &*(env as *const Env) }
-            .clock_update
-            .store(true, Ordering::Relaxed);
     }
 }
 
