@@ -13,7 +13,7 @@
                                [--workers N] [--batch K]   (grids and Monte Carlo on Dask)
     python -m wmrharness beyond [--out results/beyond] [--stop 20] [--mc-runs N] [--mc-stop S]
                                 (the paper's controller against the options of results/BEYOND.md)
-    python -m wmrharness score [--paper] [--controller [LABEL=]FMU[,NAME=VALUE...] ...]
+    python -m wmrharness score [--paper] [--paper-set NAME ...] [--controller [LABEL=]FMU[,NAME=VALUE...] ...]
                                --out DIR [--set COMPONENT.NAME=VALUE ...] [--suite SUITE.toml]
                                [--quick] [--scheduler tcp://HOST:PORT] [--workers N] [--batch K]
                                (any controller FMU on a fixed suite, SCORECARD.md; docs/scorecard.md)
@@ -137,7 +137,10 @@ def cmd_beyond(args):
 def cmd_score(args):
     from .score import paper_candidates, score
 
-    controllers = (paper_candidates(args.fmu_dir) if args.paper else []) + args.controller
+    paper = paper_candidates(args.fmu_dir) if args.paper else []
+    if args.paper_set:
+        paper += [t for t in paper_candidates(args.fmu_dir, args.paper_set) if t not in paper]
+    controllers = paper + args.controller
     score(controllers, args.out, args.fmu_dir, sets=args.set, suite_path=args.suite, quick=args.quick,
           scheduler=args.scheduler, workers=args.workers, batch=args.batch, progress=not args.no_progress)
     print(open(os.path.join(args.out, "SCORECARD.md")).read(), end="")
@@ -201,6 +204,9 @@ def main(argv=None):
     so.add_argument("--paper", action="store_true",
                     help="score the paper's controller in each parameter set of systems/wmr_closed_loop.toml and in calm, "
                          "and the baseline, before the --controller ones")
+    so.add_argument("--paper-set", action="append", default=[], metavar="NAME",
+                    help="of those, the one labelled NAME (a parameter set, e.g. recommended, or baseline; repeat "
+                         "for several)")
     so.add_argument("--out", required=True, help="output folder: SCORECARD.md, score.csv, score.json, figures")
     so.add_argument("--set", action="append", default=[], metavar="COMPONENT.NAME=VALUE",
                     help="a value on the loop's reference, plant or sensor in every run")

@@ -42,7 +42,7 @@ def test_run_writes_csv_metrics_and_figures(tmp_path):
         (["--set", "controller.gamma1=1"], "parameter `gamma1` = 1: must satisfy 0 < value < 1"),
         (["--step", "-0.001"], "positive"),
         (["--step", "1"], "--step 1 is longer than the run (0 to 0.5 s)"),
-        (["--config", "fast"], 'unknown parameter set "fast" (one of proposed, ism, hgo, output_error, long_step, pose_noise)'),
+        (["--config", "fast"], 'unknown parameter set "fast" (one of proposed, ism, hgo, output_error, long_step, pose_noise, recommended)'),
     ],
 )
 def test_bad_input_is_named_exit_2_and_nothing_written(tmp_path, args, needle):

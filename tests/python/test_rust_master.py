@@ -163,7 +163,7 @@ def test_the_pose_noise_set_keeps_the_voltages_calm_under_1_mm_noise(tmp_path, s
 def test_rust_master_refuses_an_unknown_parameter_set_of_an_ssp(tmp_path):
     ssp = os.path.join(FMU_DIR, "wmr_closed_loop.ssp")
     r = rust("--ssp", ssp, "--parameter-set", "fast", "--out", str(tmp_path / "x"))
-    assert r.returncode == 2 and "unknown parameter set \"fast\" (one of hgo, ism, long_step, output_error, pose_noise, proposed)" in r.stderr, r.stderr
+    assert r.returncode == 2 and "unknown parameter set \"fast\" (one of hgo, ism, long_step, output_error, pose_noise, proposed, recommended)" in r.stderr, r.stderr
 
 
 def test_realtime_pacing_keeps_to_the_wall_clock_without_drift(tmp_path):

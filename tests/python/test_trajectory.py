@@ -16,11 +16,12 @@ from fmpy import simulate_fmu
 from conftest import FMU_DIR, REFERENCE, ROOT, TRAJECTORY
 from wmrharness import master, metrics
 from wmrharness.studies.tools import libcosim_run
+from wmrharness.studies.trajectories import OPTIONS
 from wmrharness.system import System
 
 BIN = os.path.join(ROOT, "target", "release", "wmr-cosim")
 SETS = list(System.load(TRAJECTORY).parameter_sets)
-PATHS = [n for n in SETS if n != "calm"]  # the paths; `calm` is the option, on the circle
+PATHS = [n for n in SETS if n not in OPTIONS]  # the paths; the options are on the circle
 
 
 def bits(a):
@@ -168,9 +169,9 @@ def test_the_trajectories_study_runs_in_its_quick_mode(tmp_path):
     from wmrharness.studies import trajectories
 
     measured = trajectories.run_study(FMU_DIR, str(tmp_path / "tr"), stop=3.0, sets=["circle", "snake"])
-    assert sorted(measured) == [("circle", "calm"), ("circle", "paper"), ("snake", "calm"), ("snake", "paper")]
+    assert sorted(measured) == [(p, law) for p in ("circle", "snake") for law in ("calm", "paper", "recommended")]
     text = (tmp_path / "tr" / "TRAJECTORIES.md").read_text()
-    assert text.count("\n| `") == 4 and "3 s at a communication step of 1 ms" in text
+    assert text.count("\n| `") == 6 and "3 s at a communication step of 1 ms" in text
     assert (tmp_path / "tr" / "snake-calm.png").stat().st_size > 10_000
 
 

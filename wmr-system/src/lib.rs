@@ -285,7 +285,8 @@ mod tests {
                 "hgo",
                 "output_error",
                 "long_step",
-                "pose_noise"
+                "pose_noise",
+                "recommended"
             ]
         );
         let b = s.bindings("ism", &["controller.l2=40".into()]).unwrap();
@@ -308,6 +309,26 @@ mod tests {
                 p.name
             );
         }
+    }
+
+    /// The set `recommended` is written in both loops (a user of either finds it by name); its
+    /// controller values are one setting, so the two must not drift apart.
+    #[test]
+    fn both_loops_recommend_the_same_controller_values() {
+        let closed = &System::closed_loop()
+            .parameter_set("recommended")
+            .unwrap()
+            .values;
+        let mut on_paths = System::trajectory_loop()
+            .parameter_set("recommended")
+            .unwrap()
+            .values
+            .clone();
+        assert_eq!(
+            on_paths.remove("controller.reference"),
+            Some(Literal::Integer(2))
+        );
+        assert_eq!(&on_paths, closed);
     }
 
     #[test]

@@ -69,10 +69,11 @@ class Scorecard:
     info: dict  # wall time of the runs [s], workers, batch size, scheduler (SCORECARD.md only)
 
 
-def paper_candidates(fmu_dir) -> list:
+def paper_candidates(fmu_dir, names=None) -> list:
     """`--controller` texts of the paper's controller in each parameter set of the closed loop
     (section V's three and the beyond-the-paper ones) and in the trajectory loop's `calm`, its
-    values on the controller alone, then the baseline (`--paper`)."""
+    values on the controller alone, then the baseline (`--paper`); only those labelled in
+    `names` if given (`--paper-set`: a set's name, or "baseline"), in this order."""
     from ..system import System, system_path
 
     controller = os.path.join(fmu_dir, "wmr_controller.fmu")
@@ -84,7 +85,14 @@ def paper_candidates(fmu_dir) -> list:
         mine = [i.split(".", 1)[1] for i in pset["items"]
                 if i.split(".", 1)[0] == CONTROLLER and i.split("=", 1)[0] != follow]
         texts.append(",".join([f"{name}={controller}", *mine]))
-    return texts + [f"baseline={os.path.join(fmu_dir, 'wmr_baseline.fmu')}"]
+    texts.append(f"baseline={os.path.join(fmu_dir, 'wmr_baseline.fmu')}")
+    if names is None:
+        return texts
+    labels = [t.split("=", 1)[0] for t in texts]
+    unknown = [n for n in names if n not in labels]
+    if unknown:
+        raise MasterError(f"--paper-set {unknown[0]}: no such candidate (one of {', '.join(labels)})")
+    return [t for t, label in zip(texts, labels) if label in names]
 
 
 def _check_sets(sets):

@@ -1,7 +1,8 @@
 """The controller on the paths of systems/wmr_trajectory_loop.toml: each parameter set (a
 velocity profile of the reference robot) run for 20 s at 1 ms through the fmpy master with the
-paper's controller and with the options of the set `calm` applied on top, measured, drawn, and
-tabulated in results/trajectories/TRAJECTORIES.md against the target of the calm option."""
+paper's controller and with the values of each option (the sets `calm` and `recommended`)
+applied on top, measured, drawn, and tabulated in results/trajectories/TRAJECTORIES.md against
+the target of the calm option."""
 from __future__ import annotations
 
 import os
@@ -18,6 +19,10 @@ from .reproduce import table  # noqa: E402
 
 SYSTEM = "wmr_trajectory_loop"
 CALM = "calm"  # the parameter set of the option, applied on every path by its items
+# The sets of the trajectory loop that are controller options on the circle, not paths; each is
+# applied on every path by its items.
+OPTIONS = (CALM, "recommended")
+LABELS = {"paper": "the paper's", CALM: "calm option", "recommended": "recommended"}
 # What the calm option is for, on every path at 1 ms (docs/paper-notes.md).
 TARGET_JUMP = 0.05  # V per step after 1 s
 
@@ -49,18 +54,18 @@ def figure(res, name, description, path):
 
 
 def run_study(fmu_dir, out="results/trajectories", stop=20.0, step=1e-3, sets=None, with_figures=True):
-    """Runs each path (parameter set) of the trajectory loop but `calm` (or those named in
-    `sets`) with the paper's controller and with the calm option; writes TRAJECTORIES.md and
-    one figure per path and controller into `out` (in full or not at all). Returns
-    {(set, "paper" or "calm"): metrics}."""
+    """Runs each path (parameter set) of the trajectory loop but the OPTIONS (or those named in
+    `sets`) with the paper's controller and with each option; writes TRAJECTORIES.md and one
+    figure per path and controller into `out` (in full or not at all). Returns
+    {(set, "paper" or an option): metrics}."""
     path = system_path(SYSTEM)
     system = System.load(path)
-    names = list(sets or (n for n in system.parameter_sets if n != CALM))
-    calm = system.items(CALM)
+    names = list(sets or (n for n in system.parameter_sets if n not in OPTIONS))
+    laws = [("paper", [])] + [(o, system.items(o)) for o in OPTIONS]
     measured = {}
     with Staged(out) as tmp:
         for name in names:
-            for law, items in (("paper", []), ("calm", calm)):
+            for law, items in laws:
                 res = master.run(fmu_dir, stop=stop, step=step, parameter_set=name, system=path, sets=items,
                                  progress=True)
                 measured[name, law] = metrics.compute(res)
@@ -85,7 +90,7 @@ def report(system, measured, stop, step, with_figures) -> str:
     rows = []
     for (name, law), m in measured.items():
         e = m["max_e_last_5s"]
-        rows.append([f"`{name}`", "the paper's" if law == "paper" else "calm option",
+        rows.append([f"`{name}`", LABELS[law],
                      f"{e:.4f}" + ("" if e <= bound else " (outside)"), _t(m["settle_e_paper_bound"]),
                      _g(m["max_e_theta_after_4.96s"]), f"{metrics.max_abs_u(m):.2f}",
                      _g(m["max_u_jump_after_1s"]), "yes" if meets_target(m) else "no"])
@@ -100,7 +105,8 @@ def report(system, measured, stop, step, with_figures) -> str:
         "pose against the reference robot's at the same point (14); times are the first instant after which "
         "the bound holds to the end. The calm option is the parameter set `calm` "
         f"({system.parameter_sets[CALM]['description']}); its target: max |e_i| over the last 5 s within {bound:g} "
-        f"and no voltage jump over {TARGET_JUMP:g} V per step after 1 s.",
+        f"and no voltage jump over {TARGET_JUMP:g} V per step after 1 s. `recommended` is the parameter set of that name "
+        "(docs/results.md, 'Which setting to use'), judged by the same target.",
         "",
         table(header, rows),
         "",
@@ -110,5 +116,6 @@ def report(system, measured, stop, step, with_figures) -> str:
         "",
     ]
     if with_figures:
-        lines += ["Figures: `<path>-paper.png` and `<path>-calm.png` (the paths, and the voltages over time).", ""]
+        lines += ["Figures: `<path>-paper.png`, `<path>-calm.png` and `<path>-recommended.png` (the paths, and the "
+                  "voltages over time).", ""]
     return "\n".join(lines)
