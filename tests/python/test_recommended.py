@@ -1,9 +1,9 @@
 """The parameter set `recommended` against its targets (docs/results.md, "Which setting to use";
-the derivations in docs/paper-notes.md, "The recommended setting"): one test per target of
-issue 39's four (section V, calm on the paths, calm under noise, the scorecard). Each of those
-four fails with the values of `output_error` or `calm` in the set's place (checked by hand
-once, the numbers in the docstrings). Where a target is not met together with the others, the test holds
-the trade-off as measured: the setting on each side and its numbers."""
+the derivations in docs/paper-notes.md, "The recommended setting"): one test per target
+(section V's claims, calm voltages on the paths, calm under pose noise, the scorecard). Each of
+the four fails with the values of `output_error` or `calm` in the set's place (checked by hand
+once, the numbers in the docstrings). Where a target is not met together with the others, the
+test holds the trade-off as measured: the setting on each side and its numbers."""
 import json
 import os
 import subprocess
