@@ -18,11 +18,8 @@ from wmrharness.studies.trajectories import OPTIONS, TARGET_JUMP
 from wmrharness.system import System
 
 BIN = os.path.join(ROOT, "target", "release", "wmr-cosim")
-BENCH = os.path.join(ROOT, "systems", "wmr_trajectory_hil_loop.toml")
 CLAIM = cosim.claims()["proposed"]
 PATHS = [n for n in System.load(TRAJECTORY).parameter_sets if n not in OPTIONS]
-# The scorecard's pose-noise scenario (src/wmrharness/score/suite.toml), on the bench loop.
-NOISE = ["sensor.sigma_xy=1e-3", "sensor.sigma_phi=1e-3", "sensor.seed=11"]
 # The best setting for calm voltages (docs/paper-notes.md, "The recommended setting"): the
 # options of `calm` with the prefilter at 10 rad/s; on the circle without the reference inputs.
 CALM_SIDE = System.load(TRAJECTORY).items("calm") + ["controller.prefilter=10"]
