@@ -411,5 +411,5 @@ pub fn signal_names<S: AsRef<str>>(system: &System, read: &[Vec<S>]) -> Vec<Stri
 }
 
 pub use output::{Measured, claims, measure, metrics, py_repr, score, write_csv, write_run};
-pub use run::{Tasks, check_times, communication_points, prepare, run, run_as, run_paced};
+pub use run::{Tasks, check_times, communication_points, prepare, run, run_as};
 pub use trace::Trace;

@@ -18,27 +18,11 @@ pub fn run(
     set: &str,
     sets: &[String],
 ) -> Result<Trace, UsageError> {
-    run_paced(system, fmus, stop, step, scheme, set, sets, None).map(|(t, _)| t)
-}
-
-/// [`run`], with the communication points paced to wall-clock deadlines when `pacer` is given
-/// (`--realtime`); the pacer comes back with the lateness of every point.
-#[allow(clippy::too_many_arguments)]
-pub fn run_paced(
-    system: &System,
-    fmus: &[Fmu],
-    stop: f64,
-    step: f64,
-    scheme: Scheme,
-    set: &str,
-    sets: &[String],
-    pacer: Option<pacing::Pacer>,
-) -> Result<(Trace, Option<pacing::Pacer>), UsageError> {
-    let run = Tasks {
+    let tasks = Tasks {
         scheduled: false,
         scheme,
     };
-    run_as(system, fmus, (stop, step), run, (set, sets, None), pacer)
+    run_as(system, fmus, (stop, step), tasks, (set, sets, None), None).map(|(t, _)| t)
 }
 
 /// How a run's instances are driven: stepped with the exchange of `scheme`, or (`scheduled`)
@@ -49,10 +33,12 @@ pub struct Tasks {
     pub scheme: Scheme,
 }
 
-/// [`run_paced`] with the instances of `run`, playing `scenario` if one is given (checked
-/// whole before the run starts); `--interface se` is `scheduled`. A scheduled run needs an FMU
-/// with Scheduled Execution and the Gauss-Seidel order, in which a task's inputs at a point are
-/// set before its partition is activated and read.
+/// [`run`] with the instances of `run` (`--interface se` is `scheduled`), playing `scenario` if
+/// one is given (checked whole before the run starts), the communication points paced to
+/// wall-clock deadlines when `pacer` is given (`--realtime`; the pacer comes back with the
+/// lateness of every point). A scheduled run needs an FMU with Scheduled Execution and the
+/// Gauss-Seidel order, in which a task's inputs at a point are set before its partition is
+/// activated and read.
 pub fn run_as(
     system: &System,
     fmus: &[Fmu],

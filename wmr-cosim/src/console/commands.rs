@@ -1,8 +1,8 @@
 //! The commands of a page: start a run, pause, resume, stop it, act on it. Every name is one
 //! the console listed; every action is checked as a scenario's event is.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use super::bench::{self, Command, Config};
 use super::{App, Running};
@@ -46,11 +46,14 @@ pub(super) async fn command(
     }
 }
 
+/// The console's shared state, or an error if a thread panicked while holding it.
+fn lock<T>(m: &Mutex<T>) -> Result<MutexGuard<'_, T>, UsageError> {
+    m.lock()
+        .map_err(|_| UsageError("the console is broken".into()))
+}
+
 fn send(app: &App, c: Command) -> Result<(), UsageError> {
-    let running = app
-        .running
-        .lock()
-        .map_err(|_| UsageError("the console is broken".into()))?;
+    let running = lock(&app.running)?;
     match running.as_ref() {
         Some(r) => r
             .commands
@@ -100,10 +103,7 @@ fn start(app: &Arc<App>, msg: &serde_json::Value) -> Result<String, UsageError> 
             "stop {stop}: the console runs at most an hour"
         )));
     }
-    let mut running = app
-        .running
-        .lock()
-        .map_err(|_| UsageError("the console is broken".into()))?;
+    let mut running = lock(&app.running)?;
     if let Some(r) = running.as_ref()
         && !r.ended.load(Ordering::Acquire)
     {
@@ -166,10 +166,7 @@ fn start(app: &Arc<App>, msg: &serde_json::Value) -> Result<String, UsageError> 
 /// own rules; then sent to the run.
 fn check_action(app: &Arc<App>, action: &serde_json::Value) -> Result<String, UsageError> {
     let (system_name, set, earlier) = {
-        let running = app
-            .running
-            .lock()
-            .map_err(|_| UsageError("the console is broken".into()))?;
+        let running = lock(&app.running)?;
         let r = running
             .as_ref()
             .ok_or_else(|| UsageError("no run is going on: start one".into()))?;
@@ -177,10 +174,7 @@ fn check_action(app: &Arc<App>, action: &serde_json::Value) -> Result<String, Us
     };
     let choice = &app.systems[&system_name];
     let system = &choice.system;
-    let fmus = choice
-        .fmus
-        .lock()
-        .map_err(|_| UsageError("the console is broken".into()))?;
+    let fmus = lock(&choice.fmus)?;
     let event = Scenario::action(action, system, &fmus)?;
     let mut events = earlier;
     events.push(event.clone());
@@ -193,10 +187,7 @@ fn check_action(app: &Arc<App>, action: &serde_json::Value) -> Result<String, Us
     let bindings = system.bindings(&set, &[]).map_err(UsageError)?;
     trial.check(system, &fmus, &bindings)?;
     drop(fmus);
-    let mut running = app
-        .running
-        .lock()
-        .map_err(|_| UsageError("the console is broken".into()))?;
+    let mut running = lock(&app.running)?;
     let r = running
         .as_mut()
         .ok_or_else(|| UsageError("the run has ended".into()))?;
