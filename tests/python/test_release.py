@@ -17,7 +17,8 @@ from fmpy.validation import validate_fmu
 
 from conftest import FMUS, ROOT
 
-# The README's Python snippet, as a user outside the checkout runs it (no fmu_dir).
+# The Python snippet of docs/python.md ("fmpy, and other FMI 2.0 tools"), as a user outside the
+# checkout runs it (no fmu_dir).
 SNIPPET = """
 from wmrharness import master
 plan = master.plan(parameter_set="ism", sets=["plant.m=40"], stop=2.0)
